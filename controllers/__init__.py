@@ -1,0 +1,1 @@
+"""Control laws of Ye et al. (2004), one module per law; pure numpy."""

@@ -1,0 +1,1 @@
+"""Backends that advance the planar state (omega, phi, gamma) under a control u."""
