@@ -1,0 +1,207 @@
+"""Parameters of the MuJoCo model of the omnidirectional snake (Ye, Ma, Li, Wang 2004, section 1).
+
+One frozen, keyword-only dataclass, :class:`ModelParams`, validated in ``__post_init__``. Defaults are the paper's
+simulation values (l = 0.05 m, R = 0.1 m, head + 6 units) plus the prototype's measured choices
+(``/work/shared/notes/mujoco-modelling.md``); ``docs/model.md`` lists every field with its unit. Sweeps use
+``dataclasses.replace``. SI units and radians throughout.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["ModelParams", "LAYOUTS", "DRIVES", "ACTUATORS", "INTEGRATORS", "CONES", "FIELD_DOCS"]
+
+LAYOUTS = ("chain", "shell")
+DRIVES = ("coupled", "direct")
+ACTUATORS = ("velocity", "intvelocity")
+INTEGRATORS = ("implicitfast", "implicit", "RK4")
+CONES = ("elliptic", "pyramidal")
+
+#: field -> (unit, description); used for error messages and the parameter table of docs/model.md.
+FIELD_DOCS: dict[str, tuple[str, str]] = {
+    "n_units": ("-", "number of rolling units n (= joints); links = n + 1 with the head"),
+    "half_length": ("m", "half unit length l; every link (head included) is 2l long"),
+    "roll_radius": ("m", "roll radius R: unit axis to ground contact, mean over the ring's rotation"),
+    "n_rollers": ("-", "passive rollers N per ring"),
+    "roller_radius": ("m", "roller spin radius b (short semi-axis of the ellipsoid)"),
+    "roller_half_length": ("m", "roller long semi-axis a along the ring tangent; None: minimise the ripple"),
+    "unit_radius": ("m", "radius of the unit's body cylinder (visual only)"),
+    "head_support_radius": ("m", "radius of the head's three frictionless support spheres"),
+    "head_support_half_width": ("m", "lateral offset of the two rear head supports"),
+    "head_mass": ("kg", "head link mass (supports massless)"),
+    "unit_mass": ("kg", "unit mass without its rollers"),
+    "roller_mass": ("kg", "mass of one roller"),
+    "joint_armature": ("kg m^2", "armature (reflected rotor inertia) of every roll/pitch/yaw joint"),
+    "joint_damping": ("N m s/rad", "passive damping of every roll/pitch/yaw joint"),
+    "roller_damping": ("N m s/rad", "bearing damping of each roller hinge (axial drag ~ d v / b^2)"),
+    "pitch_range": ("rad", "pitch joint range (paper: -pi/2 .. 2pi/3)"),
+    "yaw_range": ("rad", "yaw joint range (paper: +-pi/2)"),
+    "layout": ("-", "'chain': eq. (1) serial roll-pitch-yaw; 'shell': ring on its own roll bearing"),
+    "drive": ("-", "'coupled': motors on fixed tendons C @ (roll, pitch, yaw); 'direct': motors on joints"),
+    "actuator": ("-", "'velocity' (force = kv (ctrl - v)) or 'intvelocity' (integrated setpoint, kp)"),
+    "kv": ("N m s/rad", "velocity-actuator gain"),
+    "kp": ("N m/rad", "intvelocity-actuator position gain"),
+    "intvelocity_kv": ("N m s/rad", "intvelocity-actuator damping term"),
+    "force_limit": ("N m", "force (torque) limit of every motor"),
+    "ctrl_limit": ("rad/s", "|ctrl| limit of every motor (a tendon or joint rate)"),
+    "timestep": ("s", "simulation timestep"),
+    "integrator": ("-", "MuJoCo integrator"),
+    "cone": ("-", "friction cone"),
+    "impratio": ("-", "frictional-to-normal impedance ratio (10: little creep)"),
+    "iterations": ("-", "Newton solver iterations"),
+    "ls_iterations": ("-", "solver line-search iterations"),
+    "noslip_iterations": ("-", "noslip post-solver iterations (0: off)"),
+    "contact_timeconst": ("s", "contact solref time constant (>= 2 timestep)"),
+    "contact_dampratio": ("-", "contact solref damping ratio"),
+    "friction": ("-, m, m", "floor friction (sliding, torsional, rolling) for roller contacts"),
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModelParams:
+    """Frozen, validated parameters of the snake model; see :data:`FIELD_DOCS` for units and meaning."""
+
+    # geometry
+    n_units: int = 6
+    half_length: float = 0.05
+    roll_radius: float = 0.1
+    n_rollers: int = 8
+    roller_radius: float = 0.02
+    roller_half_length: float | None = None
+    unit_radius: float = 0.035
+    head_support_radius: float = 0.01
+    head_support_half_width: float = 0.04
+    # masses
+    head_mass: float = 0.3
+    unit_mass: float = 0.3
+    roller_mass: float = 0.01
+    # joints
+    joint_armature: float = 0.002
+    joint_damping: float = 0.0
+    roller_damping: float = 1e-5
+    pitch_range: tuple[float, float] = (-math.pi / 2, 2 * math.pi / 3)
+    yaw_range: tuple[float, float] = (-math.pi / 2, math.pi / 2)
+    # structure and drive
+    layout: str = "chain"
+    drive: str = "coupled"
+    actuator: str = "velocity"
+    kv: float = 5.0
+    kp: float = 50.0
+    intvelocity_kv: float = 1.0
+    force_limit: float = 5.0
+    ctrl_limit: float = 5.0
+    # simulation, solver and contact (applied in snake.model.scene, the one place)
+    timestep: float = 0.002
+    integrator: str = "implicitfast"
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    iterations: int = 100
+    ls_iterations: int = 50
+    noslip_iterations: int = 0
+    contact_timeconst: float = 0.005
+    contact_dampratio: float = 1.0
+    friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+
+    def __post_init__(self) -> None:
+        _int_at_least("n_units", self.n_units, 3)
+        _int_at_least("n_rollers", self.n_rollers, 3)
+        for name in ("iterations", "ls_iterations"):
+            _int_at_least(name, getattr(self, name), 1)
+        _int_at_least("noslip_iterations", self.noslip_iterations, 0)
+        for name in ("half_length", "roll_radius", "head_mass", "unit_mass", "roller_mass", "kv", "kp",
+                     "force_limit", "ctrl_limit", "timestep", "contact_timeconst", "contact_dampratio",
+                     "impratio", "head_support_radius", "head_support_half_width", "unit_radius"):
+            _positive(name, getattr(self, name))
+        for name in ("joint_armature", "joint_damping", "roller_damping", "intvelocity_kv"):
+            _non_negative(name, getattr(self, name))
+        R = self.roll_radius
+        b = self.roller_radius
+        _in_interval("roller_radius", b, 0.0, R / 2, f"(0, roll_radius/2 = {R / 2:g}]", lo_open=True)
+        if self.roller_half_length is not None:
+            _in_interval("roller_half_length", self.roller_half_length, b, R,
+                         f"[roller_radius = {b:g}, roll_radius = {R:g}] or None")
+        _in_interval("unit_radius", self.unit_radius, 0.0, R - 2 * b,
+                     f"(0, roll_radius - 2 roller_radius = {R - 2 * b:g})", lo_open=True, hi_open=True)
+        _in_interval("head_support_radius", self.head_support_radius, 0.0, R,
+                     f"(0, roll_radius = {R:g})", lo_open=True, hi_open=True)
+        for name in ("pitch_range", "yaw_range"):
+            lo, hi = _pair(name, getattr(self, name), 2)
+            if not (-math.pi <= lo < 0.0 < hi <= math.pi):
+                _fail(name, getattr(self, name), "lo < 0 < hi within [-pi, pi]")
+        fr = _pair("friction", self.friction, 3)
+        if not all(f >= 0.0 for f in fr) or fr[0] <= 0.0:
+            _fail("friction", self.friction, "sliding > 0, torsional >= 0, rolling >= 0")
+        if self.contact_timeconst < 2 * self.timestep:
+            _fail("contact_timeconst", self.contact_timeconst,
+                  f"[2 timestep = {2 * self.timestep:g}, inf) (MuJoCo clamps softer-than-step contacts)")
+        _choice("layout", self.layout, LAYOUTS)
+        _choice("drive", self.drive, DRIVES)
+        _choice("actuator", self.actuator, ACTUATORS)
+        _choice("integrator", self.integrator, INTEGRATORS)
+        _choice("cone", self.cone, CONES)
+
+    @property
+    def n_links(self) -> int:
+        """Links including the head: n + 1 (the paper's "seven links" for n = 6)."""
+        return self.n_units + 1
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict of every field (tuples kept), for saving beside outputs."""
+        return dataclasses.asdict(self)
+
+
+def _fail(name: str, value: Any, allowed: str) -> None:
+    unit = FIELD_DOCS[name][0]
+    raise ValueError(f"ModelParams.{name} = {value!r} [{unit}] is invalid: allowed {allowed}")
+
+
+def _finite(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        _fail(name, value, "a finite real number")
+    if not math.isfinite(value):
+        _fail(name, value, "a finite real number")
+    return float(value)
+
+
+def _int_at_least(name: str, value: Any, lo: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        _fail(name, value, f"an integer >= {lo}")
+
+
+def _positive(name: str, value: Any) -> None:
+    if _finite(name, value) <= 0.0:
+        _fail(name, value, "(0, inf)")
+
+
+def _non_negative(name: str, value: Any) -> None:
+    if _finite(name, value) < 0.0:
+        _fail(name, value, "[0, inf)")
+
+
+def _in_interval(name: str, value: Any, lo: float, hi: float, allowed: str,
+                 lo_open: bool = False, hi_open: bool = False) -> None:
+    v = _finite(name, value)
+    below = v <= lo if lo_open else v < lo
+    above = v >= hi if hi_open else v > hi
+    if below or above:
+        _fail(name, value, allowed)
+
+
+def _pair(name: str, value: Any, size: int) -> tuple[float, ...]:
+    if not isinstance(value, (tuple, list)) or len(value) != size:
+        _fail(name, value, f"a tuple of {size} finite numbers")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            _fail(name, value, f"a tuple of {size} finite numbers")
+        out.append(float(v))
+    return tuple(out)
+
+
+def _choice(name: str, value: Any, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        _fail(name, value, "one of " + ", ".join(repr(a) for a in allowed))

@@ -1,0 +1,63 @@
+"""Put the MuJoCo snake at a planar state of the kinematic model (eq. (1)-(4)), and read it back.
+
+Chain layout: the roll joints follow from the world rolls by the chained decoupling of
+:mod:`snake.kinematics` (g_i = rho_{i-1} + gamma_joint_i, rho_{-1} = 0 for the head), and pitch/yaw from
+eq. (2)-(3) for the total roll g_i: (alpha_i, beta_i) = decouple(g_i, phi_i). Shell layout: the spine is upright,
+so pitch = 0, yaw = phi_i and the shell's roll joint is the world roll rho_i itself.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from snake import kinematics, names
+from snake.model.params import ModelParams
+
+__all__ = ["qpos_for_planar_state", "unit_centres", "head_state"]
+
+
+def qpos_for_planar_state(model: mujoco.MjModel, params: ModelParams, omega: np.ndarray, phi: np.ndarray,
+                          rho: np.ndarray) -> np.ndarray:
+    """qpos (nq,) that puts the snake at the planar state (omega, phi, rho), every unit axis at height R.
+
+    omega: (3,) [m, m, rad] head point and heading; phi: (n,) rad relative joint angles (|phi| < pi/2);
+    rho: (n,) rad world roll of each unit. Roller hinges 0; every other qpos entry from ``model.qpos0``.
+    Returns a new array.
+    """
+    omega = np.asarray(omega, dtype=float).reshape(3)
+    phi = np.asarray(phi, dtype=float).reshape(-1)
+    rho = np.asarray(rho, dtype=float).reshape(-1)
+    n = params.n_units
+    if phi.shape != (n,) or rho.shape != (n,):
+        raise ValueError(f"phi and rho must have shape ({n},), got {phi.shape} and {rho.shape}")
+    qpos = model.qpos0.copy()
+    adr = int(model.joint(names.HEAD_JOINT).qposadr[0])
+    half = 0.5 * (omega[2] - math.pi / 2)  # head orientation Rz(theta_h - pi/2)
+    qpos[adr: adr + 7] = [omega[0], omega[1], params.roll_radius, math.cos(half), 0.0, 0.0, math.sin(half)]
+    if params.layout == "chain":
+        gamma = kinematics.joint_rolls_from_world_rolls(rho, phi)
+        g = np.concatenate([[0.0], rho[:-1]]) + gamma
+        alpha, beta = kinematics.decouple(g, phi)
+    else:
+        gamma, alpha, beta = rho, np.zeros(n), phi
+    for i in range(n):
+        for joint, value in zip(names.unit_joints(i), (gamma[i], alpha[i], beta[i]), strict=True):
+            qpos[int(model.joint(joint).qposadr[0])] = value
+        for j in range(params.n_rollers):
+            qpos[int(model.joint(names.roller_joint(i, j)).qposadr[0])] = 0.0
+    return qpos
+
+
+def unit_centres(model: mujoco.MjModel, data: mujoco.MjData, params: ModelParams) -> np.ndarray:
+    """World positions of the unit centre sites, (n, 3) m (a copy; needs kinematics computed in ``data``)."""
+    return np.array([data.site(names.unit_centre_site(i)).xpos for i in range(params.n_units)])
+
+
+def head_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """omega = [x_h, y_h, theta_h] (3,) [m, m, rad] of the head body (heading from its local +y axis)."""
+    head = data.body(names.HEAD_BODY)
+    y_axis = head.xmat.reshape(3, 3)[:, 1]
+    return np.array([head.xpos[0], head.xpos[1], math.atan2(y_axis[1], y_axis[0])])
