@@ -15,6 +15,8 @@ Nothing here imports mujoco.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 __all__ = [
@@ -30,6 +32,19 @@ __all__ = [
     "world_rolls_from_joint_rolls",
     "joint_rolls_from_world_rolls",
 ]
+
+
+@lru_cache(maxsize=64)
+def _masks(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Read-only index masks for n units: below[i, k] = k < i, upto[i, p] = p <= i, and
+    active[i, j, p] = j < p <= i (the support of dB/dphi)."""
+    below = np.tri(n, n, -1, dtype=bool)
+    upto = np.tri(n, n, 0, dtype=bool)
+    i, j, p = np.ogrid[:n, :n, :n]
+    active = (j < p) & (p <= i)
+    for mask in (below, upto, active):
+        mask.setflags(write=False)
+    return below, upto, active
 
 
 def absolute_angles(theta_h: float, phi: np.ndarray) -> np.ndarray:
@@ -77,11 +92,11 @@ def constraint_matrices(omega: np.ndarray, phi: np.ndarray, l: float) -> tuple[n
     theta_h = omega[2]
     psi = absolute_angles(theta_h, phi)
     n = psi.size
-    below = np.tri(n, n, -1, dtype=bool)  # [i, k]: k < i
+    below, upto, _ = _masks(n)
     cos_ik = np.where(below, np.cos(psi[:, None] - psi[None, :]), 0.0)
     # tail[i, j] = sum_{k >= j} cos_ik[i, k] (the mask already restricts k < i)
     tail = np.cumsum(cos_ik[:, ::-1], axis=1)[:, ::-1]
-    B = np.where(np.tri(n, n, 0, dtype=bool), 2.0 * l * tail + l, 0.0)
+    B = np.where(upto, 2.0 * l * tail + l, 0.0)
     A = np.empty((n, 3))
     A[:, 0] = np.sin(psi)
     A[:, 1] = -np.cos(psi)
@@ -105,16 +120,13 @@ def constraint_matrix_derivatives(
     theta_h = omega[2]
     psi = absolute_angles(theta_h, phi)
     n = psi.size
-    below = np.tri(n, n, -1, dtype=bool)
+    below, upto, active = _masks(n)
     sin_ik = np.where(below, np.sin(psi[:, None] - psi[None, :]), 0.0)
     prefix = np.concatenate([np.zeros((n, 1)), np.cumsum(sin_ik, axis=1)], axis=1)[:, :n]  # P_i(q), q < n
-    upto = np.tri(n, n, 0, dtype=bool)  # [i, p]: p <= i
     dA = np.zeros((n, 3, n))
     dA[:, 0, :] = np.where(upto, np.cos(psi)[:, None], 0.0)
     dA[:, 1, :] = np.where(upto, np.sin(psi)[:, None], 0.0)
     dA[:, 2, :] = np.where(upto, 2.0 * l * prefix - 2.0 * l * np.sin(theta_h - psi)[:, None], 0.0)
-    i, j, p = np.ogrid[:n, :n, :n]
-    active = (j < p) & (p <= i)
     dB = np.where(active, -2.0 * l * (prefix[:, None, :] - prefix[:, :, None]), 0.0)
     return dA, dB
 

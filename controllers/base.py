@@ -1,0 +1,163 @@
+"""What every control law of the paper shares: geometry, the moving target, the feedback of eq. (8), and the
+controller interface the backends call.
+
+Interface: a controller is a callable ``u = controller(t, omega, phi, gamma)`` with
+``omega: (3,) [m, m, rad]``, ``phi: (n,) rad``, ``gamma: (n,) rad`` (world roll of each unit) and
+``u = [thetadot; gammadot]: (2n,) [rad/s]``. ``__call__`` has no side effects on the control law (it may be
+evaluated at every stage of an integrator); discrete decisions (the group switching of section 5) happen only in
+:meth:`Controller.advance`, which a backend calls once per control step. After each call ``controller.info``
+describes the solve that produced u (damping, singular values, motion group).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from snake.kinematics import constraint_matrices
+from snake.linalg import damped_pinv
+
+__all__ = [
+    "Geometry",
+    "LinearTarget",
+    "SolveSettings",
+    "ControlInfo",
+    "Controller",
+    "tracking_command",
+    "require_positive",
+]
+
+
+def require_positive(name: str, value: float, unit: str) -> None:
+    """Raise ValueError unless value is finite and > 0."""
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0 {unit}, got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Geometry:
+    """Snake geometry seen by the kinematic model. n_units: joints/rolling units (paper n); half_length: l [m];
+    roll_radius: R [m], unit axis to ground."""
+
+    n_units: int
+    half_length: float = 0.05
+    roll_radius: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_units, int) or isinstance(self.n_units, bool) or self.n_units < 3:
+            raise ValueError(f"n_units must be an integer >= 3 (eq. (7) needs n >= 3 rows), got {self.n_units!r}")
+        require_positive("half_length", self.half_length, "m")
+        require_positive("roll_radius", self.roll_radius, "m")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LinearTarget:
+    """Desired head pose omega_d(t) = start + velocity * t (section 4: omega_d = [0.1 t, 0, pi])."""
+
+    start: tuple[float, float, float] = (0.0, 0.0, math.pi)  # [m, m, rad]
+    velocity: tuple[float, float, float] = (0.1, 0.0, 0.0)  # [m/s, m/s, rad/s]
+
+    def __post_init__(self) -> None:
+        for name in ("start", "velocity"):
+            value = getattr(self, name)
+            if len(value) != 3 or not all(math.isfinite(float(x)) for x in value):
+                raise ValueError(f"target.{name} must be 3 finite numbers [m, m, rad](/s), got {value!r}")
+
+    def pose(self, t: float) -> np.ndarray:
+        """omega_d(t): (3,) [m, m, rad]."""
+        return np.asarray(self.start, dtype=float) + t * np.asarray(self.velocity, dtype=float)
+
+    def rate(self, t: float) -> np.ndarray:
+        """omegadot_d(t): (3,) [m/s, m/s, rad/s]."""
+        return np.asarray(self.velocity, dtype=float)
+
+
+def tracking_command(target: LinearTarget, gain: np.ndarray, t: float, omega: np.ndarray) -> np.ndarray:
+    """The head-velocity command of eq. (8), (11), (13) and (15): v = omegadot_d - K (omega - omega_d).
+
+    The heading error is wrapped to [-pi, pi) so a snake that turned a full circle is not driven back.
+    gain: (3,) diagonal of K [1/s]; omega: (3,) [m, m, rad]. Returns v: (3,) [m/s, m/s, rad/s].
+    """
+    error = np.asarray(omega, dtype=float) - target.pose(t)
+    error[2] = (error[2] + math.pi) % (2.0 * math.pi) - math.pi
+    return target.rate(t) - gain * error
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolveSettings:
+    """Damped least squares (see snake.linalg): exact while sigma_min >= sigma_threshold, else damped."""
+
+    sigma_threshold: float = 1e-3  # m (B, D are in m); far below l = 0.05 m, so normal shapes are exact
+    lambda_max: float = 1e-2  # m; bounds the weakest direction's gain at 1 / (2 lambda_max)
+
+    def __post_init__(self) -> None:
+        require_positive("sigma_threshold", self.sigma_threshold, "m")
+        require_positive("lambda_max", self.lambda_max, "m")
+
+
+@dataclass
+class ControlInfo:
+    """What the last call did. damped: a damped solve was used; sigma_min: smallest singular value of the
+    inverted matrix [m]; motion_group: 0-based group index for grouped alternation, else -1;
+    det_ATA_motion: det(A_m^T A_m) of the motion rows [m^2] (nan where not used)."""
+
+    damped: bool = False
+    sigma_min: float = math.nan
+    motion_group: int = -1
+    det_ATA_motion: float = math.nan
+
+
+@dataclass
+class Controller(ABC):
+    """Base class: holds geometry, target, gain and the solve settings; subclasses implement :meth:`compute`."""
+
+    geometry: Geometry
+    target: LinearTarget = field(default_factory=LinearTarget)
+    gain: np.ndarray = field(default_factory=lambda: np.ones(3))  # diag(K), 1/s
+    solve: SolveSettings = field(default_factory=SolveSettings)
+    info: ControlInfo = field(default_factory=ControlInfo, init=False)
+
+    def __post_init__(self) -> None:
+        self.gain = np.asarray(self.gain, dtype=float).reshape(-1)
+        if self.gain.shape != (3,) or not np.all(np.isfinite(self.gain)) or np.any(self.gain < 0):
+            raise ValueError(f"gain must be 3 finite numbers >= 0 [1/s] (diag K), got {self.gain!r}")
+
+    @property
+    def n_units(self) -> int:
+        return self.geometry.n_units
+
+    def reset(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> None:
+        """Start of a run; subclasses with discrete state initialise it here."""
+        self.info = ControlInfo()
+
+    def advance(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> None:
+        """Discrete update at the start of a control step (no-op unless the law has discrete state)."""
+
+    def __call__(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> np.ndarray:
+        """u = [thetadot; gammadot]: (2n,) rad/s for the state at time t (s)."""
+        phi = np.asarray(phi, dtype=float)
+        if phi.shape != (self.n_units,):
+            raise ValueError(f"phi must have shape ({self.n_units},), got {phi.shape}")
+        self.info = ControlInfo()
+        v = tracking_command(self.target, self.gain, t, omega)
+        A, B = constraint_matrices(omega, phi, self.geometry.half_length)
+        u = self.compute(omega, phi, v, A, B)
+        if not np.all(np.isfinite(u)):
+            raise FloatingPointError(f"{type(self).__name__} produced a non-finite u at t = {t:.6g} s")
+        return u
+
+    @abstractmethod
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """The control law proper: u (2n,) from v (3,) and eq. (6)'s A (n, 3), B (n, n)."""
+
+    def pinv(self, M: np.ndarray) -> np.ndarray:
+        """Damped pseudo-inverse of M with this controller's settings; records the event in self.info."""
+        result = damped_pinv(M, self.solve.sigma_threshold, self.solve.lambda_max)
+        self.info.damped = self.info.damped or result.damped
+        self.info.sigma_min = min(self.info.sigma_min, result.sigma_min) if math.isfinite(
+            self.info.sigma_min) else result.sigma_min
+        return result.pinv

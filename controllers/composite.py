@@ -1,0 +1,99 @@
+"""Composite motion, eq. (11)-(14): joints through the motion rows and their null space, rolls absorb the
+configuration rows and share the motion.
+
+    (11) u1 = B_m^+ A_m (c_j v) + (I - B_m^+ B_m) eps eta
+    (12) R u2s = A_s omegadot - B_s u1,  omegadot = (c_j + c_r) v (what the motion rows make the head do)
+    (13) R u2m = xi A_m v -> c_r A_m v
+    (14) u2 = u2s + u2m
+with v = omegadot_d - K (omega - omega_d), eta = dV/dphi, V = a det(A^T A) + b det(B_m B_m^T), and the shares
+(c_j, c_r) of the three readings of how (13) combines with (11) (docs/paper-notes.md):
+
+* ``split="literal"``: (1, xi), as printed. Joints and rolls each deliver v: the head moves at (1 + xi) v.
+* ``split="normalised"`` (default): (1, xi) / (1 + xi). Both terms as printed, scaled so the head moves at v.
+* ``split="complementary"``: (1 - xi, xi). xi is the rolls' share; with the paper's xi = 1 the joints keep only
+  the null-space term.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers.base import Controller
+from controllers.manipulability import PotentialWeights, potential_gradient
+
+__all__ = ["CompositeController", "split_rows"]
+
+SPLITS = ("complementary", "literal", "normalised")
+
+
+def split_rows(n_units: int, configuration_rows: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Paper rows (1-based) of the configuration set s -> (s, m) as sorted 0-based index arrays.
+
+    Raises ValueError for rows outside 1..n, duplicates, or fewer than 3 motion rows (eq. (7) needs m >= 3 for
+    the head pose to be controllable and observable).
+    """
+    rows = tuple(configuration_rows)
+    bad = [r for r in rows if not isinstance(r, (int, np.integer)) or not 1 <= r <= n_units]
+    if bad:
+        raise ValueError(f"configuration_rows must be paper rows in 1..{n_units}, got {rows!r} (bad: {bad})")
+    if len(set(rows)) != len(rows):
+        raise ValueError(f"configuration_rows has duplicates: {rows!r}")
+    s = np.array(sorted(r - 1 for r in rows), dtype=int)
+    m = np.setdiff1d(np.arange(n_units), s)
+    if m.size < 3:
+        raise ValueError(
+            f"configuration_rows {rows!r} leave {m.size} motion rows out of n = {n_units}; at least 3 are needed")
+    return s, m
+
+
+@dataclass
+class CompositeController(Controller):
+    """Eq. (11)-(14) for configuration rows s (1-based, as in the paper: Fig. 9 uses (1, 3, 5))."""
+
+    configuration_rows: tuple[int, ...] = (1, 3, 5)
+    eps: float = 0.05  # null-space gain, rad/s per unit of eta
+    xi: float = 1.0  # share of v given to the rolls of the motion units
+    weights: PotentialWeights | None = None  # default: the paper's a = 1/l^2, b = 0.1/l^6
+    split: str = "normalised"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.rows_s, self.rows_m = split_rows(self.n_units, self.configuration_rows)
+        for name in ("eps", "xi"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite, got {getattr(self, name)!r}")
+        if self.split not in SPLITS:
+            raise ValueError(f"split must be one of {SPLITS}, got {self.split!r}")
+        if self.split == "normalised" and not self.xi > -1.0:
+            raise ValueError(f"xi must be > -1 with split='normalised' (shares divide by 1 + xi), got {self.xi!r}")
+        if self.weights is None:
+            self.weights = PotentialWeights.paper(self.geometry.half_length)
+        self.all_rows = np.arange(self.n_units)
+
+    def shares(self) -> tuple[float, float]:
+        """(joint share, roll share) of v on the motion rows for the chosen reading of eq. (11) + (13)."""
+        if self.split == "complementary":
+            return 1.0 - self.xi, self.xi
+        if self.split == "literal":
+            return 1.0, self.xi
+        return 1.0 / (1.0 + self.xi), self.xi / (1.0 + self.xi)
+
+    def compute(self, omega, phi, v, A, B):
+        s, m = self.rows_s, self.rows_m
+        Bm_pinv = self.pinv(B[m])
+        joint_share, roll_share = self.shares()
+        u1 = Bm_pinv @ (joint_share * (A[m] @ v))  # eq. (11), range part
+        if self.eps != 0.0:
+            eta = potential_gradient(omega, phi, self.geometry.half_length, A, B, self.all_rows, m,
+                                     self.weights)
+            null = eta - Bm_pinv @ (B[m] @ eta)  # (I - B_m^+ B_m) eta
+            u1 = u1 + self.eps * null
+        R = self.geometry.roll_radius
+        u2 = np.empty(self.n_units)
+        omegadot = (joint_share + roll_share) * v  # what the motion rows make the head do
+        u2[s] = (A[s] @ omegadot - B[s] @ u1) / R  # eq. (12)
+        u2[m] = roll_share * (A[m] @ v) / R  # eq. (13)
+        return np.concatenate([u1, u2])  # eq. (14)

@@ -1,0 +1,31 @@
+"""Case 2 of section 4: u1 = 0 and eq. (13) alone, R u2 = xi A (omegadot_d - K (omega - omega_d)).
+
+With the joints still, every unit's roll carries its own row of eq. (6): the snake keeps its shape and moves as
+a rigid body (Fig. 8). xi = 1 makes the head follow v exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers.base import Controller
+
+__all__ = ["RollOnlyController"]
+
+
+@dataclass
+class RollOnlyController(Controller):
+    """Eq. (13) with u1 = 0. xi: share of v given to the rolls (1 = all of it)."""
+
+    xi: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not math.isfinite(self.xi):
+            raise ValueError(f"xi must be finite, got {self.xi!r}")
+
+    def compute(self, omega, phi, v, A, B):
+        return np.concatenate([np.zeros(self.n_units), self.xi * (A @ v) / self.geometry.roll_radius])

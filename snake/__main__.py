@@ -1,0 +1,5 @@
+import sys
+
+from snake.cli import main
+
+sys.exit(main())

@@ -1,0 +1,46 @@
+"""Damped least-squares solves used wherever the paper writes a pseudo-inverse.
+
+Near a singular shape the plain pseudo-inverse of eq. (8), (11) or (15) (and the head-velocity solve of the
+ideal backend) blows up. We use the variable-damping pseudo-inverse of Nakamura & Hanafusa (1986):
+
+    M^+ = V diag(s_k / (s_k^2 + lambda^2)) U^T,  lambda^2 = lambda_max^2 (1 - (s_min / s_0)^2) if s_min < s_0,
+
+so the solve is exact (lambda = 0) whenever the smallest singular value s_min is at least s_0, and the gain of
+the weakest direction is bounded by 1 / (2 lambda) otherwise. ``s_0`` and ``lambda_max`` are in the units of M.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["DampedSolve", "damped_pinv"]
+
+
+@dataclass(frozen=True)
+class DampedSolve:
+    """Result of :func:`damped_pinv`: the (damped) pseudo-inverse and what the damping did."""
+
+    pinv: np.ndarray  # (cols, rows)
+    sigma_min: float  # smallest singular value of M, units of M
+    damped: bool  # True where lambda > 0
+
+
+def damped_pinv(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> DampedSolve:
+    """Variable-damping pseudo-inverse of M: (r, c) -> (c, r); exact where sigma_min >= sigma_threshold.
+
+    The number of singular values is min(r, c); for a wide M this is the row space (the minimum-norm
+    solution D^+ = D^T (D D^T)^-1 of eq. (8)), for a tall M the least-squares solution.
+    """
+    U, s, Vt = np.linalg.svd(M, full_matrices=False)
+    sigma_min = float(s[-1]) if s.size else 0.0
+    if sigma_min >= sigma_threshold:
+        lam2 = 0.0
+    else:
+        lam2 = lambda_max**2 * (1.0 - (sigma_min / sigma_threshold) ** 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gain = np.where(s > 0.0, s / (s**2 + lam2), 0.0) if lam2 > 0.0 else 1.0 / s
+    if not np.all(np.isfinite(gain)):  # exactly rank-deficient and undamped (threshold 0): drop those
+        gain = np.where(np.isfinite(gain), gain, 0.0)
+    return DampedSolve(pinv=(Vt.T * gain) @ U.T, sigma_min=sigma_min, damped=lam2 > 0.0)

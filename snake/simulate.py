@@ -1,0 +1,64 @@
+"""Run a scenario's controller on a backend and collect the trajectory log.
+
+Sample k (k = 0..n_steps) holds the state at t_k = k * control_dt and the command u_k evaluated there; u_k is
+what the backend applies over [t_k, t_k+1) (the ideal backend re-evaluates the law inside its RK4 step).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snake.backends.base import Backend, PlanarState
+from snake.progress import Progress
+from snake.scenarios import Scenario
+
+__all__ = ["simulate", "LOG_FIELDS"]
+
+LOG_FIELDS = {
+    "t": "(T,) s",
+    "omega": "(T, 3) [m, m, rad] head pose",
+    "omega_d": "(T, 3) [m, m, rad] desired head pose",
+    "phi": "(T, n) rad relative joint angles",
+    "gamma": "(T, n) rad world roll of each unit",
+    "u": "(T, 2n) rad/s commanded [thetadot; gammadot]",
+    "omegadot": "(T, 3) [m/s, m/s, rad/s] head velocity",
+    "det_ATA": "(T,) m^2 det(A^T A) of all rows",
+    "residual": "(T,) m/s |A omegadot - D u|, eq. (7)",
+    "damped": "(T,) bool a damped solve was used",
+    "motion_group": "(T,) int 0-based motion group (grouped alternation), else -1",
+    "det_ATA_motion": "(T,) m^2 det(A_m^T A_m) of the motion group (grouped alternation), else nan",
+}
+
+
+def simulate(scenario: Scenario, backend: Backend, *, progress: bool = True,
+             label: str | None = None) -> dict[str, np.ndarray]:
+    """Run ``scenario`` on ``backend``; returns the log as a dict of arrays (see LOG_FIELDS, plus the
+    backend's extra fields). Deterministic: same inputs, bit-identical arrays."""
+    omega0, phi0, gamma0 = scenario.initial_state()
+    backend.reset(PlanarState(omega0, phi0, gamma0))
+    controller = scenario.make_controller()
+    controller.reset(0.0, omega0, phi0, gamma0)
+    n_samples = scenario.n_steps + 1
+    dt = backend.control_dt
+    columns: dict[str, list] = {}
+    with Progress(n_samples, label or f"{scenario.name} {backend.name}", enabled=progress) as bar:
+        for k in range(n_samples):
+            t = k * dt
+            state = backend.state()
+            controller.advance(t, state.omega, state.phi, state.gamma)
+            record = backend.observe(controller, t)
+            row = {
+                "t": t, "omega": state.omega, "omega_d": scenario.target.pose(t), "phi": state.phi,
+                "gamma": state.gamma, "u": record.u, "omegadot": record.omegadot, "det_ATA": record.det_ATA,
+                "residual": record.residual, "damped": record.damped,
+                "motion_group": controller.info.motion_group, "det_ATA_motion": controller.info.det_ATA_motion,
+                **record.extra,
+            }
+            for key, value in row.items():
+                columns.setdefault(key, []).append(value)
+            if k < n_samples - 1:
+                backend.step(controller, t, record.u)
+            bar.update(k + 1)
+    log = {key: np.asarray(values) for key, values in columns.items()}
+    log["switch_times"] = np.asarray(getattr(controller, "switch_times", []), dtype=float)
+    return log
