@@ -40,8 +40,16 @@ _OBJ = {
     "camera": mujoco.mjtObj.mjOBJ_CAMERA,
     "light": mujoco.mjtObj.mjOBJ_LIGHT,
 }
-_COUNT = {"body": "nbody", "joint": "njnt", "geom": "ngeom", "site": "nsite", "tendon": "ntendon",
-          "actuator": "nu", "camera": "ncam", "light": "nlight"}
+_COUNT = {
+    "body": "nbody",
+    "joint": "njnt",
+    "geom": "ngeom",
+    "site": "nsite",
+    "tendon": "ntendon",
+    "actuator": "nu",
+    "camera": "ncam",
+    "light": "nlight",
+}
 
 
 def _rz(a: float) -> np.ndarray:
@@ -149,7 +157,8 @@ def test_rings_are_centred_on_unit_centres_with_mean_contact_radius_R():
         depth = 0.0
         for j in range(p.n_rollers):
             th = 2 * math.pi * j / p.n_rollers - phi
-            # roller frame: x = tangent (cos th, sin th) in the ring plane (x_r, z_r), centre c (sin th, -cos th)
+            # roller frame: x = tangent (cos th, sin th) in the ring plane (x_r, z_r), centre c (sin th, -cos
+            # th)
             t = np.array([math.cos(th), math.sin(th)])
             rad = np.array([math.sin(th), -math.cos(th)])
             xz = ring.c * rad + pts[..., 0:1] * t + pts[..., 2:3] * (-rad)
@@ -214,7 +223,7 @@ def test_pose_puts_snake_at_planar_state_with_world_rolls(layout, seed):
 
 
 def test_only_rollers_and_head_supports_touch_only_the_floor():
-    """Collision bits: even with the rings interpenetrating (yaw 80 deg) the only contacts are with the floor."""
+    """Collision bits: even with rings interpenetrating (yaw 80 deg) the only contacts are with the floor."""
     p = ModelParams()
     model, _ = build_model(p)
     data = mujoco.MjData(model)
@@ -225,10 +234,16 @@ def test_only_rollers_and_head_supports_touch_only_the_floor():
     assert data.ncon > 0
     for c in data.contact[: data.ncon]:
         assert floor in (c.geom1, c.geom2)
-    colliding = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)
-                 for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]}
-    expected = ({names.FLOOR_GEOM} | {names.head_support_geom(k) for k in range(3)}
-                | {names.roller_geom(i, j) for i in range(p.n_units) for j in range(p.n_rollers)})
+    colliding = {
+        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)
+        for g in range(model.ngeom)
+        if model.geom_contype[g] or model.geom_conaffinity[g]
+    }
+    expected = (
+        {names.FLOOR_GEOM}
+        | {names.head_support_geom(k) for k in range(3)}
+        | {names.roller_geom(i, j) for i in range(p.n_units) for j in range(p.n_rollers)}
+    )
     assert colliding == expected
 
 
@@ -283,8 +298,9 @@ def test_tendon_lengths_and_joint_torques_follow_the_coupling_matrix():
             data.joint(jname).qpos[0] = value
     mujoco.mj_forward(model, data)
     moment = np.zeros((model.nu, model.nv))
-    mujoco.mju_sparse2dense(moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr,
-                            data.moment_colind)
+    mujoco.mju_sparse2dense(
+        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+    )
     for i in range(p.n_units):
         lengths = [data.tendon(names.drive_tendon(i, k)).length[0] for k in range(3)]
         np.testing.assert_allclose(lengths, C @ q[i], atol=1e-12)

@@ -1,0 +1,116 @@
+"""The ideal backend: integration order, constraint residual, determinism, and the paper's behaviours of
+Fig. 7-12 over the full 60 s."""
+
+import numpy as np
+import pytest
+
+from snake.backends.kinematic import KinematicBackend
+from snake.runner import make_backend
+from snake.scenarios import SCENARIOS, get_scenario
+from snake.simulate import simulate
+
+# Every law returns u with all n rows of eq. (7) consistent, so the least-squares head solve is exact and the
+# residual is rounding (entries <= 1, ~20 flops): 1e-12 m/s bounds it away from singular shapes.
+RESIDUAL_TOL = 1e-12
+# With every row consistent the head obeys edot = -K e exactly (K = 1/s), so after 60 s the tracking error is
+# e^-60 of the initial 2pi/3 rad, i.e. rounding; RK4's local error on this linear ODE is (h K)^5 / 120 ~ 1e-12.
+TRACKING_TOL = 1e-9  # m and rad
+# "Non-singular": det(A^T A) above the paper's own singularity threshold of section 5 (0.001 m^2).
+SINGULAR_DET = 1e-3
+
+
+def run(name, **changes):
+    scenario = get_scenario(name).replace(**changes) if changes else get_scenario(name)
+    return scenario, simulate(scenario, make_backend("kinematic", scenario), progress=False)
+
+
+@pytest.fixture(scope="module")
+def full_runs():
+    return {name: run(name) for name in SCENARIOS}
+
+
+def final_error(log):
+    err = log["omega"][-1] - log["omega_d"][-1]
+    return np.hypot(err[0], err[1]), abs(np.angle(np.exp(1j * err[2])))
+
+
+def test_rk4_converges_at_fourth_order():
+    """Halving the step divides the error at t = 2 s by ~16 (RK4); the band 10-22 allows the pre-asymptotic
+    drift of the ratio at these steps."""
+    ref = run("fig9", duration=2.0, control_dt=0.0025)[1]
+    errors = []
+    for dt in (0.04, 0.02, 0.01):
+        log = run("fig9", duration=2.0, control_dt=dt)[1]
+        errors.append(np.abs(log["phi"][-1] - ref["phi"][-1]).max())
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all((ratios > 10) & (ratios < 22)), (errors, ratios)
+
+
+def test_same_inputs_give_bit_identical_logs():
+    a = run("fig12", duration=3.0)[1]
+    b = run("fig12", duration=3.0)[1]
+    assert a.keys() == b.keys()
+    for key in a:
+        assert np.array_equal(a[key], b[key], equal_nan=True), key
+
+
+def test_log_has_the_documented_fields_and_shapes():
+    scenario, log = run("fig12", duration=0.5)
+    T, n = scenario.n_steps + 1, scenario.geometry.n_units
+    shapes = {"t": (T,), "omega": (T, 3), "phi": (T, n), "gamma": (T, n), "u": (T, 2 * n), "det_ATA": (T,),
+              "residual": (T,), "motion_group": (T,)}
+    for key, shape in shapes.items():
+        assert log[key].shape == shape, key
+
+
+def test_fig7_eq8_reaches_a_singular_shape_and_stops(full_runs):
+    _, log = full_runs["fig7"]
+    assert log["det_ATA"][0] > SINGULAR_DET
+    assert log["det_ATA"][-1] < 1e-12  # converged onto the singular shape
+    # nearly straight (the lemma's straight-line/arc shape): every relative angle below a tenth of the
+    # smallest initial one (pi/15 = 0.21 rad)
+    assert np.abs(log["phi"][-1]).max() < 0.02
+    late = log["t"] >= 30.0
+    progress = np.ptp(log["omega"][late, 0])
+    assert progress < 0.01 * 0.1 * 30.0  # < 1 % of the 3 m the target covers in the last 30 s
+    assert final_error(log)[0] > 3.0  # the target ran away
+
+
+def test_fig8_rolls_only_keeps_shape_and_tracks(full_runs):
+    _, log = full_runs["fig8"]
+    np.testing.assert_array_equal(log["phi"], np.broadcast_to(log["phi"][0], log["phi"].shape))  # u1 = 0
+    pos, heading = final_error(log)
+    assert pos < TRACKING_TOL and heading < TRACKING_TOL
+
+
+@pytest.mark.parametrize("name", ["fig9", "fig10", "fig11", "fig12"])
+def test_composite_null_space_grouped_track_without_singular_shape(full_runs, name):
+    _, log = full_runs[name]
+    pos, heading = final_error(log)
+    assert pos < TRACKING_TOL and heading < TRACKING_TOL
+    assert log["det_ATA"].min() > SINGULAR_DET
+    assert log["residual"].max() < RESIDUAL_TOL
+    assert not log["damped"].any()
+
+
+def test_fig12_motion_group_switches_repeatedly_through_every_group(full_runs):
+    _, log = full_runs["fig12"]
+    assert log["switch_times"].size >= 5
+    assert set(np.unique(log["motion_group"])) == {0, 1, 2}
+    switches = np.flatnonzero(np.diff(log["motion_group"]) != 0)
+    assert switches.size == log["switch_times"].size
+
+
+def test_literal_reading_of_eq13_moves_head_at_twice_v():
+    """Evidence for the decision on eq. (11) + (13): read literally with xi = 1 the head velocity is 2 v, so
+    with K = 1 the head leads the target by omegadot_d / 2 = 0.05 m in steady state."""
+    from snake.scenarios import ControllerSpec
+
+    scenario = get_scenario("fig9")
+    options = dict(scenario.controller.kwargs, split="literal")
+    scenario = scenario.replace(controller=ControllerSpec(law="composite", options=tuple(options.items())),
+                                duration=30.0)
+    log = simulate(scenario, KinematicBackend(half_length=0.05, roll_radius=0.1, control_dt=0.01),
+                   progress=False)
+    lead = log["omega"][-1, 0] - log["omega_d"][-1, 0]
+    assert abs(lead - 0.05) < 1e-6  # e(30 s) - e_ss ~ e^-60 (the gain doubles to 2 K)

@@ -1,0 +1,209 @@
+"""Control laws: the constraint rows each law claims hold for the u it returns, null-space terms lie in the
+null space they claim, eta is the gradient of V, and bad input raises a clear ValueError."""
+
+import numpy as np
+import pytest
+
+from controllers import make_controller
+from controllers.base import Geometry, LinearTarget
+from controllers.manipulability import PotentialWeights, potential, potential_gradient
+from snake.kinematics import constraint_matrices, drive_matrix
+from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
+
+L, R = 0.05, 0.1
+# Identities below hold in exact arithmetic; the matrices have entries <= n * 2l ~ 1 and condition numbers
+# < 1e4 at these random shapes, so rounding leaves < 1e-11. FD of V: central difference, step 1e-6 rad.
+IDENTITY_TOL = 1e-10
+FD_REL_TOL = 1e-6
+
+
+def state(rng, n):
+    omega = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-np.pi, np.pi)])
+    return omega, rng.uniform(-1.0, 1.0, n), np.zeros(n)
+
+
+def build(law, n=6, **options):
+    return make_controller(law, geometry=Geometry(n_units=n, half_length=L, roll_radius=R),
+                           target=LinearTarget(), gain=np.ones(3), **options)
+
+
+def command(ctrl, t, omega):
+    """v of eq. (8) computed independently: omegadot_d - K (omega - omega_d) with wrapped heading."""
+    err = omega - ctrl.target.pose(t)
+    err[2] = np.angle(np.exp(1j * err[2]))
+    return ctrl.target.rate(t) - ctrl.gain * err
+
+
+@pytest.mark.parametrize("n", [3, 6, 9])
+def test_eq8_joints_only_satisfies_every_row(n):
+    rng = np.random.default_rng(n)
+    ctrl = build("eq8", n, drive="joints")
+    for _ in range(5):
+        omega, phi, gamma = state(rng, n)
+        u = ctrl(0.3, omega, phi, gamma)
+        A, B = constraint_matrices(omega, phi, L)
+        np.testing.assert_array_equal(u[n:], 0.0)
+        np.testing.assert_allclose(B @ u[:n], A @ command(ctrl, 0.3, omega), atol=IDENTITY_TOL)
+
+
+def test_eq8_full_drive_is_minimum_norm_solution():
+    rng = np.random.default_rng(1)
+    ctrl = build("eq8", drive="full")
+    omega, phi, gamma = state(rng, 6)
+    u = ctrl(0.0, omega, phi, gamma)
+    A, B = constraint_matrices(omega, phi, L)
+    D = drive_matrix(B, R)
+    v = command(ctrl, 0.0, omega)
+    np.testing.assert_allclose(D @ u, A @ v, atol=IDENTITY_TOL)
+    np.testing.assert_allclose(u, np.linalg.lstsq(D, A @ v, rcond=None)[0], atol=IDENTITY_TOL)
+
+
+def test_eq13_roll_only_keeps_joints_still():
+    rng = np.random.default_rng(2)
+    ctrl = build("roll_only", xi=1.0)
+    omega, phi, gamma = state(rng, 6)
+    u = ctrl(0.0, omega, phi, gamma)
+    A, _ = constraint_matrices(omega, phi, L)
+    np.testing.assert_array_equal(u[:6], 0.0)
+    np.testing.assert_allclose(R * u[6:], A @ command(ctrl, 0.0, omega), atol=IDENTITY_TOL)
+
+
+@pytest.mark.parametrize("split,head_factor", [("normalised", 1.0), ("complementary", 1.0), ("literal", 2.0)])
+@pytest.mark.parametrize("rows", [(1, 3, 5), (2, 4, 5), (1,), ()])
+def test_eq11_14_composite_rows_hold_and_null_space_is_null(rows, split, head_factor):
+    """All n rows hold with omegadot = head_factor * v (xi = 1); the eps term lies in null(B_m)."""
+    rng = np.random.default_rng(3)
+    n = 6
+    with_null = build("composite", n, configuration_rows=rows, eps=0.05, xi=1.0, split=split)
+    without = build("composite", n, configuration_rows=rows, eps=0.0, xi=1.0, split=split)
+    for _ in range(4):
+        omega, phi, gamma = state(rng, n)
+        u = with_null(0.0, omega, phi, gamma)
+        A, B = constraint_matrices(omega, phi, L)
+        v = command(with_null, 0.0, omega)
+        np.testing.assert_allclose(drive_matrix(B, R) @ u, A @ (head_factor * v), atol=IDENTITY_TOL)
+        m = with_null.rows_m
+        delta = u[:n] - without(0.0, omega, phi, gamma)[:n]
+        if m.size < n:  # null(B_m) is trivial when every row is a motion row (B is invertible)
+            assert np.linalg.norm(delta) > 1e-6  # the null-space term is really there
+        np.testing.assert_allclose(B[m] @ delta, 0.0, atol=IDENTITY_TOL)
+
+
+def test_eq15_null_space_term_lies_in_null_D():
+    rng = np.random.default_rng(4)
+    ctrl = build("null_space", eps=0.05)
+    plain = build("null_space", eps=0.0)
+    omega, phi, gamma = state(rng, 6)
+    u = ctrl(0.0, omega, phi, gamma)
+    A, B = constraint_matrices(omega, phi, L)
+    D = drive_matrix(B, R)
+    np.testing.assert_allclose(D @ u, A @ command(ctrl, 0.0, omega), atol=IDENTITY_TOL)
+    delta = u - plain(0.0, omega, phi, gamma)
+    assert np.linalg.norm(delta) > 1e-6
+    np.testing.assert_allclose(D @ delta, 0.0, atol=IDENTITY_TOL)
+
+
+@pytest.mark.parametrize("n,rows_B", [(6, [1, 3, 5]), (6, None), (9, [0, 3, 6])])
+def test_eta_is_gradient_of_V_by_finite_differences(n, rows_B):
+    rng = np.random.default_rng(5 + n)
+    weights = PotentialWeights.paper(L)
+    rows_A = np.arange(n)
+    rows_B = np.arange(n) if rows_B is None else np.array(rows_B)
+    for _ in range(3):
+        omega, phi, _ = state(rng, n)
+        A, B = constraint_matrices(omega, phi, L)
+        eta = potential_gradient(omega, phi, L, A, B, rows_A, rows_B, weights)
+        fd = np.empty(n)
+        for p in range(n):
+            e = np.zeros(n)
+            e[p] = 1e-6
+            Vp = potential(*constraint_matrices(omega, phi + e, L), rows_A, rows_B, weights)
+            Vm = potential(*constraint_matrices(omega, phi - e, L), rows_A, rows_B, weights)
+            fd[p] = (Vp - Vm) / 2e-6
+        np.testing.assert_allclose(eta, fd, rtol=FD_REL_TOL, atol=FD_REL_TOL * np.abs(fd).max())
+
+
+def test_eta_full_B_term_is_zero_because_det_BBT_is_constant():
+    rng = np.random.default_rng(11)
+    omega, phi, _ = state(rng, 6)
+    A, B = constraint_matrices(omega, phi, L)
+    rows = np.arange(6)
+    assert np.isclose(np.linalg.det(B @ B.T), L ** 12, rtol=1e-9)
+    only_b = potential_gradient(omega, phi, L, A, B, rows, rows, PotentialWeights(a=0.0, b=0.1 / L ** 6))
+    np.testing.assert_allclose(only_b, 0.0, atol=1e-9)
+
+
+def test_eta_is_finite_at_an_exactly_singular_shape():
+    """A straight snake: det(A^T A) = 0; the adjugate form of Jacobi's formula stays finite."""
+    omega, phi = np.array([0.0, 0.0, np.pi]), np.zeros(6)
+    A, B = constraint_matrices(omega, phi, L)
+    assert abs(np.linalg.det(A.T @ A)) < 1e-15
+    eta = potential_gradient(omega, phi, L, A, B, np.arange(6), np.array([1, 3, 5]), PotentialWeights.paper(L))
+    assert np.all(np.isfinite(eta))
+
+
+def test_grouped_motion_group_rolls_are_zero_and_rows_hold():
+    rng = np.random.default_rng(6)
+    ctrl = build("grouped", 9)
+    omega, phi, gamma = state(rng, 9)
+    ctrl.reset(0.0, omega, phi, gamma)
+    u = ctrl(0.0, omega, phi, gamma)
+    A, B = constraint_matrices(omega, phi, L)
+    m = ctrl.index_groups[ctrl.motion_group]
+    np.testing.assert_array_equal(u[9:][m], 0.0)
+    np.testing.assert_allclose(drive_matrix(B, R) @ u, A @ command(ctrl, 0.0, omega), atol=IDENTITY_TOL)
+
+
+def test_grouped_switches_to_best_group_below_threshold():
+    ctrl = build("grouped", 9, threshold=1e-3)
+    omega, phi = np.array([0.0, 0.0, np.pi]), np.array(paper_initial_angles(9))
+    ctrl.reset(0.0, omega, phi, np.zeros(9))
+    A, _ = constraint_matrices(omega, phi, L)
+    dets = [np.linalg.det(A[g].T @ A[g]) for g in ctrl.index_groups]
+    assert ctrl.motion_group == int(np.argmax(dets))
+    ctrl.threshold = 10.0 * max(dets)  # every group below: keep the best one, no switch
+    ctrl.advance(0.1, omega, phi, np.zeros(9))
+    assert ctrl.motion_group == int(np.argmax(dets)) and ctrl.switch_times == []
+    ctrl.motion_group = int(np.argmin(dets))  # the worst group below threshold hands over to the best
+    ctrl.advance(0.2, omega, phi, np.zeros(9))
+    assert ctrl.motion_group == int(np.argmax(dets)) and ctrl.switch_times == [0.2]
+
+
+def test_damped_solve_returns_finite_u_at_singular_matrix():
+    """eq8 with the joints drive inverts B (always invertible); the head solve inverts A. At a straight shape
+    A is singular: the ideal backend's damped solve returns a finite head velocity and flags it."""
+    from controllers.base import SolveSettings
+    from snake.backends.kinematic import head_velocity
+
+    omega, phi = np.array([0.0, 0.0, np.pi]), np.zeros(6)
+    A, B = constraint_matrices(omega, phi, L)
+    u = np.concatenate([np.ones(6), np.ones(6)])
+    omegadot, residual, damped = head_velocity(A, B, R, u, SolveSettings())
+    assert damped and np.all(np.isfinite(omegadot)) and np.isfinite(residual)
+
+
+@pytest.mark.parametrize("make,message", [
+    (lambda: Geometry(n_units=2), "n_units"),
+    (lambda: Geometry(n_units=6, half_length=0.0), "half_length"),
+    (lambda: Geometry(n_units=6, half_length=float("nan")), "half_length"),
+    (lambda: Geometry(n_units=6, roll_radius=-0.1), "roll_radius"),
+    (lambda: build("composite", configuration_rows=(0, 3)), "configuration_rows"),
+    (lambda: build("composite", configuration_rows=(1, 7)), "configuration_rows"),
+    (lambda: build("composite", configuration_rows=(1, 1)), "duplicates"),
+    (lambda: build("composite", configuration_rows=(1, 2, 3, 4)), "at least 3"),
+    (lambda: build("grouped", 9, groups=((1, 2, 3), (4, 5, 6), (7, 8, 8))), "partition"),
+    (lambda: build("grouped", 9, threshold=0.0), "threshold"),
+    (lambda: build("eq8", drive="wheels"), "drive"),
+    (lambda: build("no_such_law"), "unknown control law"),
+    (lambda: build("eq8", bogus=1), "bad options"),
+    (lambda: get_scenario("fig99"), "unknown scenario"),
+    (lambda: get_scenario("fig9").replace(omega0=(0.0, float("inf"), 0.0)), "omega0"),
+    (lambda: get_scenario("fig9").replace(phi0=(2.0,) * 6), "phi0"),
+    (lambda: get_scenario("fig9").replace(duration=-1.0), "duration"),
+    (lambda: Scenario(name="x", title="x", geometry=Geometry(n_units=3), phi0=(0.1, 0.1, 0.1),
+                      controller=ControllerSpec(law="composite", options=(("configuration_rows", (1,)),))),
+     "at least 3"),
+])
+def test_bad_input_raises_value_error_naming_parameter(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
