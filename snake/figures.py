@@ -27,9 +27,9 @@ def plot_run(log: dict[str, np.ndarray], *, half_length: float, title: str, path
              n_snapshots: int = 12, joints: tuple[int, int] = (2, 4)) -> Path:
     """Write the figure of one run to ``path`` (PNG, atomically). joints: paper joint numbers (1-based)."""
     t = log["t"]
-    fig = plt.figure(figsize=(12, 6.5), layout="constrained")
-    grid = fig.add_gridspec(3, 2, width_ratios=(1.5, 1))
-    ax_xy = fig.add_subplot(grid[:, 0])
+    fig = plt.figure(figsize=(13, 7.5), layout="constrained")
+    grid = fig.add_gridspec(2, 3, height_ratios=(1.1, 1))
+    ax_xy = fig.add_subplot(grid[0, :])
     picks = np.linspace(0, t.size - 1, n_snapshots).round().astype(int)
     colours = plt.cm.viridis(np.linspace(0, 1, picks.size))
     for k, colour in zip(picks, colours):
@@ -46,10 +46,11 @@ def plot_run(log: dict[str, np.ndarray], *, half_length: float, title: str, path
     ax_xy.legend(loc="best", fontsize=8)
     ax_xy.grid(alpha=0.3)
 
-    ax_phi = fig.add_subplot(grid[0, 1])
+    ax_phi = fig.add_subplot(grid[1, 0])
     for j in joints:
         ax_phi.plot(t, log["phi"][:, j - 1], label=f"joint {j}")
     ax_phi.set_ylabel("phi [rad]")
+    ax_phi.set_xlabel("t [s]")
     ax_phi.set_title("(b) relative joint angles")
     ax_phi.legend(fontsize=8)
     ax_phi.grid(alpha=0.3)
@@ -59,13 +60,17 @@ def plot_run(log: dict[str, np.ndarray], *, half_length: float, title: str, path
     if "det_ATA_motion" in log and np.any(np.isfinite(log["det_ATA_motion"])):
         ax_det.semilogy(t, np.maximum(log["det_ATA_motion"], 1e-18), lw=0.8, label="motion group")
     ax_det.set_ylabel("det(A^T A) [m^2]")
+    ax_det.set_xlabel("t [s]")
+    ax_det.set_title("(c) singularity measure")
     ax_det.legend(fontsize=8)
     ax_det.grid(alpha=0.3)
 
-    ax_roll = fig.add_subplot(grid[2, 1], sharex=ax_phi)
+    ax_roll = fig.add_subplot(grid[1, 2], sharex=ax_phi)
     n = log["phi"].shape[1]
     ax_roll.plot(t, log["u"][:, n:], lw=0.8)
     ax_roll.set_ylabel("roll rate [rad/s]")
+    ax_roll.set_title("(d) roll rates (black: motion group)" if "motion_group" in log
+                      and np.any(log["motion_group"] >= 0) else "(d) roll rates")
     ax_roll.set_xlabel("t [s]")
     ax_roll.grid(alpha=0.3)
     if "motion_group" in log and np.any(log["motion_group"] >= 0):
