@@ -434,38 +434,60 @@ def test_preview_gif_is_small_and_loops(gl, model, tmp_path) -> None:
 # ---------------------------------------------------------------- benchmark for docs/video.md
 
 
-def benchmark(duration_s: float = 10.0) -> None:
-    """Print fps, per-frame render and encode cost and file size for 10 s clips of the test scene."""
+def benchmark(duration_s: float = 10.0, n_render_only: int = 60) -> None:
+    """Print render-only cost per frame, and full-pipeline fps, encode cost and file size of 10 s clips.
+
+    Every frame has the ghost, the path and a caption, camera "track".
+    """
+    import resource
+    import time
+
+    def cpu_s() -> float:  # this process, all threads (llvmpipe rasterises on worker threads)
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        return ru.ru_utime + ru.ru_stime
+
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     scene = mujoco.MjModel.from_xml_string(SCENE_XML)
     times, qpos = trajectory(scene, duration_s, x_m=-0.5, vx_m_s=0.1)
     ghost = qpos.copy()
     ghost[:, 1] += 0.3
     path = np.column_stack([qpos[:, 0], qpos[:, 1] + 0.3])
+    extras = dict(ghost_qpos=ghost, path_xy=path, caption=lambda k, t: f"bench  mujoco  t = {t:5.2f} s")
+    variants = (
+        ("defaults", {}),
+        ("msaa_samples=4", {"msaa_samples": 4}),
+        ("shadows+reflection", {"shadows": True, "reflection": True}),
+    )
     out_dir = Path(os.environ.get("TMPDIR", "/tmp")) / "omnisnake-video-bench"
+    print(f"render only (no encoder running), mean of {n_render_only} frames:")
+    print("| size | options | render ms/frame (wall) | render fps | CPU ms/frame |")
+    print("|---|---|---|---|---|")
+    for w, h in ((640, 480), (1280, 720)):
+        for label, extra in variants:
+            opts = video.VideoOptions(width=w, height=h, camera="track", **extra)
+            frames = video.iter_frames(scene, times, qpos, opts, **extras)
+            next(frames)  # context creation and first frame excluded
+            t0, c0 = time.perf_counter(), cpu_s()
+            for _ in range(n_render_only):
+                next(frames)
+            ms = 1e3 * (time.perf_counter() - t0) / n_render_only
+            cpu_ms = 1e3 * (cpu_s() - c0) / n_render_only
+            frames.close()
+            print(f"| {w}x{h} | {label} | {ms:.1f} | {1e3 / ms:.1f} | {cpu_ms:.1f} |")
+    print(f"\nfull pipeline, {duration_s:g} s clip at 30 fps (render and ffmpeg share the cores):")
     print("| size | options | frames | fps | render ms/f | encode wait ms/f | ffmpeg CPU ms/f | kB |")
     print("|---|---|---|---|---|---|---|---|")
     for w, h in ((640, 480), (1280, 720)):
-        for label, extra in (
-            ("defaults", {}),
-            ("msaa 0", {"msaa_samples": 0}),
-            ("shadows+reflection", {"shadows": True, "reflection": True}),
-        ):
+        for label, extra in variants[:2]:
             opts = video.VideoOptions(width=w, height=h, camera="track", **extra)
             s = video.render_trajectory(
-                scene,
-                times,
-                qpos,
-                out_dir / f"{w}x{h}-{label}.mp4",
-                opts,
-                ghost_qpos=ghost,
-                path_xy=path,
-                caption=lambda k, t: f"bench  t = {t:5.2f} s",
-                progress=False,
+                scene, times, qpos, out_dir / f"{w}x{h}-{label}.mp4", opts, progress=False, **extras
             )
             print(
                 f"| {w}x{h} | {label} | {s.frames} | {s.fps:.1f} | {s.render_ms_per_frame:.1f} | "
                 f"{s.encode_ms_per_frame:.1f} | {s.encoder_cpu_ms_per_frame:.1f} | {s.file_bytes / 1e3:.0f} |"
             )
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,644 @@
+"""Headless video of a logged trajectory: MuJoCo's offscreen renderer -> H.264 MP4 (issue 5).
+
+Rendering never steps physics. Each frame poses an ``MjData`` at a logged ``qpos`` and calls ``mj_forward``;
+the optional ghost (the ideal snake) is a second ``MjData`` whose geoms are appended to the same scene in one
+translucent colour, and the optional desired path is a polyline of GL lines just above the ground plane z = 0.
+
+GL: the backend is read from ``MUJOCO_GL`` when a renderer is made: ``egl`` (the default here; Mesa's
+software renderer llvmpipe on a machine without a GPU, the GPU's EGL where there is one), ``osmesa`` or
+``glfw``. The context comes straight from ``mujoco.egl`` / ``mujoco.osmesa`` / ``mujoco.glfw``, so it does not
+matter whether mujoco was imported before this module (``mujoco.Renderer`` fixes its backend at
+``import mujoco`` and fails headless if MUJOCO_GL was unset then). The module also runs
+``os.environ.setdefault("MUJOCO_GL", "egl")`` before importing mujoco, so a ``mujoco.Renderer`` made elsewhere
+in the process gets EGL too when this module is imported first. A MUJOCO_GL the user set wins.
+
+Frame timing (one rule, used by MP4 and GIF alike): for the window [t_start, t_end) the video has
+``F = ceil((t_end - t_start) * fps)`` frames (less a 1e-9 frame tolerance, so 10 s at 30 fps is 300 frames
+despite float rounding); frame k shows simulated time ``t_k = t_start + k / fps`` and the logged sample at or
+before t_k (the last i with ``times[i] <= t_k + 1 ns``). Samples are never interpolated, so free-joint
+quaternions are always ones that were logged.
+
+Docs and measured speeds: ``docs/video.md``.
+"""
+
+from __future__ import annotations
+
+import os
+
+# Before `import mujoco`, so that mujoco.Renderer elsewhere in the process also picks EGL (module docstring).
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import contextlib  # noqa: E402
+import copy  # noqa: E402
+import functools  # noqa: E402
+import math  # noqa: E402
+import resource  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable, Iterator  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import imageio_ffmpeg  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+from PIL import Image, ImageDraw, ImageFont  # noqa: E402
+
+from snake.atomic import atomic_path  # noqa: E402
+from snake.progress import Progress  # noqa: E402
+
+__all__ = [
+    "GLUnavailableError",
+    "gl_available",
+    "VideoOptions",
+    "RenderStats",
+    "frame_times",
+    "sample_indices",
+    "iter_frames",
+    "render_trajectory",
+    "save_preview_gif",
+]
+
+GL_FIX_HINT = (
+    "install Mesa EGL (apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri) and set MUJOCO_GL=egl, "
+    "or pass --no-video"
+)
+TIME_TOL_S = 1e-9
+"""A frame at t_k shows a sample logged at t_k even if float rounding put it up to 1 ns later."""
+FRAME_COUNT_TOL = 1e-9
+"""ceil() of duration*fps ignores an excess below this many frames (float rounding of e.g. 0.1 * 30)."""
+MAX_PATH_SEGMENTS = 200
+"""The desired path is drawn with at most this many line segments (points uniformly subsampled): on llvmpipe
+each scene geom costs time, and at video resolution 200 segments look smooth."""
+PATH_Z_M = 0.002
+"""Height of the path line above z = 0 (m), enough to avoid z-fighting with the floor."""
+X264_PRESETS = (
+    "ultrafast",
+    "superfast",
+    "veryfast",
+    "faster",
+    "fast",
+    "medium",
+    "slow",
+    "slower",
+    "veryslow",
+)
+MAX_SIDE_PX = 4096
+_ZERO3 = np.zeros(3)
+_EYE9 = np.eye(3).ravel()
+
+
+class GLUnavailableError(RuntimeError):
+    """No OpenGL context could be created; the message says how to fix it in one line."""
+
+
+def _gl_context_class() -> type:
+    """The GLContext class of the backend named by MUJOCO_GL (egl, osmesa or glfw)."""
+    backend = os.environ.get("MUJOCO_GL", "egl").strip().lower()
+    try:
+        if backend == "egl":
+            from mujoco.egl import GLContext
+        elif backend == "osmesa":
+            from mujoco.osmesa import GLContext
+        elif backend == "glfw":
+            from mujoco.glfw import GLContext
+        else:
+            raise GLUnavailableError(f"MUJOCO_GL={backend!r} is not one of egl, osmesa, glfw: {GL_FIX_HINT}")
+    except ImportError as err:
+        raise GLUnavailableError(_one_line(f"no OpenGL context (MUJOCO_GL={backend!r}: {err})")) from err
+    return GLContext
+
+
+def _one_line(what: str) -> str:
+    return " ".join(f"{what}: {GL_FIX_HINT}".split())
+
+
+class _Offscreen:
+    """An offscreen GL context + MuJoCo render context + scene, for one model and one frame size.
+
+    model.vis.global_.offwidth/offheight must be >= width/height (the caller sets them on its copy).
+    """
+
+    def __init__(self, model: mujoco.MjModel, width: int, height: int, max_geom: int) -> None:
+        self._gl = None
+        self._con = None
+        context_class = _gl_context_class()
+        try:
+            self._gl = context_class(width, height)
+            self._gl.make_current()
+            self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
+        except Exception as err:  # EGL, PyOpenGL and MuJoCo raise various types; all mean "no context"
+            self.close()
+            backend = os.environ.get("MUJOCO_GL", "egl")
+            raise GLUnavailableError(
+                _one_line(f"no OpenGL context (MUJOCO_GL={backend!r}: {type(err).__name__}: {err})")
+            ) from err
+        self.scene = mujoco.MjvScene(model, maxgeom=max_geom)
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._pixels = np.empty((height, width, 3), dtype=np.uint8)
+
+    def render(self) -> np.ndarray:
+        """(height, width, 3) uint8 RGB of the current scene, top row first; a fresh array."""
+        self._gl.make_current()
+        mujoco.mjr_render(self._rect, self.scene, self._con)
+        mujoco.mjr_readPixels(self._pixels, None, self._rect, self._con)
+        return np.flipud(self._pixels).copy()  # GL's rows run bottom-up
+
+    def close(self) -> None:
+        if self._con is not None:
+            self._gl.make_current()
+            self._con.free()
+            self._con = None
+        if self._gl is not None:
+            self._gl.free()
+            self._gl = None
+
+
+@functools.cache
+def gl_available() -> bool:
+    """True when an offscreen GL context can be made (probes once per process with a 16x16 renderer)."""
+    model = mujoco.MjModel.from_xml_string("<mujoco/>")
+    try:
+        renderer = _Offscreen(model, 16, 16, max_geom=16)
+    except GLUnavailableError:
+        return False
+    try:
+        renderer.render()
+    except Exception:
+        return False
+    finally:
+        renderer.close()
+    return True
+
+
+def _check_rgba(name: str, rgba: tuple[float, ...]) -> None:
+    if len(rgba) != 4 or not all(math.isfinite(c) and 0.0 <= c <= 1.0 for c in rgba):
+        raise ValueError(f"VideoOptions.{name}={rgba!r}: need 4 components (r, g, b, a), each in [0, 1]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class VideoOptions:
+    """How to render a trajectory to video (defaults in the signature; the allowed ranges are checked).
+
+    width, height: px, even integers in [16, 4096]. H.264 yuv420p needs even sizes; the size is kept exactly
+        (no padding to multiples of 16).
+    fps: frames/s in (0, 240].
+    camera: a camera name in the model ("track" follows the snake, "top" looks down), or None for a free
+        camera looking at the model's centre (``mjv_defaultFreeCamera``).
+    t_start, t_end: s, the rendered window; None means the start / end of the log. Inside the logged times.
+    crf: libx264 constant rate factor, integer in [0, 51]; lower is better and bigger.
+    preset: libx264 preset, one of X264_PRESETS.
+    shadows, reflection: off by default; each costs llvmpipe much of its frame rate (docs/video.md).
+    msaa_samples: offscreen multisampling, 0, 1, 2, 4 or 8. Default 0: on llvmpipe 2 or more samples cost 2x
+        the CPU per frame, and after H.264 the jagged edges hardly show; use 4 for stills and GIFs.
+    ghost_rgba: colour of the ghost, 4 values in [0, 1]; alpha < 1 makes it translucent.
+    path_rgba: colour of the desired path, 4 values in [0, 1].
+    path_width_px: px in [1, 20]; the path is a GL line (constant width on screen) at z = PATH_Z_M.
+    caption_px: px in [6, 200], the caption's font size.
+
+    Defaults give >= 15 fps at 640x480 on llvmpipe (measured in docs/video.md).
+    """
+
+    width: int = 640
+    height: int = 480
+    fps: float = 30.0
+    camera: str | None = "track"
+    t_start: float | None = None
+    t_end: float | None = None
+    crf: int = 23
+    preset: str = "medium"
+    shadows: bool = False
+    reflection: bool = False
+    msaa_samples: int = 0
+    ghost_rgba: tuple[float, float, float, float] = (0.3, 0.7, 1.0, 0.3)
+    path_rgba: tuple[float, float, float, float] = (1.0, 0.35, 0.1, 1.0)
+    path_width_px: float = 3.0
+    caption_px: int = 16
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or not 16 <= v <= MAX_SIDE_PX or v % 2:
+                raise ValueError(
+                    f"VideoOptions.{name}={v!r} px: need an even integer in [16, {MAX_SIDE_PX}] "
+                    "(H.264 yuv420p needs even sizes)"
+                )
+        if not (isinstance(self.fps, (int, float)) and math.isfinite(self.fps) and 0 < self.fps <= 240):
+            raise ValueError(f"VideoOptions.fps={self.fps!r} frames/s: need a number in (0, 240]")
+        if self.camera is not None and (not isinstance(self.camera, str) or not self.camera):
+            raise ValueError(
+                f"VideoOptions.camera={self.camera!r}: need a camera name (e.g. 'track', 'top') or None"
+            )
+        for name in ("t_start", "t_end"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise ValueError(f"VideoOptions.{name}={v!r} s: need a finite number or None")
+        if self.t_start is not None and self.t_end is not None and not self.t_start < self.t_end:
+            raise ValueError(f"VideoOptions.t_end={self.t_end!r} s: need t_end > t_start={self.t_start!r} s")
+        if not isinstance(self.crf, int) or isinstance(self.crf, bool) or not 0 <= self.crf <= 51:
+            raise ValueError(f"VideoOptions.crf={self.crf!r}: need an integer in [0, 51]")
+        if self.preset not in X264_PRESETS:
+            raise ValueError(f"VideoOptions.preset={self.preset!r}: need one of {', '.join(X264_PRESETS)}")
+        if self.msaa_samples not in (0, 1, 2, 4, 8):
+            raise ValueError(f"VideoOptions.msaa_samples={self.msaa_samples!r}: need one of 0, 1, 2, 4, 8")
+        _check_rgba("ghost_rgba", self.ghost_rgba)
+        _check_rgba("path_rgba", self.path_rgba)
+        if not (isinstance(self.path_width_px, (int, float)) and 1 <= self.path_width_px <= 20):
+            raise ValueError(
+                f"VideoOptions.path_width_px={self.path_width_px!r} px: need a number in [1, 20]"
+            )
+        if not isinstance(self.caption_px, int) or not 6 <= self.caption_px <= 200:
+            raise ValueError(f"VideoOptions.caption_px={self.caption_px!r} px: need an integer in [6, 200]")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RenderStats:
+    """What one render cost. Times are wall-clock seconds in this process.
+
+    render_s: posing, scene building, GL render + read-back and caption, summed over frames.
+    encode_s: time this process was blocked handing frames to the encoder plus waiting for it to finish
+        (ffmpeg runs in a child process, so on a multi-core machine it mostly overlaps rendering).
+    encoder_cpu_s: CPU time (user + sys) of the encoder child process; 0 for GIF (encoded in-process,
+        counted in encode_s).
+    """
+
+    path: Path
+    frames: int
+    width: int
+    height: int
+    render_s: float
+    encode_s: float
+    encoder_cpu_s: float
+    wall_s: float
+    file_bytes: int
+
+    @property
+    def fps(self) -> float:
+        """Frames written per wall-clock second, everything included."""
+        return self.frames / self.wall_s if self.wall_s > 0 else float("inf")
+
+    @property
+    def render_ms_per_frame(self) -> float:
+        return 1e3 * self.render_s / max(self.frames, 1)
+
+    @property
+    def encode_ms_per_frame(self) -> float:
+        return 1e3 * self.encode_s / max(self.frames, 1)
+
+    @property
+    def encoder_cpu_ms_per_frame(self) -> float:
+        return 1e3 * self.encoder_cpu_s / max(self.frames, 1)
+
+
+def frame_times(t_start: float, t_end: float, fps: float) -> np.ndarray:
+    """Frame times of the window [t_start, t_end): ``t_k = t_start + k / fps`` for k < F.
+
+    F = max(1, ceil((t_end - t_start) * fps - FRAME_COUNT_TOL)); t_start, t_end: s; fps: frames/s.
+    Returns (F,) s.
+    """
+    if not t_end > t_start:
+        raise ValueError(f"t_end={t_end!r} s: need t_end > t_start={t_start!r} s")
+    n = max(1, math.ceil((t_end - t_start) * fps - FRAME_COUNT_TOL))
+    return t_start + np.arange(n) / fps
+
+
+def sample_indices(times: np.ndarray, t_frames: np.ndarray) -> np.ndarray:
+    """Index of the logged sample at or before each frame time (within TIME_TOL_S).
+
+    times: (T,) s, strictly increasing; t_frames: (F,) s. Returns (F,) int in [0, T-1] (frames before the
+    first sample show the first sample).
+    """
+    idx = np.searchsorted(times, np.asarray(t_frames) + TIME_TOL_S, side="right") - 1
+    return np.clip(idx, 0, len(times) - 1)
+
+
+def _resolve_camera(model: mujoco.MjModel, name: str | None) -> mujoco.MjvCamera:
+    cam = mujoco.MjvCamera()
+    if name is None:
+        mujoco.mjv_defaultFreeCamera(model, cam)
+        return cam
+    cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+    if cam_id < 0:
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
+        raise ValueError(
+            f"VideoOptions.camera={name!r}: no such camera in the model; it has {names!r} "
+            "(or use camera=None for a free camera)"
+        )
+    cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+    cam.fixedcamid = cam_id
+    return cam
+
+
+def _check_trajectory(
+    model: mujoco.MjModel,
+    times: np.ndarray,
+    qpos: np.ndarray,
+    ghost_qpos: np.ndarray | None,
+    path_xy: np.ndarray | None,
+) -> None:
+    if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
+        raise ValueError(f"times: need a non-empty finite (T,) array in s, got shape {times.shape}")
+    if times.size > 1 and not np.all(np.diff(times) > 0):
+        raise ValueError("times: need strictly increasing sample times (s)")
+    if qpos.shape != (times.size, model.nq):
+        raise ValueError(f"qpos: need shape (T, nq) = {(times.size, model.nq)}, got {qpos.shape}")
+    if not np.all(np.isfinite(qpos)):
+        raise ValueError("qpos: contains NaN or inf")
+    if ghost_qpos is not None:
+        if ghost_qpos.shape != qpos.shape:
+            raise ValueError(f"ghost_qpos: need the shape of qpos {qpos.shape}, got {ghost_qpos.shape}")
+        if not np.all(np.isfinite(ghost_qpos)):
+            raise ValueError("ghost_qpos: contains NaN or inf")
+    if path_xy is not None:
+        if path_xy.ndim != 2 or path_xy.shape[1] != 2 or path_xy.shape[0] < 2:
+            raise ValueError(f"path_xy: need shape (P, 2) m with P >= 2, got {path_xy.shape}")
+        if not np.all(np.isfinite(path_xy)):
+            raise ValueError("path_xy: contains NaN or inf")
+
+
+def _window(times: np.ndarray, options: VideoOptions) -> tuple[float, float]:
+    t0 = float(times[0]) if options.t_start is None else float(options.t_start)
+    t1 = float(times[-1]) if options.t_end is None else float(options.t_end)
+    lo, hi = float(times[0]) - TIME_TOL_S, float(times[-1]) + TIME_TOL_S
+    if not lo <= t0 < hi:
+        raise ValueError(
+            f"VideoOptions.t_start={t0!r} s: need a time in the log [{times[0]!r}, {times[-1]!r}) s"
+        )
+    if not t0 < t1 <= hi:
+        raise ValueError(
+            f"VideoOptions.t_end={t1!r} s: need a time in ({t0!r}, {times[-1]!r}] s (the log's end)"
+        )
+    return t0, t1
+
+
+def _path_segments(path_xy: np.ndarray) -> np.ndarray:
+    """(S, 2, 3) m segment end points at height PATH_Z_M, S <= MAX_PATH_SEGMENTS; path_xy: (P, 2) m."""
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(path_xy, axis=0), axis=1) > 1e-9])
+    pts = path_xy[keep]
+    if len(pts) - 1 > MAX_PATH_SEGMENTS:
+        pts = pts[np.unique(np.linspace(0, len(pts) - 1, MAX_PATH_SEGMENTS + 1).round().astype(int))]
+    pts3 = np.column_stack([pts, np.full(len(pts), PATH_Z_M)])
+    return np.stack([pts3[:-1], pts3[1:]], axis=1)
+
+
+def _ghost_model(model: mujoco.MjModel, rgba: tuple[float, float, float, float]) -> mujoco.MjModel:
+    """A copy of ``model``: every geom in colour ``rgba``, no material; invisible geoms stay invisible."""
+    ghost = copy.deepcopy(model)
+    alpha = model.geom_rgba[:, 3].copy()
+    has_mat = model.geom_matid >= 0
+    alpha[has_mat] = model.mat_rgba[model.geom_matid[has_mat], 3]
+    ghost.geom_rgba[:] = rgba
+    ghost.geom_rgba[alpha == 0, 3] = 0.0
+    ghost.geom_matid[:] = -1
+    return ghost
+
+
+class _Caption:
+    """Draws text at the top-left of a frame: white with a dark outline, legible on sky and floor."""
+
+    def __init__(self, size_px: int) -> None:
+        self.font = ImageFont.load_default(size=size_px)
+        self.margin = max(4, size_px // 2)
+        self.stroke = max(1, size_px // 8)
+
+    def draw(self, frame: np.ndarray, text: str) -> np.ndarray:
+        image = Image.fromarray(frame)
+        ImageDraw.Draw(image).text(
+            (self.margin, self.margin),
+            text,
+            font=self.font,
+            fill=(255, 255, 255),
+            stroke_width=self.stroke,
+            stroke_fill=(0, 0, 0),
+        )
+        return np.asarray(image)
+
+
+def iter_frames(
+    model: mujoco.MjModel,
+    times: np.ndarray,
+    qpos: np.ndarray,
+    options: VideoOptions,
+    *,
+    ghost_qpos: np.ndarray | None = None,
+    path_xy: np.ndarray | None = None,
+    caption: Callable[[int, float], str] | None = None,
+) -> Iterator[tuple[int, float, np.ndarray]]:
+    """Yield ``(k, t_k, frame)`` for each frame of the window (module docstring: the timing rule).
+
+    model: the model the trajectory was logged with (not modified: rendering works on a copy).
+    times: (T,) s; qpos: (T, nq); ghost_qpos: (T, nq) or None, drawn translucent in options.ghost_rgba;
+    path_xy: (P, 2) m or None, drawn on the ground z = 0; caption(k, t_k) -> text drawn at the top-left.
+    frame: (height, width, 3) uint8 RGB, a fresh array each time.
+    Raises ValueError for bad input (before any GL work) and GLUnavailableError without a GL context.
+    Close the generator (or exhaust it) to free the GL context.
+    """
+    times = np.asarray(times, dtype=float)
+    qpos = np.asarray(qpos, dtype=float)
+    ghost_qpos = None if ghost_qpos is None else np.asarray(ghost_qpos, dtype=float)
+    path_xy = None if path_xy is None else np.asarray(path_xy, dtype=float)
+    _check_trajectory(model, times, qpos, ghost_qpos, path_xy)
+    t0, t1 = _window(times, options)
+    t_frames = frame_times(t0, t1, options.fps)
+    idx = sample_indices(times, t_frames)
+    camera = _resolve_camera(model, options.camera)
+
+    # Rendering works on a copy: the offscreen buffer must hold the frame size and MSAA is set per context.
+    render_model = copy.deepcopy(model)
+    render_model.vis.global_.offwidth = max(render_model.vis.global_.offwidth, options.width)
+    render_model.vis.global_.offheight = max(render_model.vis.global_.offheight, options.height)
+    render_model.vis.quality.offsamples = options.msaa_samples
+    data = mujoco.MjData(render_model)
+    ghost_model = None if ghost_qpos is None else _ghost_model(render_model, options.ghost_rgba)
+    ghost_data = None if ghost_model is None else mujoco.MjData(ghost_model)
+    segments = np.zeros((0, 2, 3)) if path_xy is None else _path_segments(path_xy)
+    path_rgba = np.asarray(options.path_rgba, dtype=np.float32)
+    text = None if caption is None else _Caption(options.caption_px)
+    scene_option = mujoco.MjvOption()
+    perturb = mujoco.MjvPerturb()
+    max_geom = 2 * model.ngeom + len(segments) + 200  # main + ghost + path + decor margin
+
+    renderer = _Offscreen(render_model, options.width, options.height, max_geom)
+    try:
+        scene = renderer.scene
+        scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = options.shadows
+        scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = options.reflection
+        for k, (t, i) in enumerate(zip(t_frames, idx, strict=True)):
+            data.qpos[:] = qpos[i]
+            data.time = times[i]
+            mujoco.mj_forward(render_model, data)
+            mujoco.mjv_updateScene(
+                render_model, data, scene_option, None, camera, mujoco.mjtCatBit.mjCAT_ALL, scene
+            )
+            if ghost_data is not None:
+                ghost_data.qpos[:] = ghost_qpos[i]
+                mujoco.mj_kinematics(ghost_model, ghost_data)
+                mujoco.mjv_addGeoms(
+                    ghost_model, ghost_data, scene_option, perturb, mujoco.mjtCatBit.mjCAT_DYNAMIC, scene
+                )
+            for a, b in segments[: max(0, scene.maxgeom - scene.ngeom)]:
+                geom = scene.geoms[scene.ngeom]
+                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, _ZERO3, _ZERO3, _EYE9, path_rgba)
+                mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, options.path_width_px, a, b)
+                geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+                geom.castshadow = 0
+                scene.ngeom += 1
+            frame = renderer.render()
+            if text is not None:
+                frame = text.draw(frame, caption(k, float(t)))
+            yield k, float(t), frame
+    finally:
+        renderer.close()
+
+
+def _children_cpu_s() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def render_trajectory(
+    model: mujoco.MjModel,
+    times: np.ndarray,
+    qpos: np.ndarray,
+    out_path: str | os.PathLike,
+    options: VideoOptions,
+    *,
+    ghost_qpos: np.ndarray | None = None,
+    path_xy: np.ndarray | None = None,
+    caption: Callable[[int, float], str] | None = None,
+    progress: bool = True,
+) -> RenderStats:
+    """Render a logged trajectory to an H.264 MP4 (yuv420p, exactly options.width x options.height).
+
+    times: (T,) s, strictly increasing; qpos: (T, nq); ghost_qpos: (T, nq) or None (the ideal state at the
+    same sample times, drawn translucent); path_xy: (P, 2) m or None (desired head path, drawn on z = 0);
+    caption(k, t_k) -> str for frame k at simulated time t_k s (e.g. scenario, backend and time).
+    Frames: ``ceil((t_end - t_start) * fps)`` of them, frame k at ``t_start + k / fps`` showing the logged
+    sample at or before that time (no interpolation). The window defaults to the whole log.
+
+    Frames go to ffmpeg as they are made (memory stays flat). The file is written under a temporary name
+    beside out_path and renamed onto out_path only when complete; on any exception, KeyboardInterrupt
+    included, the temporary file is removed and out_path is left as it was (absent if it was absent).
+    A progress bar goes to stderr unless progress=False.
+    Raises ValueError for bad input or an unknown camera (before anything is written) and GLUnavailableError
+    when no GL context can be made.
+    """
+    out_path = Path(out_path)
+    wall0 = time.perf_counter()
+    render_s = encode_s = 0.0
+    frames_iter = iter_frames(
+        model, times, qpos, options, ghost_qpos=ghost_qpos, path_xy=path_xy, caption=caption
+    )
+    with contextlib.closing(frames_iter), atomic_path(out_path) as tmp:
+        # Pull the first frame before starting ffmpeg: input errors and GL errors surface without a child.
+        t = time.perf_counter()
+        first = next(frames_iter)
+        render_s += time.perf_counter() - t
+        n_frames = len(frame_times(*_window(np.asarray(times, dtype=float), options), options.fps))
+        cpu0 = _children_cpu_s()
+        writer = imageio_ffmpeg.write_frames(
+            str(tmp),
+            (options.width, options.height),
+            fps=options.fps,
+            codec="libx264",
+            pix_fmt_in="rgb24",
+            pix_fmt_out="yuv420p",
+            quality=None,
+            macro_block_size=2,
+            output_params=["-crf", str(options.crf), "-preset", options.preset, "-movflags", "+faststart"],
+        )
+        writer.send(None)
+        ok = False
+        try:
+            with Progress(n_frames, f"render {out_path.name}", enabled=progress, unit="frames") as bar:
+                item = first
+                while item is not None:
+                    k, _, frame = item
+                    t = time.perf_counter()
+                    writer.send(np.ascontiguousarray(frame))
+                    encode_s += time.perf_counter() - t
+                    bar.update(k + 1)
+                    t = time.perf_counter()
+                    item = next(frames_iter, None)
+                    render_s += time.perf_counter() - t
+            ok = True
+        finally:
+            t = time.perf_counter()
+            if ok:
+                writer.close()  # waits for ffmpeg to finish the file
+            else:
+                with contextlib.suppress(BaseException):
+                    writer.throw(KeyboardInterrupt)  # kills ffmpeg at once instead of letting it finish
+            encode_s += time.perf_counter() - t
+        encoder_cpu_s = _children_cpu_s() - cpu0
+    return RenderStats(
+        path=out_path,
+        frames=n_frames,
+        width=options.width,
+        height=options.height,
+        render_s=render_s,
+        encode_s=encode_s,
+        encoder_cpu_s=encoder_cpu_s,
+        wall_s=time.perf_counter() - wall0,
+        file_bytes=out_path.stat().st_size,
+    )
+
+
+def save_preview_gif(
+    model: mujoco.MjModel,
+    times: np.ndarray,
+    qpos: np.ndarray,
+    out_path: str | os.PathLike,
+    options: VideoOptions | None = None,
+    *,
+    ghost_qpos: np.ndarray | None = None,
+    path_xy: np.ndarray | None = None,
+    caption: Callable[[int, float], str] | None = None,
+    max_frames: int = 120,
+) -> RenderStats:
+    """A small looping GIF (for the README) from the same frame pipeline as :func:`render_trajectory`.
+
+    options default to 320x240 at 10 fps, 4x MSAA (GIF delays are whole centiseconds: use fps dividing 100).
+    The frames are held in memory (a GIF is quantised and written at once), hence ValueError when the window
+    has more than max_frames frames: shorten it with t_start/t_end or lower fps. Written atomically.
+    """
+    options = options or VideoOptions(width=320, height=240, fps=10.0, msaa_samples=4)
+    n_frames = len(frame_times(*_window(np.asarray(times, dtype=float), options), options.fps))
+    if n_frames > max_frames:
+        raise ValueError(
+            f"save_preview_gif: the window has {n_frames} frames > max_frames={max_frames}; "
+            "shorten it (VideoOptions.t_start/t_end) or lower VideoOptions.fps"
+        )
+    out_path = Path(out_path)
+    wall0 = time.perf_counter()
+    images: list[Image.Image] = []
+    frames_iter = iter_frames(
+        model, times, qpos, options, ghost_qpos=ghost_qpos, path_xy=path_xy, caption=caption
+    )
+    with contextlib.closing(frames_iter):
+        for _, _, frame in frames_iter:
+            images.append(Image.fromarray(frame).quantize(colors=256, method=Image.Quantize.MEDIANCUT))
+    render_s = time.perf_counter() - wall0
+    t = time.perf_counter()
+    with atomic_path(out_path) as tmp:
+        images[0].save(
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=round(1000 / options.fps),
+            loop=0,
+            optimize=False,
+        )
+    encode_s = time.perf_counter() - t
+    return RenderStats(
+        path=out_path,
+        frames=len(images),
+        width=options.width,
+        height=options.height,
+        render_s=render_s,
+        encode_s=encode_s,
+        encoder_cpu_s=0.0,
+        wall_s=time.perf_counter() - wall0,
+        file_bytes=out_path.stat().st_size,
+    )
