@@ -1,0 +1,290 @@
+"""The contact-dynamics backend: the paper's controllers on the MuJoCo model through velocity actuators.
+
+Per control step (``control_dt``, several physics steps of ``params.timestep``):
+
+1. **Measure** the planar state by name (:class:`PlanarReadout`): head pose omega (head body origin = the head
+   point of eq. (4), heading from its +y axis, unwrapped), relative angles phi between neighbouring link axes
+   projected on the ground plane, and every unit's world roll gamma (the angle of its +z axis about its own
+   axis from the vertical, unwrapped so it is continuous over many turns).
+2. The controller maps the measured state to u = [thetadot; gammadot] (the same code as the ideal backend).
+3. **Actuate** (:meth:`MujocoBackend.step`): u advances a desired planar state (phi_d, gamma_d) by one control
+   step; the chained decoupling of eq. (1)-(3) with the world-roll relation (snake.kinematics) turns the
+   desired planar state at both ends of the step into roll, pitch and yaw angles of every joint; their finite
+   difference over the step is the joint-rate feed-forward, and a position correction
+   ``position_gain * (q_joint_desired - q_joint_measured)`` keeps the drift between commanded and actual joint
+   angles bounded (the link axes stay in the ground plane because the desired joint angles always satisfy
+   eq. (1)-(3)). The coupled drive (snake.model.coupling) maps joint rates to motor (tendon) rates, the ctrl of
+   the velocity actuators.
+
+u is held over the control step (zero-order hold); ``start_ramp`` ramps it in smoothly over the first seconds
+(a step to the paper's initial roll rates would tip the head, which must react the roll torques).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from controllers.base import Controller
+from snake import names
+from snake.backends.base import Backend, PlanarState, StepRecord
+from snake.kinematics import constraint_matrices, decouple, joint_rolls_from_world_rolls
+from snake.model.builder import build_model
+from snake.model.coupling import coupling_matrix
+from snake.model.params import ModelParams
+from snake.model.pose import qpos_for_planar_state
+
+__all__ = ["MujocoSettings", "MujocoBackend", "SimulationDiverged", "joint_angles_for_planar_state"]
+
+_WARNINGS = {
+    mujoco.mjtWarning.mjWARN_BADQACC: "bad qacc (simulation unstable)",
+    mujoco.mjtWarning.mjWARN_CONTACTFULL: "contact buffer full",
+    mujoco.mjtWarning.mjWARN_CNSTRFULL: "constraint buffer full",
+    mujoco.mjtWarning.mjWARN_INERTIA: "bad inertia",
+}
+
+
+class SimulationDiverged(RuntimeError):
+    """The MuJoCo simulation became invalid; the message says when, where and what."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class MujocoSettings:
+    """Settings of the closed loop on top of the model parameters.
+
+    position_gain: 1/s, joint-angle correction; settle_time: s of physics before t = 0 with the joints held at
+    the initial shape; start_ramp: s, cosine ramp of u from 0 to 1 (0 = none); max_tilt: rad, a unit axis
+    further out of the ground plane stops the run; max_joint_speed: rad/s, runaway threshold.
+    """
+
+    position_gain: float = 20.0
+    settle_time: float = 0.5
+    start_ramp: float = 0.5
+    max_tilt: float = 0.5
+    max_joint_speed: float = 100.0
+
+    def __post_init__(self) -> None:
+        for name in ("position_gain", "settle_time", "start_ramp"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        for name in ("max_tilt", "max_joint_speed"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+
+
+def joint_angles_for_planar_state(phi: np.ndarray, rho: np.ndarray, layout: str) -> np.ndarray:
+    """Joint angles (n, 3) rad, columns (roll, pitch, yaw), that realise relative angles phi (n,) and world
+    rolls rho (n,): chained decoupling of eq. (1)-(3) (chain) or pitch 0, yaw phi, roll rho (shell)."""
+    if layout == "shell":
+        return np.stack([rho, np.zeros_like(phi), phi], axis=-1)
+    gamma_joint = joint_rolls_from_world_rolls(rho, phi)
+    g = np.concatenate([[0.0], rho[:-1]]) + gamma_joint
+    alpha, beta = decouple(g, phi)
+    return np.stack([gamma_joint, alpha, beta], axis=-1)
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@dataclass
+class PlanarReadout:
+    """Everything read from MjData in one control step (copies). Shapes for n units."""
+
+    omega: np.ndarray  # (3,) [m, m, rad]
+    phi: np.ndarray  # (n,) rad
+    gamma: np.ndarray  # (n,) rad, world roll, unwrapped
+    psi: np.ndarray  # (n,) rad absolute link angles
+    tilt: np.ndarray  # (n,) rad unit axis out of the ground plane
+    unit_xy: np.ndarray  # (n, 2) m unit centres
+    unit_velocity: np.ndarray  # (n, 2) m/s unit centre velocities in the plane
+    head_velocity: np.ndarray  # (3,) [m/s, m/s, rad/s]
+    psi_rate: np.ndarray  # (n,) rad/s
+    roll_rate: np.ndarray  # (n,) rad/s, angular velocity about the unit's own axis
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+class MujocoBackend(Backend):
+    """MuJoCo backend. params: the model (its n_units, half_length, roll_radius must match the scenario's
+    geometry); control_dt must be a whole multiple of params.timestep."""
+
+    name = "mujoco"
+
+    def __init__(self, *, params: ModelParams, control_dt: float, settings: MujocoSettings | None = None) -> None:
+        super().__init__(control_dt)
+        ratio = control_dt / params.timestep
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(f"control_dt ({control_dt} s) must be a whole multiple of the physics timestep "
+                             f"({params.timestep} s)")
+        self.params = params
+        self.settings = settings or MujocoSettings()
+        self.substeps = int(round(ratio))
+        self.model, _ = build_model(params)
+        self.data = mujoco.MjData(self.model)
+        n = params.n_units
+        self.n = n
+        m = self.model
+        roll_body = names.shell_body if params.layout == "shell" else names.unit_body
+        self._head_body = m.body(names.HEAD_BODY).id
+        self._link_bodies = np.array([m.body(names.unit_body(i)).id for i in range(n)])
+        self._roll_bodies = np.array([m.body(roll_body(i)).id for i in range(n)])
+        self._centre_sites = np.array([m.site(names.unit_centre_site(i)).id for i in range(n)])
+        joints = [[m.joint(j) for j in names.unit_joints(i)] for i in range(n)]
+        self._qpos_adr = np.array([[int(j.qposadr[0]) for j in row] for row in joints])  # (n, 3)
+        self._dof_adr = np.array([[int(j.dofadr[0]) for j in row] for row in joints])
+        self._actuators = np.array([[m.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(n)])
+        self._coupling = coupling_matrix(params)
+        self._vel6 = np.zeros(6)
+        self._phi_d = np.zeros(n)
+        self._rho_d = np.zeros(n)
+        self._heading = 0.0
+        self._rolls = np.zeros(n)
+        self._readout: PlanarReadout | None = None
+
+    # ----------------------------------------------------------------------------------------- set-up
+    def reset(self, state: PlanarState) -> None:
+        """Pose the snake at ``state``, then settle it on the ground for settings.settle_time with the joints
+        held; time restarts at 0 afterwards."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = qpos_for_planar_state(m, self.params, state.omega, state.phi, state.gamma)
+        mujoco.mj_forward(m, d)
+        self._heading = float(state.omega[2])
+        self._rolls = state.gamma.astype(float).copy()
+        self._phi_d = state.phi.astype(float).copy()
+        self._rho_d = state.gamma.astype(float).copy()
+        self._readout = self._read()
+        target = joint_angles_for_planar_state(self._phi_d, self._rho_d, self.params.layout)
+        for _ in range(int(round(self.settings.settle_time / self.params.timestep))):
+            self._apply_joint_rates(self.settings.position_gain * (target - d.qpos[self._qpos_adr]))
+            mujoco.mj_step(m, d)
+            self._track_angles()
+        self._check(0.0)
+        d.time = 0.0
+        self._readout = self._read()
+
+    # ------------------------------------------------------------------------------------------ reading
+    def _track_angles(self) -> None:
+        """Advance the unwrapped heading and rolls by their wrapped change since the last call."""
+        d = self.data
+        head = d.xmat[self._head_body].reshape(3, 3)
+        heading = math.atan2(head[1, 1], head[0, 1])
+        self._heading += float(_wrap(heading - self._heading))
+        frames = d.xmat[self._roll_bodies].reshape(-1, 3, 3)
+        rolls = np.arctan2(-frames[:, 2, 0], frames[:, 2, 2])  # z-components of the body x and z axes
+        self._rolls = self._rolls + _wrap(rolls - self._rolls)
+
+    def _read(self) -> PlanarReadout:
+        m, d = self.model, self.data
+        self._track_angles()
+        head = d.xmat[self._head_body].reshape(3, 3)
+        links = d.xmat[self._link_bodies].reshape(-1, 3, 3)
+        axes = links[:, :, 1]  # (n, 3) link axes (+y) in world
+        psi_wrapped = np.arctan2(axes[:, 1], axes[:, 0])
+        prev = np.concatenate([[math.atan2(head[1, 1], head[0, 1])], psi_wrapped[:-1]])
+        phi = _wrap(psi_wrapped - prev)
+        psi = self._heading + np.cumsum(phi)
+        tilt = np.arcsin(np.clip(axes[:, 2], -1.0, 1.0))
+        unit_xy = d.site_xpos[self._centre_sites, :2].copy()
+        unit_vel = np.empty((self.n, 2))
+        for i, site in enumerate(self._centre_sites):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, int(site), self._vel6, 0)
+            unit_vel[i] = self._vel6[3:5]
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._head_body, self._vel6, 0)
+        head_velocity = np.array([self._vel6[3], self._vel6[4], self._vel6[2]])
+        psi_rate = np.empty(self.n)
+        roll_rate = np.empty(self.n)
+        roll_frames = d.xmat[self._roll_bodies].reshape(-1, 3, 3)
+        for i in range(self.n):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, int(self._link_bodies[i]), self._vel6, 0)
+            psi_rate[i] = self._vel6[2]
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, int(self._roll_bodies[i]), self._vel6, 0)
+            roll_rate[i] = self._vel6[:3] @ roll_frames[i, :, 1]
+        return PlanarReadout(omega=np.array([d.xpos[self._head_body, 0], d.xpos[self._head_body, 1],
+                                             self._heading]),
+                             phi=phi, gamma=self._rolls.copy(), psi=psi, tilt=tilt, unit_xy=unit_xy,
+                             unit_velocity=unit_vel, head_velocity=head_velocity, psi_rate=psi_rate,
+                             roll_rate=roll_rate)
+
+    def state(self) -> PlanarState:
+        r = self._readout
+        return PlanarState(r.omega.copy(), r.phi.copy(), r.gamma.copy())
+
+    def observe(self, controller: Controller, t: float) -> StepRecord:
+        """Command and per-unit contact diagnostics at the measured state (see the module docstring)."""
+        r = self._readout
+        u = controller(t, r.omega, r.phi, r.gamma)
+        l, R = self.params.half_length, self.params.roll_radius
+        A, B = constraint_matrices(r.omega, r.phi, l)
+        lateral_dir = np.stack([np.sin(r.psi), -np.cos(r.psi)], axis=-1)
+        axial_dir = np.stack([np.cos(r.psi), np.sin(r.psi)], axis=-1)
+        lateral = np.einsum("ij,ij->i", r.unit_velocity, lateral_dir)
+        axial = np.einsum("ij,ij->i", r.unit_velocity, axial_dir)
+        roll_velocity = R * r.roll_rate
+        phi_rate = np.diff(np.concatenate([[r.head_velocity[2]], r.psi_rate]))
+        residual = A @ r.head_velocity - B @ phi_rate - roll_velocity  # eq. (5)-(6) on the measured motion
+        extra = {
+            "unit_xy": r.unit_xy, "lateral_velocity": lateral, "axial_velocity": axial,
+            "roll_velocity": roll_velocity, "slip": lateral - roll_velocity, "tilt": r.tilt,
+            "actuator_force": self.data.actuator_force.copy(), "phi_desired": self._phi_d.copy(),
+            "gamma_desired": self._rho_d.copy(),
+        }
+        return StepRecord(u=u, omegadot=r.head_velocity.copy(), residual=float(np.linalg.norm(residual)),
+                          det_ATA=float(np.linalg.det(A.T @ A)), damped=controller.info.damped, extra=extra)
+
+    # ---------------------------------------------------------------------------------------- actuating
+    def _apply_joint_rates(self, joint_rates: np.ndarray) -> None:
+        """joint_rates (n, 3) rad/s (roll, pitch, yaw) -> motor ctrl through the coupling matrix."""
+        self.data.ctrl[self._actuators] = joint_rates @ self._coupling.T
+
+    def _ramp(self, t: float) -> float:
+        T = self.settings.start_ramp
+        if T <= 0.0 or t >= T:
+            return 1.0
+        return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
+
+    def step(self, controller: Controller, t: float, u: np.ndarray) -> None:
+        n, h, layout = self.n, self.control_dt, self.params.layout
+        u = self._ramp(t) * np.asarray(u, dtype=float)
+        now = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
+        self._phi_d = self._phi_d + h * u[:n]
+        self._rho_d = self._rho_d + h * u[n:]
+        nxt = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
+        feedforward = (nxt - now) / h
+        m, d = self.model, self.data
+        self._apply_joint_rates(feedforward + self.settings.position_gain * (now - d.qpos[self._qpos_adr]))
+        for _ in range(self.substeps):
+            mujoco.mj_step(m, d)
+            self._track_angles()
+        self._check(t + h)
+        self._readout = self._read()
+
+    def _check(self, t: float) -> None:
+        """Stop with a clear message on NaN/Inf, a MuJoCo warning, a runaway joint or a unit off the plane."""
+        d = self.data
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            bad = np.flatnonzero(~np.isfinite(d.qpos))
+            where = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT,
+                                      int(np.searchsorted(self.model.jnt_qposadr, bad[0], side="right") - 1)) \
+                if bad.size else "qvel"
+            raise SimulationDiverged(f"t = {t:.3f} s: non-finite state at joint {where}")
+        for warning, what in _WARNINGS.items():
+            if d.warning[warning].number > 0:
+                raise SimulationDiverged(f"t = {t:.3f} s: MuJoCo warning: {what} "
+                                         f"(count {d.warning[warning].number})")
+        speeds = np.abs(d.qvel[self._dof_adr])
+        if speeds.max() > self.settings.max_joint_speed:
+            i, k = np.unravel_index(int(np.argmax(speeds)), speeds.shape)
+            raise SimulationDiverged(f"t = {t:.3f} s: runaway joint {names.unit_joints(int(i))[k]} at "
+                                     f"{speeds[i, k]:.1f} rad/s (limit {self.settings.max_joint_speed})")
+        axes_z = d.xmat[self._link_bodies, 7]  # z component of each link's +y axis
+        tilt = np.abs(np.arcsin(np.clip(axes_z, -1.0, 1.0)))
+        if tilt.max() > self.settings.max_tilt:
+            i = int(np.argmax(tilt))
+            raise SimulationDiverged(f"t = {t:.3f} s: unit {i + 1} (paper numbering) left the ground plane: "
+                                     f"tilt {math.degrees(tilt[i]):.1f} deg > {math.degrees(self.settings.max_tilt):.1f}")
