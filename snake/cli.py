@@ -1,4 +1,4 @@
-"""Command line: ``python -m snake {list, run, export-model}``. Every run prints the command that reproduces it."""
+"""Command line: ``python -m snake {list, run, compare, export-model}``. Every run prints the command that reproduces it."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from snake.runner import BACKENDS, run_scenario, summarize
+    from snake.runner import BACKENDS, model_params_for, run_scenario, summarize
     from snake.scenarios import get_scenario
 
     scenario = get_scenario(args.scenario)
@@ -34,11 +34,37 @@ def _cmd_run(args: argparse.Namespace) -> int:
     backends = list(BACKENDS) if args.backend == "both" else [args.backend]
     out = Path(args.out) if args.out else Path("renders") / scenario.name
     command = "python -m snake " + shlex.join(sys.argv[1:]) if sys.argv[1:] else None
-    logs = run_scenario(scenario, backends, out, force=args.force, progress=not args.quiet, command=command)
-    for name, log in logs.items():
-        print(f"{scenario.name} {name}: " + json.dumps(summarize(log, scenario.geometry.n_units)))
+    overrides = {"timestep": args.timestep} if args.timestep is not None else {}
+    model = model_params_for(scenario, **overrides)
+    results = run_scenario(scenario, backends, out, model=model, force=args.force, progress=not args.quiet,
+                           command=command)
+    for name in backends:
+        print(f"{scenario.name} {name}: " + json.dumps(summarize(results[name], scenario.geometry.n_units)))
+    if "comparison" in results:
+        print(f"{scenario.name} comparison: " + json.dumps(headline(results["comparison"])))
     print(f"wrote {out}/")
     return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from snake.convergence import convergence_study
+    from snake.runner import compare_existing
+
+    out = Path(args.dir)
+    metrics = compare_existing(out)
+    print(json.dumps(headline(metrics)))
+    if args.convergence:
+        report = convergence_study(out, progress=not args.quiet)
+        print(json.dumps(report["summary"], indent=1))
+    print(f"wrote {out}/comparison.json, {out}/comparison.png" + (", convergence.json" if args.convergence else ""))
+    return 0
+
+
+def headline(metrics: dict) -> dict:
+    """The few comparison numbers printed on the terminal."""
+    keys = ("head_deviation_rms_m", "head_deviation_max_m", "head_deviation_rms_percent_of_path",
+            "heading_error_rms_rad", "slip_rms_all_m_s", "tilt_max_deg")
+    return {k: metrics.get(k) for k in keys}
 
 
 def _cmd_export_model(args: argparse.Namespace) -> int:
@@ -59,9 +85,16 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="output directory (default renders/SCENARIO)")
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's, 60 s)")
     run.add_argument("--control-dt", type=float, help="control step [s] (default: the scenario's)")
+    run.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
     run.add_argument("--force", action="store_true", help="overwrite existing outputs")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_cmd_run)
+    compare = sub.add_parser("compare", help="compare DIR/kinematic.npz with DIR/mujoco.npz")
+    compare.add_argument("dir", help="output directory of a `run --backend both`")
+    compare.add_argument("--convergence", action="store_true",
+                         help="rerun the MuJoCo side at half the timestep and report how much each metric moves")
+    compare.add_argument("--quiet", action="store_true", help="no progress bar")
+    compare.set_defaults(func=_cmd_compare)
     export = sub.add_parser("export-model", help="regenerate the MJCF files in models/")
     export.add_argument("--out", default="models", help="directory (default models/)")
     export.set_defaults(func=_cmd_export_model)

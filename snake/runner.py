@@ -7,31 +7,55 @@ atomically; existing outputs are only replaced with ``force=True``, checked befo
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import os
 import platform
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
+import mujoco
 import numpy as np
 
 from snake.atomic import write_json, write_npz
 from snake.backends.base import Backend
 from snake.backends.kinematic import KinematicBackend
+from snake.backends.mujoco_backend import MujocoBackend, MujocoSettings
+from snake.compare import compare_dir
 from snake.figures import plot_run
-from snake.scenarios import Scenario
+from snake.model.params import ModelParams
+from snake.scenarios import SCENARIOS, Scenario, get_scenario
 from snake.simulate import simulate
 
-__all__ = ["BACKENDS", "make_backend", "prepare_output_dir", "run_scenario", "output_files", "summarize"]
+__all__ = ["BACKENDS", "make_backend", "model_params_for", "unit_weight", "prepare_output_dir", "run_scenario",
+           "output_files", "summarize", "load_config", "compare_existing"]
 
-BACKENDS = ("kinematic",)
+BACKENDS = ("kinematic", "mujoco")
+GRAVITY = 9.81  # m/s^2, for weights in % (the scene's gravity)
 
 
-def make_backend(name: str, scenario: Scenario) -> Backend:
-    """The backend called ``name`` set up for ``scenario``."""
+def model_params_for(scenario: Scenario, **overrides: Any) -> ModelParams:
+    """The MuJoCo model of ``scenario``'s geometry (n, l, R), other fields default unless overridden."""
+    g = scenario.geometry
+    return ModelParams(n_units=g.n_units, half_length=g.half_length, roll_radius=g.roll_radius, **overrides)
+
+
+def unit_weight(params: ModelParams) -> float:
+    """Weight of one unit with its ring of rollers, N."""
+    return (params.unit_mass + params.n_rollers * params.roller_mass) * GRAVITY
+
+
+def make_backend(name: str, scenario: Scenario, model: ModelParams | None = None,
+                 settings: MujocoSettings | None = None) -> Backend:
+    """The backend called ``name`` set up for ``scenario`` (model/settings: MuJoCo only)."""
     if name == "kinematic":
         return KinematicBackend(half_length=scenario.geometry.half_length,
                                 roll_radius=scenario.geometry.roll_radius, control_dt=scenario.control_dt)
-    raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}")
+    if name == "mujoco":
+        return MujocoBackend(params=model or model_params_for(scenario), control_dt=scenario.control_dt,
+                             settings=settings)
+    raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
 
 
 def output_files(out_dir: Path, backends: Sequence[str]) -> list[Path]:
@@ -39,6 +63,8 @@ def output_files(out_dir: Path, backends: Sequence[str]) -> list[Path]:
     files = [out_dir / "config.json"]
     for name in backends:
         files += [out_dir / f"{name}.npz", out_dir / f"{name}.png"]
+    if set(BACKENDS) <= set(backends):
+        files += [out_dir / "comparison.json", out_dir / "comparison.png"]
     return files
 
 
@@ -60,26 +86,65 @@ def prepare_output_dir(out_dir: str | os.PathLike, backends: Sequence[str], *, f
 
 
 def run_scenario(scenario: Scenario, backends: Sequence[str], out_dir: str | os.PathLike, *,
+                 model: ModelParams | None = None, settings: MujocoSettings | None = None,
                  force: bool = False, progress: bool = True, command: str | None = None) -> dict[str, dict]:
-    """Run ``scenario`` on each backend, write the outputs; returns {backend: log}."""
+    """Run ``scenario`` on each backend and write the outputs; with both backends also the comparison.
+    Returns {backend: log} (and "comparison": metrics when both ran)."""
     for name in backends:
         if name not in BACKENDS:
-            raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}")
+            raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
+    model = model or model_params_for(scenario)
+    settings = settings or MujocoSettings()
     out = prepare_output_dir(out_dir, backends, force=force)
+    catalog = SCENARIOS.get(scenario.name)
     write_json(out / "config.json", {
+        "scenario_name": scenario.name,
+        "scenario_overrides": {f: getattr(scenario, f) for f in ("duration", "control_dt")
+                               if catalog is None or getattr(scenario, f) != getattr(catalog, f)},
         "scenario": scenario.to_dict(),
         "backends": list(backends),
+        "model": model.as_dict() if "mujoco" in backends else None,
+        "mujoco_settings": dataclasses.asdict(settings) if "mujoco" in backends else None,
         "command": command,
-        "versions": {"python": platform.python_version(), "numpy": np.__version__},
+        "versions": {"python": platform.python_version(), "numpy": np.__version__,
+                     "mujoco": mujoco.__version__},
     })
-    logs = {}
+    results: dict[str, dict] = {}
     for name in backends:
-        log = simulate(scenario, make_backend(name, scenario), progress=progress)
+        log = simulate(scenario, make_backend(name, scenario, model, settings), progress=progress,
+                       label=f"{scenario.name} {name}")
         write_npz(out / f"{name}.npz", log)
         plot_run(log, half_length=scenario.geometry.half_length,
                  title=f"{scenario.name} ({name}): {scenario.title}", path=out / f"{name}.png")
-        logs[name] = log
-    return logs
+        results[name] = log
+    if set(BACKENDS) <= set(backends):
+        results["comparison"] = compare_dir(out, half_length=scenario.geometry.half_length,
+                                            unit_weight=unit_weight(model),
+                                            title=f"{scenario.name}: kinematic vs MuJoCo")
+    return results
+
+
+def load_config(out_dir: str | os.PathLike) -> tuple[Scenario, ModelParams | None, MujocoSettings, dict]:
+    """Scenario, model and settings of the run in ``out_dir`` (from its config.json)."""
+    path = Path(out_dir) / "config.json"
+    if not path.exists():
+        raise ValueError(f"{path} not found: is {out_dir} the output directory of `python -m snake run`?")
+    config = json.loads(path.read_text())
+    scenario = get_scenario(config["scenario_name"]).replace(**config.get("scenario_overrides", {}))
+    model = None
+    if config.get("model"):
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in config["model"].items()}
+        model = ModelParams(**fields)
+    settings = MujocoSettings(**(config.get("mujoco_settings") or {}))
+    return scenario, model, settings, config
+
+
+def compare_existing(out_dir: str | os.PathLike) -> dict:
+    """Recompute DIR/comparison.json and .png from the logs of a finished `run --backend both`."""
+    scenario, model, _, _ = load_config(out_dir)
+    model = model or model_params_for(scenario)
+    return compare_dir(out_dir, half_length=scenario.geometry.half_length, unit_weight=unit_weight(model),
+                       title=f"{scenario.name}: kinematic vs MuJoCo")
 
 
 def summarize(log: dict[str, np.ndarray], n_units: int) -> dict[str, float]:

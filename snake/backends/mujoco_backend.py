@@ -139,12 +139,19 @@ class MujocoBackend(Backend):
         self._dof_adr = np.array([[int(j.dofadr[0]) for j in row] for row in joints])
         self._actuators = np.array([[m.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(n)])
         self._coupling = coupling_matrix(params)
+        # unit index of every roller geom (-1 for other geoms), to sum ground-contact forces per ring
+        self._geom_unit = np.full(m.ngeom, -1)
+        for i in range(n):
+            for j in range(params.n_rollers):
+                self._geom_unit[m.geom(names.roller_geom(i, j)).id] = i
+        self._force6 = np.zeros(6)
         self._vel6 = np.zeros(6)
         self._phi_d = np.zeros(n)
         self._rho_d = np.zeros(n)
         self._heading = 0.0
         self._rolls = np.zeros(n)
         self._readout: PlanarReadout | None = None
+        self._axes = np.zeros((n, 3))
 
     # ----------------------------------------------------------------------------------------- set-up
     def reset(self, state: PlanarState) -> None:
@@ -205,11 +212,28 @@ class MujocoBackend(Backend):
             psi_rate[i] = self._vel6[2]
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, int(self._roll_bodies[i]), self._vel6, 0)
             roll_rate[i] = self._vel6[:3] @ roll_frames[i, :, 1]
+        self._axes = axes
         return PlanarReadout(omega=np.array([d.xpos[self._head_body, 0], d.xpos[self._head_body, 1],
                                              self._heading]),
                              phi=phi, gamma=self._rolls.copy(), psi=psi, tilt=tilt, unit_xy=unit_xy,
                              unit_velocity=unit_vel, head_velocity=head_velocity, psi_rate=psi_rate,
                              roll_rate=roll_rate)
+
+    def _axial_contact_force(self, axes: np.ndarray) -> np.ndarray:
+        """Sum over each ring's ground contacts of the contact force on the rollers along the unit axis, (n,) N:
+        the axial drag the ideal model (axial motion free) leaves out."""
+        m, d = self.model, self.data
+        force = np.zeros(self.n)
+        for c in range(d.ncon):
+            contact = d.contact[c]
+            g1, g2 = int(contact.geom1), int(contact.geom2)
+            unit, sign = (self._geom_unit[g2], 1.0) if self._geom_unit[g2] >= 0 else (self._geom_unit[g1], -1.0)
+            if unit < 0:
+                continue
+            mujoco.mj_contactForce(m, d, c, self._force6)
+            world = contact.frame.reshape(3, 3).T @ self._force6[:3]  # frame rows: normal, tangent 1, tangent 2
+            force[unit] += sign * world @ axes[unit]
+        return force
 
     def state(self) -> PlanarState:
         r = self._readout
@@ -231,7 +255,8 @@ class MujocoBackend(Backend):
         extra = {
             "unit_xy": r.unit_xy, "lateral_velocity": lateral, "axial_velocity": axial,
             "roll_velocity": roll_velocity, "slip": lateral - roll_velocity, "tilt": r.tilt,
-            "actuator_force": self.data.actuator_force.copy(), "phi_desired": self._phi_d.copy(),
+            "actuator_force": self.data.actuator_force.copy(),
+            "axial_force": self._axial_contact_force(self._axes), "phi_desired": self._phi_d.copy(),
             "gamma_desired": self._rho_d.copy(),
         }
         return StepRecord(u=u, omegadot=r.head_velocity.copy(), residual=float(np.linalg.norm(residual)),

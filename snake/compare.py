@@ -1,0 +1,179 @@
+"""Kinematic-vs-dynamics comparison of two logs of the same scenario: ``python -m snake compare DIR``.
+
+All metrics are computed from the logs alone (``DIR/kinematic.npz``, ``DIR/mujoco.npz``) by
+:func:`comparison_metrics`, which tests check on synthetic logs with known answers. Samples are matched by
+index: both backends log at the same control times.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from snake.atomic import atomic_path, write_json  # noqa: E402
+from snake.figures import snake_polyline  # noqa: E402
+
+__all__ = ["comparison_metrics", "compare_dir", "plot_comparison", "load_log", "path_length"]
+
+
+def load_log(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """Read a log written by snake.runner (copies, the file is closed)."""
+    with np.load(path) as data:
+        return {key: data[key].copy() for key in data.files}
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _rms(x: np.ndarray, axis=None) -> np.ndarray:
+    return np.sqrt(np.mean(np.square(x), axis=axis))
+
+
+def path_length(xy: np.ndarray) -> float:
+    """Length of a polyline (T, 2) m."""
+    return float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+
+
+def comparison_metrics(kinematic: dict[str, np.ndarray], mujoco: dict[str, np.ndarray], *,
+                       unit_weight: float, joints: tuple[int, ...] = (2, 4)) -> dict:
+    """Metrics of the MuJoCo log against the kinematic log (same times). Units in the key names.
+
+    unit_weight: N, one unit with its ring, for axial drag in % of weight; joints: paper joint numbers whose
+    relative-angle deviation is reported. Slip % is RMS(slip) / RMS(R |gammadot|) per unit.
+    """
+    T = min(kinematic["t"].size, mujoco["t"].size)
+    if not np.allclose(kinematic["t"][:T], mujoco["t"][:T], rtol=0, atol=1e-9):
+        raise ValueError("the two logs are not sampled at the same times; rerun both with the same control_dt")
+    kin = {k: v[:T] for k, v in kinematic.items() if np.ndim(v) and len(v) >= T}
+    mj = {k: v[:T] for k, v in mujoco.items() if np.ndim(v) and len(v) >= T}
+    head_kin, head_mj = kin["omega"][:, :2], mj["omega"][:, :2]
+    deviation = np.linalg.norm(head_mj - head_kin, axis=1)
+    length = path_length(head_kin)
+    heading = np.abs(_wrap(mj["omega"][:, 2] - kin["omega"][:, 2]))
+
+    def tracking(log):
+        err = log["omega"] - log["omega_d"]
+        pos = np.linalg.norm(err[:, :2], axis=1)
+        ang = np.abs(_wrap(err[:, 2]))
+        return {"position_rms_m": float(_rms(pos)), "position_max_m": float(pos.max()),
+                "position_final_m": float(pos[-1]), "heading_rms_rad": float(_rms(ang)),
+                "heading_final_rad": float(ang[-1])}
+
+    out = {
+        "samples": int(T),
+        "duration_s": float(kin["t"][-1] - kin["t"][0]),
+        "head_path_length_m": length,
+        "head_deviation_rms_m": float(_rms(deviation)),
+        "head_deviation_max_m": float(deviation.max()),
+        "head_deviation_final_m": float(deviation[-1]),
+        "head_deviation_rms_percent_of_path": float(100.0 * _rms(deviation) / length) if length > 0 else None,
+        "head_deviation_max_percent_of_path": float(100.0 * deviation.max() / length) if length > 0 else None,
+        "heading_error_rms_rad": float(_rms(heading)),
+        "heading_error_max_rad": float(heading.max()),
+        "tracking_kinematic": tracking(kin),
+        "tracking_mujoco": tracking(mj),
+    }
+    if "slip" in mj:
+        slip = mj["slip"]  # (T, n) m/s
+        roll_speed = np.abs(mj["roll_velocity"])
+        rms_roll = _rms(roll_speed, axis=0)
+        out["slip_per_unit"] = {
+            "mean_m_s": np.mean(slip, axis=0).tolist(),
+            "rms_m_s": _rms(slip, axis=0).tolist(),
+            "max_abs_m_s": np.abs(slip).max(axis=0).tolist(),
+            "rms_percent_of_roll_speed": [float(100.0 * s / r) if r > 1e-9 else None
+                                          for s, r in zip(_rms(slip, axis=0), rms_roll)],
+        }
+        out["slip_rms_all_m_s"] = float(_rms(slip))
+    if "axial_force" in mj:
+        drag = np.abs(mj["axial_force"])
+        out["axial_drag_per_unit"] = {
+            "mean_N": drag.mean(axis=0).tolist(),
+            "max_N": drag.max(axis=0).tolist(),
+            "mean_percent_of_unit_weight": (100.0 * drag.mean(axis=0) / unit_weight).tolist(),
+        }
+    if "tilt" in mj:
+        out["tilt_max_deg"] = float(np.degrees(np.abs(mj["tilt"]).max()))
+    joint_dev = {}
+    for j in joints:
+        if j - 1 < kin["phi"].shape[1]:
+            d = np.abs(_wrap(mj["phi"][:, j - 1] - kin["phi"][:, j - 1]))
+            joint_dev[f"joint{j}"] = {"rms_rad": float(_rms(d)), "max_rad": float(d.max())}
+    out["relative_angle_deviation"] = joint_dev
+    return out
+
+
+def plot_comparison(kin: dict[str, np.ndarray], mj: dict[str, np.ndarray], *, half_length: float, title: str,
+                    path: str | os.PathLike, n_snapshots: int = 6, joints: tuple[int, int] = (2, 4)) -> Path:
+    """Overlay of both backends: head paths and snakes at the same instants, joint traces, slip per unit."""
+    T = min(kin["t"].size, mj["t"].size)
+    t = kin["t"][:T]
+    fig = plt.figure(figsize=(13, 8), layout="constrained")
+    grid = fig.add_gridspec(2, 3, height_ratios=(1.1, 1))
+    ax = fig.add_subplot(grid[0, :])
+    picks = np.linspace(0, T - 1, n_snapshots).round().astype(int)
+    for idx, k in enumerate(picks):
+        a = snake_polyline(kin["omega"][k], kin["phi"][k], half_length)
+        b = snake_polyline(mj["omega"][k], mj["phi"][k], half_length)
+        ax.plot(a[:, 0], a[:, 1], "-", color="tab:blue", lw=2, alpha=0.6, label="kinematic" if idx == 0 else None)
+        ax.plot(b[:, 0], b[:, 1], "-", color="tab:orange", lw=1.2, label="mujoco" if idx == 0 else None)
+        ax.annotate(f"{t[k]:.0f} s", a[0], fontsize=7, xytext=(0, 6), textcoords="offset points")
+    ax.plot(kin["omega_d"][:T, 0], kin["omega_d"][:T, 1], "r--", lw=0.8, label="desired head path")
+    ax.plot(kin["omega"][:T, 0], kin["omega"][:T, 1], color="tab:blue", lw=0.8)
+    ax.plot(mj["omega"][:T, 0], mj["omega"][:T, 1], color="tab:orange", lw=0.8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("(a) both snakes at the same instants, head paths")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    axj = fig.add_subplot(grid[1, 0])
+    for j, colour in zip(joints, ("tab:green", "tab:purple")):
+        axj.plot(t, kin["phi"][:T, j - 1], color=colour, lw=2, alpha=0.5, label=f"joint {j} kinematic")
+        axj.plot(t, mj["phi"][:T, j - 1], "--", color=colour, lw=1, label=f"joint {j} mujoco")
+    axj.set_xlabel("t [s]")
+    axj.set_ylabel("phi [rad]")
+    axj.set_title("(b) joint angles")
+    axj.legend(fontsize=7)
+    axj.grid(alpha=0.3)
+    axd = fig.add_subplot(grid[1, 1])
+    axd.plot(t, 1000 * np.linalg.norm(mj["omega"][:T, :2] - kin["omega"][:T, :2], axis=1))
+    axd.set_xlabel("t [s]")
+    axd.set_ylabel("head deviation [mm]")
+    axd.set_title("(c) head path deviation")
+    axd.grid(alpha=0.3)
+    axs = fig.add_subplot(grid[1, 2])
+    if "slip" in mj:
+        for i in range(mj["slip"].shape[1]):
+            axs.plot(t, 1000 * mj["slip"][:T, i], lw=0.7, label=f"unit {i + 1}")
+        axs.legend(fontsize=6, ncol=2)
+    axs.set_xlabel("t [s]")
+    axs.set_ylabel("lateral slip [mm/s]")
+    axs.set_title("(d) slip per unit (lateral velocity - R gammadot)")
+    axs.grid(alpha=0.3)
+    fig.suptitle(title)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
+    plt.close(fig)
+    return Path(path)
+
+
+def compare_dir(out_dir: str | os.PathLike, *, half_length: float, unit_weight: float, title: str) -> dict:
+    """Compare DIR/kinematic.npz with DIR/mujoco.npz; writes DIR/comparison.json and DIR/comparison.png."""
+    out = Path(out_dir)
+    missing = [name for name in ("kinematic.npz", "mujoco.npz") if not (out / name).exists()]
+    if missing:
+        raise ValueError(f"{out} lacks {', '.join(missing)}: run `python -m snake run SCENARIO --backend both "
+                         f"--out {out}` first")
+    kin, mj = load_log(out / "kinematic.npz"), load_log(out / "mujoco.npz")
+    metrics = comparison_metrics(kin, mj, unit_weight=unit_weight)
+    write_json(out / "comparison.json", metrics)
+    plot_comparison(kin, mj, half_length=half_length, title=title, path=out / "comparison.png")
+    return metrics
