@@ -1,9 +1,10 @@
 """Every MJCF element name of the omnisnake model, formed in one place.
 
 Index convention (stated once here and in ``docs/model.md``): the code index ``i`` of a unit is 0-based,
-``i = 0 .. n-1``; the paper numbers the same unit ``i + 1`` (units 1..n, joint ``i + 1`` is the proximal joint of
-unit ``i + 1``). The head link has no index. Roller index ``j = 0 .. N-1`` runs round the ring, ``j = 0`` at the
-bottom of an upright unit. Drive index ``k = 0, 1, 2`` is the row of the coupling matrix (tendon/motor ``k``).
+``i = 0 .. n-1``; the paper numbers the same unit ``i + 1`` (units 1..n, joint ``i + 1`` is the proximal joint
+of unit ``i + 1``). The head link has no index. Roller index ``j = 0 .. N-1`` runs round the ring, ``j = 0``
+at the bottom of an upright unit. Drive index ``k = 0, 1, 2`` is the row of the coupling matrix (tendon/motor
+``k``).
 
 Read MuJoCo data by these names (``model.joint(roll_joint(i))``, ``data.bind``), never by hard-coded index.
 """

@@ -112,12 +112,12 @@ def test_layout_and_drive_variants_compile_with_same_dofs(layout, drive):
 def test_chain_unit_frames_and_joint_order_follow_eq1():
     p = ModelParams()
     model, _ = build_model(p)
-    l = p.half_length
+    hl = p.half_length
     for i in range(p.n_units):
         body = model.body(names.unit_body(i))
         parent = names.HEAD_BODY if i == 0 else names.unit_body(i - 1)
         assert model.body(int(body.parentid[0])).name == parent
-        np.testing.assert_allclose(body.pos, [0.0, 2 * l, 0.0])
+        np.testing.assert_allclose(body.pos, [0.0, 2 * hl, 0.0])
         np.testing.assert_allclose(body.quat, [1.0, 0.0, 0.0, 0.0])
         jnt_ids = [model.joint(name).id for name in names.unit_joints(i)]
         assert all(int(model.jnt_bodyid[j]) == body.id for j in jnt_ids)
@@ -129,7 +129,7 @@ def test_chain_unit_frames_and_joint_order_follow_eq1():
         assert roll.limited[0] == 0  # roll is continuous (Fig. 8 rolls many turns)
         np.testing.assert_allclose(pitch.range, [-math.pi / 2, 2 * math.pi / 3])
         np.testing.assert_allclose(yaw.range, [-math.pi / 2, math.pi / 2])
-        np.testing.assert_allclose(model.site(names.unit_centre_site(i)).pos, [0.0, l, 0.0])
+        np.testing.assert_allclose(model.site(names.unit_centre_site(i)).pos, [0.0, hl, 0.0])
 
 
 def test_rings_are_centred_on_unit_centres_with_mean_contact_radius_R():
@@ -157,8 +157,8 @@ def test_rings_are_centred_on_unit_centres_with_mean_contact_radius_R():
         depth = 0.0
         for j in range(p.n_rollers):
             th = 2 * math.pi * j / p.n_rollers - phi
-            # roller frame: x = tangent (cos th, sin th) in the ring plane (x_r, z_r), centre c (sin th, -cos
-            # th)
+            # roller frame: x = tangent (cos th, sin th) in the ring plane (x_r, z_r),
+            # centre c (sin th, -cos th)
             t = np.array([math.cos(th), math.sin(th)])
             rad = np.array([math.sin(th), -math.cos(th)])
             xz = ring.c * rad + pts[..., 0:1] * t + pts[..., 2:3] * (-rad)

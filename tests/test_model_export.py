@@ -29,9 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
 DOCS = ROOT / "docs" / "model.md"
 # MuJoCo's XML writer prints 6 significant digits: a value x is written with error <= 5e-6 |x|, and the
-# model's
-# values are O(1) or smaller (m, rad, kg). Derived quantities (invweight0, acc0) inherit the same relative
-# error.
+# model's values are O(1) or smaller (m, rad, kg). Derived quantities (invweight0, acc0) inherit the same
+# relative error.
 XML_RTOL = 1e-5
 XML_ATOL = 1e-5
 _PARAM_IDS = [f"n{p.n_units}" for p in PAPER_MODELS]
@@ -118,7 +117,6 @@ def test_scene_renders_from_both_cameras(tmp_path):
         "for cam in ('track', 'top'):\n"
         "    r.update_scene(d, camera=cam); img = r.render()\n"
         "    assert img.shape == (120, 160, 3) and img.std() > 5, (cam, img.std())\n"
-        "    r.update_scene(d, camera=cam, scene_option=None)\n"
         "r.close(); print('OK')\n"
     )
     env = dict(os.environ, MUJOCO_GL="egl")

@@ -21,11 +21,11 @@ from snake.model.pose import head_state, qpos_for_planar_state, unit_centres
 from snake.model.ring import ring_geometry
 
 # Slip of one ring rolled at constant rate (measured over whole roller pitches). The ring's mean support
-# radius
-# is R by construction (snake/model/ring.py) and whole pitches average its ripple exactly for pure rolling, so
-# all that remains is contact softness: the axle sinks by the soft-contact penetration (bounded below by
-# RIG_SINK_MAX, i.e. <= 0.1 % of R) and the rig has no lateral load that could make the contact creep.
-# 0.2 % is twice that; a wrong roll radius (e.g. the roller centre radius c instead of R) would be 20 %.
+# radius is R by construction (snake/model/ring.py) and whole pitches average its ripple exactly for pure
+# rolling, so all that remains is contact softness: the axle sinks by the soft-contact penetration (bounded
+# below by RIG_SINK_MAX, i.e. <= 0.1 % of R) and the rig has no lateral load that could make the contact
+# creep. 0.2 % is twice that; a wrong roll radius (e.g. the roller centre radius c instead of R) would be
+# 20 %.
 RIG_SLIP_TOL = 0.002
 # Soft contact with solref (0.005, 1) and default solimp sinks a 3.7 N unit by well under 0.1 mm.
 RIG_SINK_MAX = 1e-4
@@ -33,8 +33,7 @@ RIG_SINK_MAX = 1e-4
 # (hand-off) pose. Real omni wheels reach 1-5 %.
 AXIAL_DRAG_MAX_FRACTION = 0.02
 # With one roller at the bottom the only resistance is its bearing damping d at spin rate v / b: force d v /
-# b^2.
-# 10 % covers the soft-contact creep of the held roll servo and the servo's own velocity error.
+# b^2. 10 % covers the soft-contact creep of the held roll servo and the servo's own velocity error.
 BEARING_DRAG_RTOL = 0.10
 # Straight snake rolling sideways: each unit's lateral speed equals R times its measured world roll rate to
 # within the slip bound of a loaded ring. Unlike the rig, every ring here drags the frictionless head and its
@@ -43,15 +42,14 @@ SNAKE_SLIP_TOL = 0.005
 # Rigid body: the shape changes by less than 0.5 mm over the measured second (units 0.1 m long) ...
 SHAPE_TOL = 5e-4
 # ... and the heading turns by less than 1 deg in the whole run. Velocity servos without a position term let
-# the
-# relative rolls creep, which turns the snake slowly; the prototype saw <= 0.1 deg with a P term added.
+# the relative rolls creep, which turns the snake slowly; the prototype saw <= 0.1 deg with a P term added.
 HEADING_TOL = math.radians(1.0)
 # Axial velocity of the straight snake (no axial command): below 1 % of the lateral speed.
 AXIAL_SPEED_FRACTION = 0.01
 # Coupled drive, free-floating snake without gravity: joint rates reach the targets up to the velocity-servo
 # error tau / kv, where tau ~ I w^2 ~ 1e-2 kg m^2 * (0.5 rad/s)^2 = 2.5e-3 N m is the chain's inertial
-# coupling:
-# 2.5e-3 / 5 = 5e-4 rad/s. 2e-3 rad/s is four times that and far below the ~0.5 rad/s a wrong mapping gives.
+# coupling: 2.5e-3 / 5 = 5e-4 rad/s. 2e-3 rad/s is four times that and far below the ~0.5 rad/s a wrong
+# mapping gives.
 COUPLED_RATE_TOL = 2e-3
 
 

@@ -2,29 +2,31 @@
 
 Public API:
 
-* :func:`build_spec` ``(params) -> mujoco.MjSpec``: the robot alone (head, units, rings, tendons, motors), no
-  floor. This is what ``models/omnisnakeN.xml`` holds.
-* :func:`build_model` ``(params, *, scene=True) -> (mujoco.MjModel, mujoco.MjSpec)``: the compiled model and the
-  spec it came from; with ``scene=True`` (default) the robot inside the scene of :mod:`snake.model.scene` (floor,
-  lights, cameras, solver and contact options), i.e. what ``models/sceneN.xml`` compiles to.
-* :func:`build_rig_spec` ``(params) -> mujoco.MjSpec``: one unit with its ring on x/y/z slides and a roll hinge,
-  in the scene, for the single-unit rolling and axial-drag checks.
+* :func:`build_spec` ``(params) -> mujoco.MjSpec``: the robot alone (head, units, rings, tendons, motors),
+  no floor. This is what ``models/omnisnakeN.xml`` holds.
+* :func:`build_model` ``(params, *, scene=True) -> (mujoco.MjModel, mujoco.MjSpec)``: the compiled model
+  and the spec it came from; with ``scene=True`` (default) the robot inside the scene of
+  :mod:`snake.model.scene` (floor, lights, cameras, solver and contact options), i.e. what
+  ``models/sceneN.xml`` compiles to.
+* :func:`build_rig_spec` ``(params) -> mujoco.MjSpec``: one unit with its ring on x/y/z slides and a roll
+  hinge, in the scene, for the single-unit rolling and axial-drag checks.
 
-Frames (fixed conventions): every link body has local +y along the link axis pointing away from the head, +z up
-when upright, x = y cross z; an upright link at world in-plane angle psi has orientation Rz(psi - pi/2). The head
-body's origin is the head point (x_h, y_h) of eq. (4) at axis height R; its distal end (0, 2l, 0) is joint 1.
+Frames (fixed conventions): every link body has local +y along the link axis pointing away from the head,
++z up when upright, x = y cross z; an upright link at world in-plane angle psi has orientation
+Rz(psi - pi/2). The head body's origin is the head point (x_h, y_h) of eq. (4) at axis height R; its
+distal end (0, 2l, 0) is joint 1.
 
 Layouts:
 
-* ``chain`` (default, eq. (1) literally): unit body i hangs at its parent's distal end (0, 2l, 0) with three hinges
-  in series, roll about local y, pitch about local x, yaw about local z (MuJoCo applies the joints of one body in
-  order as intrinsic rotations, so the joint rotation is Rot(y, gamma) Rot(x, alpha) Rot(z, beta)). The ring is
-  fixed to the unit.
-* ``shell``: unit body i (the spine) has pitch then yaw hinges and stays upright; the ring sits on a shell body at
-  the unit centre with its own roll hinge about the unit axis.
+* ``chain`` (default, eq. (1) literally): unit body i hangs at its parent's distal end (0, 2l, 0) with
+  three hinges in series, roll about local y, pitch about local x, yaw about local z (MuJoCo applies the
+  joints of one body in order as intrinsic rotations, so the joint rotation is
+  Rot(y, gamma) Rot(x, alpha) Rot(z, beta)). The ring is fixed to the unit.
+* ``shell``: unit body i (the spine) has pitch then yaw hinges and stays upright; the ring sits on a shell
+  body at the unit centre with its own roll hinge about the unit axis.
 
-Roll is unlimited in both: the paper's rigid-shape motions (Fig. 8) roll the units many turns, so any roll limit
-would end them; the paper's +-2 pi workspace is not a mechanical stop of an omni-wheel ring.
+Roll is unlimited in both: the paper's rigid-shape motions (Fig. 8) roll the units many turns, so any roll
+limit would end them; the paper's +-2 pi workspace is not a mechanical stop of an omni-wheel ring.
 """
 
 from __future__ import annotations
@@ -90,8 +92,9 @@ def build_rig_spec(params: ModelParams) -> mujoco.MjSpec:
     """Single-unit rig (notes section 2) in the scene: one unit body with the snake's ring, on slides x, y, z
     plus a roll hinge about its axis (world y), so the axle stays horizontal (one ring alone would tip).
 
-    The ring's centre is the body origin, at height R. Velocity servos (gain ``params.kv``) on the roll hinge and
-    a stiff one (1000 N s/m) on the axial slide y, named :func:`snake.names.rig_actuator`; slides x and z are free.
+    The ring's centre is the body origin, at height R. Velocity servos (gain ``params.kv``) on the roll hinge
+    and a stiff one (1000 N s/m) on the axial slide y, named :func:`snake.names.rig_actuator`; slides x and z
+    are free.
     """
     spec = mujoco.MjSpec()
     spec.modelname = "omnisnake_rig"
@@ -101,23 +104,32 @@ def build_rig_spec(params: ModelParams) -> mujoco.MjSpec:
     body = spec.worldbody.add_body(name=names.RIG_BODY, pos=[0.0, 0.0, R])
     for k, axis in enumerate("xyz"):
         body.add_joint(name=names.rig_slide(axis), type=_SLIDE, axis=np.eye(3)[k].tolist())
-    body.add_joint(name=names.RIG_ROLL_JOINT, type=_HINGE, axis=[0.0, 1.0, 0.0],
-                   armature=params.joint_armature)
-    l = params.half_length
-    body.add_geom(name=names.unit_geom(0), type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                  fromto=[0.0, -l, 0.0, 0.0, l, 0.0], size=[params.unit_radius, 0.0, 0.0],
-                  mass=params.unit_mass, contype=0, conaffinity=0, rgba=_UNIT_RGBA)
+    body.add_joint(
+        name=names.RIG_ROLL_JOINT, type=_HINGE, axis=[0.0, 1.0, 0.0], armature=params.joint_armature
+    )
+    hl = params.half_length
+    body.add_geom(
+        name=names.unit_geom(0),
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        fromto=[0.0, -hl, 0.0, 0.0, hl, 0.0],
+        size=[params.unit_radius, 0.0, 0.0],
+        mass=params.unit_mass,
+        contype=0,
+        conaffinity=0,
+        rgba=_UNIT_RGBA,
+    )
     body.add_site(name=names.unit_centre_site(0), pos=[0.0, 0.0, 0.0], size=[0.005, 0.005, 0.005])
     _add_ring(body, params, ring, 0, [0.0, 0.0, 0.0])
     for joint, kv in ((names.RIG_ROLL_JOINT, params.kv), (names.rig_slide("y"), 1000.0)):
-        act = spec.add_actuator(name=names.rig_actuator(joint), target=joint,
-                                trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act = spec.add_actuator(
+            name=names.rig_actuator(joint), target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT
+        )
         act.set_to_velocity(kv=kv)
     scene_mod.add_scene(spec, params)
     return spec
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ----------------------------------------------------------------------------------------------------
 
 
 def _set_compiler(spec: mujoco.MjSpec) -> None:
@@ -132,79 +144,125 @@ def _add_head(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjsBody:
     priority 2 (> the floor's 1) so the contact really takes condim 1 (notes pitfall 4). They add no lateral
     constraint, like the paper's passive head wheels (the head has no row in A).
     """
-    l, R, rs = params.half_length, params.roll_radius, params.head_support_radius
+    hl, R, rs = params.half_length, params.roll_radius, params.head_support_radius
     head = spec.worldbody.add_body(name=names.HEAD_BODY, pos=[0.0, 0.0, R])
     head.add_freejoint(name=names.HEAD_JOINT)
-    head.add_geom(name=names.HEAD_GEOM, type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                  fromto=[0.0, 0.0, 0.0, 0.0, 2 * l, 0.0], size=[params.unit_radius, 0.0, 0.0],
-                  mass=params.head_mass, contype=0, conaffinity=0, rgba=_HEAD_RGBA)
+    head.add_geom(
+        name=names.HEAD_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        fromto=[0.0, 0.0, 0.0, 0.0, 2 * hl, 0.0],
+        size=[params.unit_radius, 0.0, 0.0],
+        mass=params.head_mass,
+        contype=0,
+        conaffinity=0,
+        rgba=_HEAD_RGBA,
+    )
     head.add_site(name=names.HEAD_POINT_SITE, pos=[0.0, 0.0, 0.0], size=[0.005, 0.005, 0.005])
-    head.add_site(name=names.HEAD_TIP_SITE, pos=[0.0, 2 * l, 0.0], size=[0.005, 0.005, 0.005])
+    head.add_site(name=names.HEAD_TIP_SITE, pos=[0.0, 2 * hl, 0.0], size=[0.005, 0.005, 0.005])
     w = params.head_support_half_width
     z = -(R - rs)
     solref = scene_mod.contact_solref(params)
-    for k, (x, y) in enumerate(((-w, 0.3 * l), (w, 0.3 * l), (0.0, 1.7 * l))):
-        head.add_geom(name=names.head_leg_geom(k), type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                      fromto=[x, y, 0.0, x, y, z], size=[0.004, 0.0, 0.0], mass=0.0,
-                      contype=0, conaffinity=0, rgba=_SUPPORT_RGBA)
-        head.add_geom(name=names.head_support_geom(k), type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                      pos=[x, y, z], size=[rs, 0.0, 0.0], mass=0.0,
-                      contype=ROLLER_CONTYPE, conaffinity=ROLLER_CONAFFINITY, condim=1, priority=2,
-                      solref=solref, rgba=_SUPPORT_RGBA)
+    for k, (x, y) in enumerate(((-w, 0.3 * hl), (w, 0.3 * hl), (0.0, 1.7 * hl))):
+        head.add_geom(
+            name=names.head_leg_geom(k),
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[x, y, 0.0, x, y, z],
+            size=[0.004, 0.0, 0.0],
+            mass=0.0,
+            contype=0,
+            conaffinity=0,
+            rgba=_SUPPORT_RGBA,
+        )
+        head.add_geom(
+            name=names.head_support_geom(k),
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            pos=[x, y, z],
+            size=[rs, 0.0, 0.0],
+            mass=0.0,
+            contype=ROLLER_CONTYPE,
+            conaffinity=ROLLER_CONAFFINITY,
+            condim=1,
+            priority=2,
+            solref=solref,
+            rgba=_SUPPORT_RGBA,
+        )
     return head
 
 
-def _joint(body: mujoco.MjsBody, name: str, axis: list[float], params: ModelParams,
-           rng: tuple[float, float] | None) -> None:
+def _joint(
+    body: mujoco.MjsBody, name: str, axis: list[float], params: ModelParams, rng: tuple[float, float] | None
+) -> None:
     kw = {} if rng is None else {"range": list(rng)}
-    body.add_joint(name=name, type=_HINGE, axis=axis, armature=params.joint_armature,
-                   damping=params.joint_damping, **kw)
+    body.add_joint(
+        name=name, type=_HINGE, axis=axis, armature=params.joint_armature, damping=params.joint_damping, **kw
+    )
 
 
 def _add_unit(parent: mujoco.MjsBody, params: ModelParams, ring: RingGeometry, i: int) -> mujoco.MjsBody:
     """Unit i at the parent's distal end; returns the body the next unit hangs from."""
-    l = params.half_length
-    body = parent.add_body(name=names.unit_body(i), pos=[0.0, 2 * l, 0.0])
+    hl = params.half_length
+    body = parent.add_body(name=names.unit_body(i), pos=[0.0, 2 * hl, 0.0])
     x_axis, y_axis, z_axis = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]
     if params.layout == "chain":
         _joint(body, names.roll_joint(i), y_axis, params, None)
     _joint(body, names.pitch_joint(i), x_axis, params, params.pitch_range)
     _joint(body, names.yaw_joint(i), z_axis, params, params.yaw_range)
     hub_mass = 0.0 if params.layout == "chain" else _SHELL_HUB_MASS_FRACTION * params.unit_mass
-    body.add_geom(name=names.unit_geom(i), type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                  fromto=[0.0, 0.1 * l, 0.0, 0.0, 1.9 * l, 0.0], size=[params.unit_radius, 0.0, 0.0],
-                  mass=params.unit_mass - hub_mass, contype=0, conaffinity=0, rgba=_UNIT_RGBA)
-    body.add_site(name=names.unit_centre_site(i), pos=[0.0, l, 0.0], size=[0.005, 0.005, 0.005])
+    body.add_geom(
+        name=names.unit_geom(i),
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        fromto=[0.0, 0.1 * hl, 0.0, 0.0, 1.9 * hl, 0.0],
+        size=[params.unit_radius, 0.0, 0.0],
+        mass=params.unit_mass - hub_mass,
+        contype=0,
+        conaffinity=0,
+        rgba=_UNIT_RGBA,
+    )
+    body.add_site(name=names.unit_centre_site(i), pos=[0.0, hl, 0.0], size=[0.005, 0.005, 0.005])
     if params.layout == "chain":
-        _add_ring(body, params, ring, i, [0.0, l, 0.0])
+        _add_ring(body, params, ring, i, [0.0, hl, 0.0])
     else:
-        shell = body.add_body(name=names.shell_body(i), pos=[0.0, l, 0.0])
+        shell = body.add_body(name=names.shell_body(i), pos=[0.0, hl, 0.0])
         _joint(shell, names.roll_joint(i), y_axis, params, None)
-        shell.add_geom(name=names.shell_geom(i), type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                       fromto=[0.0, -0.3 * l, 0.0, 0.0, 0.3 * l, 0.0],
-                       size=[ring.c - ring.b, 0.0, 0.0], mass=hub_mass, contype=0, conaffinity=0,
-                       rgba=_HUB_RGBA)
+        shell.add_geom(
+            name=names.shell_geom(i),
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            fromto=[0.0, -0.3 * hl, 0.0, 0.0, 0.3 * hl, 0.0],
+            size=[ring.c - ring.b, 0.0, 0.0],
+            mass=hub_mass,
+            contype=0,
+            conaffinity=0,
+            rgba=_HUB_RGBA,
+        )
         _add_ring(shell, params, ring, i, [0.0, 0.0, 0.0])
     return body
 
 
-def _add_ring(body: mujoco.MjsBody, params: ModelParams, ring: RingGeometry, i: int,
-              centre: list[float]) -> None:
-    """N roller bodies round ``centre`` in the local x-z plane; roller j at angle theta_j = 2 pi j / N from the
-    downward direction, towards +x. Each roller body is Ry(-theta_j): its x axis is the ring tangent (the spin
-    hinge and the ellipsoid's long semi-axis a), its -z axis the outward radial. Tip of roller 0 at depth c + b.
-    """
+def _add_ring(
+    body: mujoco.MjsBody, params: ModelParams, ring: RingGeometry, i: int, centre: list[float]
+) -> None:
+    """N roller bodies round ``centre`` in the local x-z plane; roller j at angle theta_j = 2 pi j / N from
+    the downward direction, towards +x. Each roller body is Ry(-theta_j): its x axis is the ring tangent (the
+    spin hinge and the ellipsoid's long semi-axis a), its -z axis the outward radial. Tip of roller 0 at depth
+    c + b."""
     for j in range(params.n_rollers):
         theta = 2.0 * math.pi * j / params.n_rollers
         pos = [centre[0] + ring.c * math.sin(theta), centre[1], centre[2] - ring.c * math.cos(theta)]
         quat = [math.cos(-theta / 2), 0.0, math.sin(-theta / 2), 0.0]
         roller = body.add_body(name=names.roller_body(i, j), pos=pos, quat=quat)
-        roller.add_joint(name=names.roller_joint(i, j), type=_HINGE, axis=[1.0, 0.0, 0.0],
-                         damping=params.roller_damping)
-        roller.add_geom(name=names.roller_geom(i, j), type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
-                        size=[ring.a, ring.b, ring.b], mass=params.roller_mass,
-                        contype=ROLLER_CONTYPE, conaffinity=ROLLER_CONAFFINITY, condim=3,
-                        rgba=_ROLLER_RGBA[j % 2])
+        roller.add_joint(
+            name=names.roller_joint(i, j), type=_HINGE, axis=[1.0, 0.0, 0.0], damping=params.roller_damping
+        )
+        roller.add_geom(
+            name=names.roller_geom(i, j),
+            type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+            size=[ring.a, ring.b, ring.b],
+            mass=params.roller_mass,
+            contype=ROLLER_CONTYPE,
+            conaffinity=ROLLER_CONAFFINITY,
+            condim=3,
+            rgba=_ROLLER_RGBA[j % 2],
+        )
 
 
 def _add_drive(spec: mujoco.MjSpec, params: ModelParams) -> None:

@@ -1,7 +1,7 @@
 """The coupled drive of each unit (paper section 1: "coupling drive principle", for larger output torque).
 
-Per unit, three fixed tendons over the unit's (roll, pitch, yaw) joints have lengths ``s = C @ q``, one motor per
-tendon. Default ``drive="coupled"``: roll driven directly and pitch/yaw through a bevel differential,
+Per unit, three fixed tendons over the unit's (roll, pitch, yaw) joints have lengths ``s = C @ q``, one motor
+per tendon. Default ``drive="coupled"``: roll driven directly and pitch/yaw through a bevel differential,
 
     C = [[1, 0,  0],     s0 = roll
          [0, 1,  1],     s1 = pitch + yaw
@@ -10,10 +10,9 @@ tendon. Default ``drive="coupled"``: roll driven directly and pitch/yaw through 
 so pitch and yaw motions each use both differential motors and the joint torques are tau = C^T f
 (tau_pitch = f1 + f2, tau_yaw = f1 - f2: two motors add up on either joint). ``drive="direct"`` gives C = I.
 
-With velocity-semantics actuators on the tendons the ctrl is the tendon velocity ``C @ qdot``. The helpers below
-map joint-rate targets to actuator ctrl and back; they hold for both layouts (the columns are always the unit's
-roll, pitch and yaw joints, see :func:`snake.names.unit_joints`). Pure numpy.
-"""
+With velocity-semantics actuators on the tendons the ctrl is the tendon velocity ``C @ qdot``. The helpers
+below map joint-rate targets to actuator ctrl and back; they hold for both layouts (the columns are always the
+unit's roll, pitch and yaw joints, see :func:`snake.names.unit_joints`). Pure numpy."""
 
 from __future__ import annotations
 
@@ -37,19 +36,22 @@ def coupling_matrix(params: ModelParams) -> np.ndarray:
     return COUPLED_MATRIX.copy() if params.drive == "coupled" else np.eye(3)
 
 
-def actuator_targets_from_joint_rates(qdot_joint: np.ndarray, params: ModelParams | None = None,
-                                      C: np.ndarray | None = None) -> np.ndarray:
+def actuator_targets_from_joint_rates(
+    qdot_joint: np.ndarray, params: ModelParams | None = None, C: np.ndarray | None = None
+) -> np.ndarray:
     """Actuator ctrl (tendon rates) for joint-rate targets: u_i = C @ qdot_i for every unit i.
 
-    qdot_joint: (..., n, 3) rad/s, columns (roll, pitch, yaw). C from ``params`` (default coupled) unless given.
-    Returns (..., n, 3) rad/s, column k = motor k of the unit. Also maps joint angles to tendon lengths.
+    qdot_joint: (..., n, 3) rad/s, columns (roll, pitch, yaw). C from ``params`` (default coupled) unless
+    given. Returns (..., n, 3) rad/s, column k = motor k of the unit. Also maps joint angles to tendon
+    lengths.
     """
     C = _matrix(params, C)
     return np.einsum("kj,...ij->...ik", C, np.asarray(qdot_joint, dtype=float))
 
 
-def joint_rates_from_actuator_targets(u: np.ndarray, params: ModelParams | None = None,
-                                      C: np.ndarray | None = None) -> np.ndarray:
+def joint_rates_from_actuator_targets(
+    u: np.ndarray, params: ModelParams | None = None, C: np.ndarray | None = None
+) -> np.ndarray:
     """Inverse of :func:`actuator_targets_from_joint_rates`: qdot_i = C^-1 @ u_i.
 
     u: (..., n, 3) rad/s. Returns (..., n, 3) rad/s, columns (roll, pitch, yaw).

@@ -2,16 +2,18 @@
 
 ``export_models(Path("models"))`` writes (atomically, deterministically):
 
-* ``omnisnake7.xml`` / ``omnisnake10.xml``: the robot alone (head + 6 / 9 units), ``build_spec(params).to_xml()``;
+* ``omnisnake7.xml`` / ``omnisnake10.xml``: the robot alone (head + 6 / 9 units),
+  ``build_spec(params).to_xml()``;
 * ``scene7.xml`` / ``scene10.xml``: ``<include file="omnisnakeN.xml"/>`` (relative path, menagerie style) plus
   floor, lights, cameras and options of :mod:`snake.model.scene`; they open with
   ``python -m mujoco.viewer --mjcf models/scene7.xml``;
-* the block between the markers of ``docs/model.md`` (joint, tendon, actuator and parameter tables generated from
-  the compiled scene7 model).
+* the block between the markers of ``docs/model.md`` (joint, tendon, actuator and parameter tables
+  generated from the compiled scene7 model).
 
 Note: MuJoCo's XML writer prints 6 significant digits, so a model compiled from these files differs from
-``build_model(params)`` by at most a few 1e-6 (relative) in ranges, quaternions and camera poses; the simulator
-builds in memory, the files are for viewing and sharing. ``tests/test_model_export.py`` checks both facts.
+``build_model(params)`` by at most a few 1e-6 (relative) in ranges, quaternions and camera poses; the
+simulator builds in memory, the files are for viewing and sharing. ``tests/test_model_export.py`` checks both
+facts.
 
 Command line: ``python -m snake.model.export [--out models] [--picture]`` (``--picture`` also renders
 ``models/scene7.png``; needs ``MUJOCO_GL=egl`` without a display).
@@ -86,8 +88,10 @@ def export_models(out_dir: Path, *, docs_path: Path | None = None, picture: bool
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     for params in PAPER_MODELS:
-        for fname, text in ((robot_filename(params), robot_xml(params)),
-                            (scene_filename(params), scene_xml(params))):
+        for fname, text in (
+            (robot_filename(params), robot_xml(params)),
+            (scene_filename(params), scene_xml(params)),
+        ):
             _write_atomic(out_dir / fname, text)
             written.append(out_dir / fname)
     docs_path = out_dir.parent / "docs" / "model.md" if docs_path is None else Path(docs_path)
@@ -96,7 +100,9 @@ def export_models(out_dir: Path, *, docs_path: Path | None = None, picture: bool
     written.append(docs_path)
     if picture:
         png = out_dir / f"{names.SCENE_MODEL}{PAPER_MODELS[0].n_links}.png"
-        render_picture(out_dir / scene_filename(PAPER_MODELS[0]), png)
+        p = PAPER_MODELS[0]
+        paper_phi = np.pi / np.arange(10, 10 + p.n_units)  # the paper's initial angles pi/10 .. pi/15
+        render_picture(out_dir / scene_filename(p), png, params=p, phi=paper_phi)
         written.append(png)
     return written
 
@@ -112,7 +118,7 @@ def replace_generated_block(text: str, block: str) -> str:
 def generated_block(text: str) -> str:
     """The part of ``text`` between the markers (what :func:`docs_tables` must reproduce)."""
     begin, end = text.index(DOCS_BEGIN), text.index(DOCS_END)
-    return text[begin + len(DOCS_BEGIN) + 1: end]
+    return text[begin + len(DOCS_BEGIN) + 1 : end]
 
 
 def docs_tables(params: ModelParams) -> str:
@@ -124,11 +130,19 @@ def docs_tables(params: ModelParams) -> str:
     for key in ("nq", "nv", "nu", "na", "nbody", "njnt", "ngeom", "ntendon", "nsite", "ncam", "nlight"):
         lines.append(f"| {key} | {getattr(model, key)} |")
     lines.append(f"| timestep | {model.opt.timestep:g} s |")
-    lines += ["", "Joints (roller hinges summarised in the last row):", "",
-              "| joint | type | body | axis (body frame) | range [rad] | armature [kg m^2] | damping [N m s/rad] |",
-              "|---|---|---|---|---|---|---|"]
-    type_names = {int(mujoco.mjtJoint.mjJNT_FREE): "free", int(mujoco.mjtJoint.mjJNT_HINGE): "hinge",
-                  int(mujoco.mjtJoint.mjJNT_SLIDE): "slide", int(mujoco.mjtJoint.mjJNT_BALL): "ball"}
+    lines += [
+        "",
+        "Joints (roller hinges summarised in the last row):",
+        "",
+        "| joint | type | body | axis (body frame) | range [rad] | armature [kg m^2] | damping [N m s/rad] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    type_names = {
+        int(mujoco.mjtJoint.mjJNT_FREE): "free",
+        int(mujoco.mjtJoint.mjJNT_HINGE): "hinge",
+        int(mujoco.mjtJoint.mjJNT_SLIDE): "slide",
+        int(mujoco.mjtJoint.mjJNT_BALL): "ball",
+    }
     rollers = []
     for j in range(model.njnt):
         jnt = model.joint(j)
@@ -138,64 +152,105 @@ def docs_tables(params: ModelParams) -> str:
         body = model.body(int(jnt.bodyid[0])).name
         rng = f"{_g(jnt.range[0])} .. {_g(jnt.range[1])}" if jnt.limited[0] else "unlimited"
         dof = int(model.jnt_dofadr[j])
-        lines.append(f"| {jnt.name} | {type_names[int(jnt.type[0])]} | {body} | {_vec(jnt.axis)} | {rng} | "
-                     f"{_g(model.dof_armature[dof])} | {_g(model.dof_damping[dof])} |")
+        lines.append(
+            f"| {jnt.name} | {type_names[int(jnt.type[0])]} | {body} | {_vec(jnt.axis)} | {rng} | "
+            f"{_g(model.dof_armature[dof])} | {_g(model.dof_damping[dof])} |"
+        )
     if rollers:
         dof = int(model.jnt_dofadr[rollers[0].id])
-        lines.append(f"| {len(rollers)} x `unit<i>_roller<j>_spin` | hinge | `unit<i>_roller<j>` | "
-                     f"{_vec(rollers[0].axis)} (ring tangent) | unlimited | {_g(model.dof_armature[dof])} | "
-                     f"{_g(model.dof_damping[dof])} |")
+        lines.append(
+            f"| {len(rollers)} x `unit<i>_roller<j>_spin` | hinge | `unit<i>_roller<j>` | "
+            f"{_vec(rollers[0].axis)} (ring tangent) | unlimited | {_g(model.dof_armature[dof])} | "
+            f"{_g(model.dof_damping[dof])} |"
+        )
     lines += ["", "Tendons (length = sum of coef x joint angle; the rows of the coupling matrix C):", ""]
     if model.ntendon:
         lines += ["| tendon | joints : coef |", "|---|---|"]
         for t in range(model.ntendon):
             adr, num = int(model.tendon_adr[t]), int(model.tendon_num[t])
-            terms = ", ".join(f"{model.joint(int(model.wrap_objid[w])).name} : {_g(model.wrap_prm[w])}"
-                              for w in range(adr, adr + num))
+            terms = ", ".join(
+                f"{model.joint(int(model.wrap_objid[w])).name} : {_g(model.wrap_prm[w])}"
+                for w in range(adr, adr + num)
+            )
             lines.append(f"| {model.tendon(t).name} | {terms} |")
     else:
-        lines.append("(none: `drive=\"direct\"`)")
-    lines += ["", "Actuators (velocity semantics: ctrl is the tendon or joint rate):", "",
-              "| actuator | transmission | kind | gain | ctrlrange [rad/s] | forcerange [N m] | actrange |",
-              "|---|---|---|---|---|---|---|"]
+        lines.append('(none: `drive="direct"`)')
+    lines += [
+        "",
+        "Actuators (velocity semantics: ctrl is the tendon or joint rate):",
+        "",
+        "| actuator | transmission | kind | gain | ctrlrange [rad/s] | forcerange [N m] | actrange |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for a in range(model.nu):
         act = model.actuator(a)
         trn = int(act.trntype[0])
-        target = (model.tendon(int(act.trnid[0])).name if trn == int(mujoco.mjtTrn.mjTRN_TENDON)
-                  else model.joint(int(act.trnid[0])).name)
+        target = (
+            model.tendon(int(act.trnid[0])).name
+            if trn == int(mujoco.mjtTrn.mjTRN_TENDON)
+            else model.joint(int(act.trnid[0])).name
+        )
         if int(act.dyntype[0]) == int(mujoco.mjtDyn.mjDYN_INTEGRATOR):
             kind, gain = "intvelocity", f"kp {_g(act.gainprm[0])}, kv {_g(-act.biasprm[2])}"
         else:
             kind, gain = "velocity", f"kv {_g(act.gainprm[0])}"
         actrange = f"{_g(act.actrange[0])} .. {_g(act.actrange[1])}" if act.actlimited[0] else "-"
-        lines.append(f"| {act.name} | {target} | {kind} | {gain} | {_g(act.ctrlrange[0])} .. "
-                     f"{_g(act.ctrlrange[1])} | {_g(act.forcerange[0])} .. {_g(act.forcerange[1])} | "
-                     f"{actrange} |")
+        lines.append(
+            f"| {act.name} | {target} | {kind} | {gain} | {_g(act.ctrlrange[0])} .. "
+            f"{_g(act.ctrlrange[1])} | {_g(act.forcerange[0])} .. {_g(act.forcerange[1])} | "
+            f"{actrange} |"
+        )
     ring = ring_geometry(params)
     g0 = model.geom(names.roller_geom(0, 0))
-    lines += ["", "Roller ring (from the compiled geoms of unit0; see snake/model/ring.py):", "",
-              "| quantity | value |", "|---|---|",
-              f"| rollers per ring N | {params.n_rollers} |",
-              f"| ellipsoid semi-axes (a, b, b) | {_vec(g0.size)} m |",
-              f"| roller centre radius c | {_g(np.linalg.norm(model.body(names.roller_body(0, 0)).pos - [0, params.half_length, 0]))} m |",  # noqa: E501
-              f"| roller mass | {_g(model.body(names.roller_body(0, 0)).mass[0])} kg |",
-              f"| geometric ripple of the axis height | {ring.ripple * 1e3:.3f} mm |",
-              f"| mean roll radius | {ring.mean_radius:.6f} m |"]
-    lines += ["", "Parameters (`snake.model.params.ModelParams`, defaults = the paper's 7-link model):", "",
-              "| field | default | unit | meaning |", "|---|---|---|---|"]
+    centre_radius = np.linalg.norm(model.body(names.roller_body(0, 0)).pos - [0, params.half_length, 0])
+    lines += [
+        "",
+        "Roller ring (from the compiled geoms of unit0; see snake/model/ring.py):",
+        "",
+        "| quantity | value |",
+        "|---|---|",
+        f"| rollers per ring N | {params.n_rollers} |",
+        f"| ellipsoid semi-axes (a, b, b) | {_vec(g0.size)} m |",
+        f"| roller centre radius c | {_g(centre_radius)} m |",
+        f"| roller mass | {_g(model.body(names.roller_body(0, 0)).mass[0])} kg |",
+        f"| geometric ripple of the axis height | {ring.ripple * 1e3:.3f} mm |",
+        f"| mean roll radius | {ring.mean_radius:.6f} m |",
+    ]
+    lines += [
+        "",
+        "Parameters (`snake.model.params.ModelParams`, defaults = the paper's 7-link model):",
+        "",
+        "| field | default | unit | meaning |",
+        "|---|---|---|---|",
+    ]
     for field, value in ModelParams().as_dict().items():
         unit, meaning = FIELD_DOCS[field]
         lines.append(f"| `{field}` | {_value(value)} | {unit} | {meaning} |")
     return "\n".join(lines) + "\n"
 
 
-def render_picture(scene_path: Path, png_path: Path, *, camera: str = names.TRACK_CAMERA,
-                   width: int = 960, height: int = 540) -> None:
-    """Render the scene file's default pose from ``camera`` into ``png_path`` (needs an OpenGL context)."""
+def render_picture(
+    scene_path: Path,
+    png_path: Path,
+    *,
+    params: ModelParams | None = None,
+    phi: np.ndarray | None = None,
+    camera: str = names.TRACK_CAMERA,
+    width: int = 960,
+    height: int = 540,
+) -> None:
+    """Render the scene file from ``camera`` into ``png_path`` (needs an OpenGL context): the default pose, or
+    with ``params`` and ``phi`` (n,) rad the planar state omega = (0, 0, pi/2), joint angles phi, rolls 0."""
     import imageio.v3 as iio
+
+    from snake.model.pose import qpos_for_planar_state
 
     model = mujoco.MjModel.from_xml_path(str(scene_path))
     data = mujoco.MjData(model)
+    if params is not None and phi is not None:
+        data.qpos[:] = qpos_for_planar_state(
+            model, params, [0.0, 0.0, math.pi / 2], phi, np.zeros(params.n_units)
+        )
     mujoco.mj_forward(model, data)
     with mujoco.Renderer(model, width=width, height=height) as renderer:
         renderer.update_scene(data, camera=camera)

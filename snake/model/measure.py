@@ -4,7 +4,8 @@
 
 * single-unit rig (:func:`snake.model.builder.build_rig_spec`): slip 1 - xdot / (R rolldot) at a constant roll
   rate, lateral-speed and axle-height ripple, and the axial drag (force to push the unit along its axis);
-* the yaw angle at which neighbouring rings first touch (``mj_geomDistance``), for the paper's R and an honest R;
+* the yaw angle at which neighbouring rings first touch (``mj_geomDistance``), for the paper's R and an
+  honest R;
 * ``mj_step`` rate of scene7 and scene10 (straight snake rolling sideways, single thread).
 
 All functions return plain floats/dicts; nothing here is used by the simulator itself.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import statistics
 import time
 
@@ -55,7 +57,7 @@ def rig_rolling(params: ModelParams, *, rate: float = 2.0, ramp: float = 0.3, du
     n_ramp = round(ramp / dt)
     n_settle = n_ramp + round(0.2 / dt)
     # measure over an integer number of roller pitches so the ripple averages out
-    pitch_steps = (2 * math.pi / params.n_rollers) / (rate * dt)
+    pitch_steps = (2 * math.pi / params.n_rollers) / (abs(rate) * dt)
     n_meas = max(1, int(duration / dt / pitch_steps)) * pitch_steps
     n_meas = round(n_meas)
     xdot, rolldot, z = [], [], []
@@ -80,8 +82,9 @@ def rig_rolling(params: ModelParams, *, rate: float = 2.0, ramp: float = 0.3, du
     }
 
 
-def rig_axial_drag(params: ModelParams, *, speed: float = 0.1, roll0: float = 0.0,
-                   duration: float = 1.0) -> dict:
+def rig_axial_drag(
+    params: ModelParams, *, speed: float = 0.1, roll0: float = 0.0, duration: float = 1.0
+) -> dict:
     """Push the rig unit along its axis at ``speed`` [m/s] with a stiff servo, roll servo holding zero rate.
 
     ``roll0`` [rad] sets the ring's rotation (0: a roller at the bottom; pi/N: hand-off between two rollers).
@@ -100,19 +103,27 @@ def rig_axial_drag(params: ModelParams, *, speed: float = 0.1, roll0: float = 0.
             forces.append(float(axial.force[0]))
     f = np.abs(np.array(forces))
     weight = (params.unit_mass + params.n_rollers * params.roller_mass) * GRAVITY
-    return {"mean": float(f.mean()), "peak": float(f.max()), "weight": weight,
-            "mean_fraction": float(f.mean() / weight), "peak_fraction": float(f.max() / weight)}
+    return {
+        "mean": float(f.mean()),
+        "peak": float(f.max()),
+        "weight": weight,
+        "mean_fraction": float(f.mean() / weight),
+        "peak_fraction": float(f.max() / weight),
+    }
 
 
 def ring_touch_yaw(params: ModelParams, *, step_deg: float = 0.5) -> float | None:
     """Smallest yaw [rad] of one joint at which rollers of the two neighbouring rings touch (signed distance
-    <= 0 by ``mj_geomDistance``), scanning 0..90 deg in ``step_deg`` and refining by bisection; None if none."""
+    <= 0 by ``mj_geomDistance``), scanning 0..90 deg in ``step_deg``, then bisection; None if none."""
     p = dataclasses.replace(params, n_units=3)
     model, _ = build_model(p, scene=False)
     data = mujoco.MjData(model)
     yaw = data.joint(names.yaw_joint(1))
-    pairs = [(model.geom(names.roller_geom(0, a)).id, model.geom(names.roller_geom(1, b)).id)
-             for a in range(p.n_rollers) for b in range(p.n_rollers)]
+    pairs = [
+        (model.geom(names.roller_geom(0, a)).id, model.geom(names.roller_geom(1, b)).id)
+        for a in range(p.n_rollers)
+        for b in range(p.n_rollers)
+    ]
 
     def gap(beta: float) -> float:
         yaw.qpos[0] = beta
@@ -132,8 +143,10 @@ def ring_touch_yaw(params: ModelParams, *, step_deg: float = 0.5) -> float | Non
 
 
 def straight_roll_ctrl(params: ModelParams, world_roll_rate: float) -> np.ndarray:
-    """ctrl (nu,) making a straight snake roll every unit at ``world_roll_rate`` [rad/s]: chain: roll joint 0 at
-    the rate, the others 0 (relative rolls); shell: every shell roll joint at the rate. Through the coupling."""
+    """ctrl (nu,) making a straight snake roll every unit at ``world_roll_rate`` [rad/s]: chain: roll joint 0
+    at the rate, the others 0 (relative rolls); shell: every shell roll joint at the rate. Through the
+    coupling.
+    """
     n = params.n_units
     qdot = np.zeros((n, 3))
     if params.layout == "chain":
@@ -144,20 +157,24 @@ def straight_roll_ctrl(params: ModelParams, world_roll_rate: float) -> np.ndarra
 
 
 def _ctrl_setter(model: mujoco.MjModel, params: ModelParams):
-    ids = np.array([[model.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(params.n_units)])
+    ids = np.array(
+        [[model.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(params.n_units)]
+    )
     return ids.reshape(-1)
 
 
 def step_rate(params: ModelParams, *, n_steps: int = 2000, repeats: int = 5) -> dict:
     """Median mj_step rate [steps/s] over ``repeats`` runs of ``n_steps``, straight snake rolling sideways at
-    1 rad/s (after a 0.5 s ramp that is not timed). Wall clock (perf_counter), single thread."""
+    1 rad/s (after a 0.5 s ramp that is not timed). Process CPU time (``time.process_time``, robust to other
+    jobs on a shared machine; single thread) and, for reference, wall time."""
     model, _ = build_model(params)
     data = mujoco.MjData(model)
     ids = _ctrl_setter(model, params)
-    qpos = qpos_for_planar_state(model, params, [0.0, 0.0, math.pi], np.zeros(params.n_units),
-                                 np.zeros(params.n_units))
+    qpos = qpos_for_planar_state(
+        model, params, [0.0, 0.0, math.pi], np.zeros(params.n_units), np.zeros(params.n_units)
+    )
     target = straight_roll_ctrl(params, 1.0)
-    times = []
+    times, walls = [], []
     for _ in range(repeats):
         mujoco.mj_resetData(model, data)
         data.qpos[:] = qpos
@@ -166,13 +183,19 @@ def step_rate(params: ModelParams, *, n_steps: int = 2000, repeats: int = 5) -> 
             data.ctrl[ids] = target * 0.5 * (1 - math.cos(math.pi * k / n_ramp))
             mujoco.mj_step(model, data)
         data.ctrl[ids] = target
-        t0 = time.perf_counter()
+        t0, w0 = time.process_time(), time.perf_counter()
         for _ in range(n_steps):
             mujoco.mj_step(model, data)
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
+        walls.append(time.perf_counter() - w0)
     med = statistics.median(times)
-    return {"us_per_step": med / n_steps * 1e6, "steps_per_s": n_steps / med,
-            "realtime_factor": n_steps * model.opt.timestep / med, "nv": model.nv}
+    return {
+        "us_per_step": med / n_steps * 1e6,
+        "steps_per_s": n_steps / med,
+        "realtime_factor": n_steps * model.opt.timestep / med,
+        "nv": model.nv,
+        "wall_us_per_step": statistics.median(walls) / n_steps * 1e6,
+    }
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -186,27 +209,42 @@ def main(argv: list[str] | None = None) -> None:
         r = rig_rolling(p)
         d0 = rig_axial_drag(p)
         d1 = rig_axial_drag(p, roll0=math.pi / n_rollers)
-        print(f"rig N={n_rollers}: slip {r['slip'] * 100:+.3f} % (vs measured axle height "
-              f"{r['slip_vs_height'] * 100:+.3f} %), speed ripple {r['speed_ripple'] * 100:.2f} %, "
-              f"height ripple {r['height_ripple'] * 1e3:.3f} mm, mean axle height {r['mean_height'] * 1e3:.3f} mm;"
-              f" axial drag at 0.1 m/s: roller at bottom {d0['mean'] * 1e3:.1f} mN ({d0['mean_fraction'] * 100:.2f}"
-              f" % W), hand-off {d1['mean'] * 1e3:.1f} mN ({d1['mean_fraction'] * 100:.2f} % W), peak "
-              f"{max(d0['peak_fraction'], d1['peak_fraction']) * 100:.2f} % W")
-    for label, p in (("paper R=0.1 b=0.02 N=8", base),
-                     ("R=0.1 b=0.005 N=16", dataclasses.replace(base, roller_radius=0.005, n_rollers=16)),
-                     ("R=0.06 b=0.012 N=8", dataclasses.replace(base, roll_radius=0.06, roller_radius=0.012,
-                                                                  unit_radius=0.03)),
-                     ("R=0.045 b=0.01 N=8", dataclasses.replace(base, roll_radius=0.045, roller_radius=0.01,
-                                                                  unit_radius=0.02))):
+        print(
+            f"rig N={n_rollers}: slip {r['slip'] * 100:+.3f} % (vs measured axle height "
+            f"{r['slip_vs_height'] * 100:+.3f} %), speed ripple {r['speed_ripple'] * 100:.2f} %, "
+            f"height ripple {r['height_ripple'] * 1e3:.3f} mm, "
+            f"mean axle height {r['mean_height'] * 1e3:.3f} mm; axial drag at 0.1 m/s: roller at bottom "
+            f"{d0['mean'] * 1e3:.1f} mN ({d0['mean_fraction'] * 100:.2f} % W), hand-off "
+            f"{d1['mean'] * 1e3:.1f} mN ({d1['mean_fraction'] * 100:.2f} % W), peak "
+            f"{max(d0['peak_fraction'], d1['peak_fraction']) * 100:.2f} % W"
+        )
+    for label, p in (
+        ("paper R=0.1 b=0.02 N=8", base),
+        ("R=0.1 b=0.005 N=16", dataclasses.replace(base, roller_radius=0.005, n_rollers=16)),
+        (
+            "R=0.06 b=0.012 N=8",
+            dataclasses.replace(base, roll_radius=0.06, roller_radius=0.012, unit_radius=0.03),
+        ),
+        (
+            "R=0.045 b=0.01 N=8",
+            dataclasses.replace(base, roll_radius=0.045, roller_radius=0.01, unit_radius=0.02),
+        ),
+    ):
         beta = ring_touch_yaw(p)
         txt = "no contact up to 90 deg" if beta is None else f"{math.degrees(beta):.1f} deg"
-        print(f"ring touch yaw, {label}: {txt} (thin-disc limit 2 atan(l/R) = "
-              f"{math.degrees(2 * math.atan(p.half_length / p.roll_radius)):.1f} deg)")
+        print(
+            f"ring touch yaw, {label}: {txt} (thin-disc limit 2 atan(l/R) = "
+            f"{math.degrees(2 * math.atan(p.half_length / p.roll_radius)):.1f} deg)"
+        )
     if not args.skip_speed:
         for n in (6, 9):
             s = step_rate(dataclasses.replace(base, n_units=n))
-            print(f"mj_step scene{n + 1} (nv {s['nv']}): {s['us_per_step']:.1f} us/step, "
-                  f"{s['steps_per_s']:.0f} steps/s, real-time factor {s['realtime_factor']:.1f}")
+            print(
+                f"mj_step scene{n + 1} (nv {s['nv']}): {s['us_per_step']:.1f} us/step, "
+                f"{s['steps_per_s']:.0f} steps/s, real-time factor {s['realtime_factor']:.1f} "
+                f"(CPU time; wall "
+                f"{s['wall_us_per_step']:.1f} us/step; load average {os.getloadavg()[0]:.2f})"
+            )
 
 
 if __name__ == "__main__":

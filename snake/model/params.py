@@ -1,10 +1,9 @@
 """Parameters of the MuJoCo model of the omnidirectional snake (Ye, Ma, Li, Wang 2004, section 1).
 
-One frozen, keyword-only dataclass, :class:`ModelParams`, validated in ``__post_init__``. Defaults are the paper's
-simulation values (l = 0.05 m, R = 0.1 m, head + 6 units) plus the prototype's measured choices
+One frozen, keyword-only dataclass, :class:`ModelParams`, validated in ``__post_init__``. Defaults are the
+paper's simulation values (l = 0.05 m, R = 0.1 m, head + 6 units) plus the prototype's measured choices
 (``/work/shared/notes/mujoco-modelling.md``); ``docs/model.md`` lists every field with its unit. Sweeps use
-``dataclasses.replace``. SI units and radians throughout.
-"""
+``dataclasses.replace``. SI units and radians throughout."""
 
 from __future__ import annotations
 
@@ -112,9 +111,24 @@ class ModelParams:
         for name in ("iterations", "ls_iterations"):
             _int_at_least(name, getattr(self, name), 1)
         _int_at_least("noslip_iterations", self.noslip_iterations, 0)
-        for name in ("half_length", "roll_radius", "head_mass", "unit_mass", "roller_mass", "kv", "kp",
-                     "force_limit", "ctrl_limit", "timestep", "contact_timeconst", "contact_dampratio",
-                     "impratio", "head_support_radius", "head_support_half_width", "unit_radius"):
+        for name in (
+            "half_length",
+            "roll_radius",
+            "head_mass",
+            "unit_mass",
+            "roller_mass",
+            "kv",
+            "kp",
+            "force_limit",
+            "ctrl_limit",
+            "timestep",
+            "contact_timeconst",
+            "contact_dampratio",
+            "impratio",
+            "head_support_radius",
+            "head_support_half_width",
+            "unit_radius",
+        ):
             _positive(name, getattr(self, name))
         for name in ("joint_armature", "joint_damping", "roller_damping", "intvelocity_kv"):
             _non_negative(name, getattr(self, name))
@@ -122,12 +136,31 @@ class ModelParams:
         b = self.roller_radius
         _in_interval("roller_radius", b, 0.0, R / 2, f"(0, roll_radius/2 = {R / 2:g}]", lo_open=True)
         if self.roller_half_length is not None:
-            _in_interval("roller_half_length", self.roller_half_length, b, R,
-                         f"[roller_radius = {b:g}, roll_radius = {R:g}] or None")
-        _in_interval("unit_radius", self.unit_radius, 0.0, R - 2 * b,
-                     f"(0, roll_radius - 2 roller_radius = {R - 2 * b:g})", lo_open=True, hi_open=True)
-        _in_interval("head_support_radius", self.head_support_radius, 0.0, R,
-                     f"(0, roll_radius = {R:g})", lo_open=True, hi_open=True)
+            _in_interval(
+                "roller_half_length",
+                self.roller_half_length,
+                b,
+                R,
+                f"[roller_radius = {b:g}, roll_radius = {R:g}] or None",
+            )
+        _in_interval(
+            "unit_radius",
+            self.unit_radius,
+            0.0,
+            R - 2 * b,
+            f"(0, roll_radius - 2 roller_radius = {R - 2 * b:g})",
+            lo_open=True,
+            hi_open=True,
+        )
+        _in_interval(
+            "head_support_radius",
+            self.head_support_radius,
+            0.0,
+            R,
+            f"(0, roll_radius = {R:g})",
+            lo_open=True,
+            hi_open=True,
+        )
         for name in ("pitch_range", "yaw_range"):
             lo, hi = _pair(name, getattr(self, name), 2)
             if not (-math.pi <= lo < 0.0 < hi <= math.pi):
@@ -136,8 +169,11 @@ class ModelParams:
         if not all(f >= 0.0 for f in fr) or fr[0] <= 0.0:
             _fail("friction", self.friction, "sliding > 0, torsional >= 0, rolling >= 0")
         if self.contact_timeconst < 2 * self.timestep:
-            _fail("contact_timeconst", self.contact_timeconst,
-                  f"[2 timestep = {2 * self.timestep:g}, inf) (MuJoCo clamps softer-than-step contacts)")
+            _fail(
+                "contact_timeconst",
+                self.contact_timeconst,
+                f"[2 timestep = {2 * self.timestep:g}, inf) (MuJoCo clamps softer-than-step contacts)",
+            )
         _choice("layout", self.layout, LAYOUTS)
         _choice("drive", self.drive, DRIVES)
         _choice("actuator", self.actuator, ACTUATORS)
@@ -182,8 +218,9 @@ def _non_negative(name: str, value: Any) -> None:
         _fail(name, value, "[0, inf)")
 
 
-def _in_interval(name: str, value: Any, lo: float, hi: float, allowed: str,
-                 lo_open: bool = False, hi_open: bool = False) -> None:
+def _in_interval(
+    name: str, value: Any, lo: float, hi: float, allowed: str, lo_open: bool = False, hi_open: bool = False
+) -> None:
     v = _finite(name, value)
     below = v <= lo if lo_open else v < lo
     above = v >= hi if hi_open else v > hi

@@ -2,8 +2,8 @@
 
 Chain layout: the roll joints follow from the world rolls by the chained decoupling of
 :mod:`snake.kinematics` (g_i = rho_{i-1} + gamma_joint_i, rho_{-1} = 0 for the head), and pitch/yaw from
-eq. (2)-(3) for the total roll g_i: (alpha_i, beta_i) = decouple(g_i, phi_i). Shell layout: the spine is upright,
-so pitch = 0, yaw = phi_i and the shell's roll joint is the world roll rho_i itself.
+eq. (2)-(3) for the total roll g_i: (alpha_i, beta_i) = decouple(g_i, phi_i). Shell layout: the spine is
+upright, so pitch = 0, yaw = phi_i and the shell's roll joint is the world roll rho_i itself.
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ from snake.model.params import ModelParams
 __all__ = ["qpos_for_planar_state", "unit_centres", "head_state"]
 
 
-def qpos_for_planar_state(model: mujoco.MjModel, params: ModelParams, omega: np.ndarray, phi: np.ndarray,
-                          rho: np.ndarray) -> np.ndarray:
+def qpos_for_planar_state(
+    model: mujoco.MjModel, params: ModelParams, omega: np.ndarray, phi: np.ndarray, rho: np.ndarray
+) -> np.ndarray:
     """qpos (nq,) that puts the snake at the planar state (omega, phi, rho), every unit axis at height R.
 
     omega: (3,) [m, m, rad] head point and heading; phi: (n,) rad relative joint angles (|phi| < pi/2);
@@ -36,7 +37,7 @@ def qpos_for_planar_state(model: mujoco.MjModel, params: ModelParams, omega: np.
     qpos = model.qpos0.copy()
     adr = int(model.joint(names.HEAD_JOINT).qposadr[0])
     half = 0.5 * (omega[2] - math.pi / 2)  # head orientation Rz(theta_h - pi/2)
-    qpos[adr: adr + 7] = [omega[0], omega[1], params.roll_radius, math.cos(half), 0.0, 0.0, math.sin(half)]
+    qpos[adr : adr + 7] = [omega[0], omega[1], params.roll_radius, math.cos(half), 0.0, 0.0, math.sin(half)]
     if params.layout == "chain":
         gamma = kinematics.joint_rolls_from_world_rolls(rho, phi)
         g = np.concatenate([[0.0], rho[:-1]]) + gamma

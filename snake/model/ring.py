@@ -1,17 +1,17 @@
 """Geometry of the ring of passive rollers (the unit's omni-wheel), independent of MuJoCo.
 
-Each roller is an ellipsoid with semi-axes (a, b, b): long semi-axis ``a`` along the ring tangent (its spin axis),
-spin radius ``b``; its centre sits at radius ``c`` from the unit axis. Seen along the unit axis, the ring's distance
-from the axis to the ground is its support function in the downward direction,
+Each roller is an ellipsoid with semi-axes (a, b, b): long semi-axis ``a`` along the ring tangent (its
+spin axis), spin radius ``b``; its centre sits at radius ``c`` from the unit axis. Seen along the unit axis,
+the ring's distance from the axis to the ground is its support function in the downward direction,
 
     h(phi) = max_j [ c cos(phi - theta_j) + sqrt(a^2 sin^2(phi - theta_j) + b^2 cos^2(phi - theta_j)) ],
 
-theta_j = 2 pi j / N, phi the ring's rotation. A convex ring rolling without slip moves its axis at h(phi) * rate,
-so the mean of h is the effective roll radius and max - min of h is the geometric ripple of the axis height.
+theta_j = 2 pi j / N, phi the ring's rotation. A convex ring rolling without slip moves its axis at
+h(phi) * rate, so the mean of h is the effective roll radius and max - min of h is the geometric ripple
+of the axis height.
 
-Choice (docs/model.md): ``a`` minimises the ripple (the prototype's measured best shape); ``c`` is then set so that
-the mean of h equals R exactly, so that the model's mean rolling speed is R * gammadot as in eq. (5).
-"""
+Choice (docs/model.md): ``a`` minimises the ripple (the prototype's measured best shape); ``c`` is then set so
+that the mean of h equals R exactly, so that the model's mean rolling speed is R * gammadot as in eq. (5)."""
 
 from __future__ import annotations
 
@@ -62,13 +62,16 @@ def ripple_and_mean(a: float, b: float, c: float, n_rollers: int) -> tuple[float
 
 
 def ring_geometry(params: ModelParams) -> RingGeometry:
-    """Resolve the roller shape of ``params`` (a chosen by ripple minimisation when roller_half_length is None)."""
-    return _ring_geometry(params.roll_radius, params.roller_radius, params.n_rollers, params.roller_half_length)
+    """Resolve the roller shape of ``params`` (a minimises the ripple when roller_half_length is None)."""
+    return _ring_geometry(
+        params.roll_radius, params.roller_radius, params.n_rollers, params.roller_half_length
+    )
 
 
 @lru_cache(maxsize=64)
 def _ring_geometry(R: float, b: float, N: int, a_given: float | None) -> RingGeometry:
     if a_given is None:
+
         def ripple(a: float) -> float:
             return ripple_and_mean(a, b, R - b, N)[0]
 

@@ -1,25 +1,23 @@
-"""The scene around the robot (menagerie style): floor, lights, cameras, and -- in ONE place -- the solver and
+"""The scene around the robot (menagerie style): floor, lights, cameras and, in ONE place, the solver and
 contact settings.
 
 Solver and contact settings (every value a field of :class:`~snake.model.params.ModelParams`):
 
-=====================  =========================================================================================
-option                 timestep 2 ms, integrator implicitfast (Euler went unstable with the velocity servos),
-                       solver Newton, cone elliptic, impratio 10 (cuts soft-contact creep ~10x at ~no cost),
-                       iterations 100, ls_iterations 50, noslip off.
-roller-floor contacts  condim 3 (condim 4/6 adds torsional friction on tilted hand-off rollers: axial drag x50),
-                       friction (1, 0.005, 0.0001), solref (0.005, 1) (time constant >= 2 timestep; 0.02 lets the
-                       chain layout drift in yaw), default solimp. These live on the floor geom, which has
-                       priority 1 > the rollers' 0, so every roller contact takes the floor's parameters.
-head-support contacts  condim 1 (frictionless: ideal omni casters) with priority 2 > the floor's, set on the
-                       supports by the robot builder because they are part of the mechanism; their solref comes
-                       from :func:`contact_solref`, the same as the floor's.
-=====================  =========================================================================================
+* option: timestep 2 ms, integrator implicitfast (Euler went unstable with the velocity servos), solver
+  Newton, cone elliptic, impratio 10 (cuts soft-contact creep ~10x at ~no cost), iterations 100,
+  ls_iterations 50, noslip off.
+* roller-floor contacts: condim 3 (condim 4/6 adds torsional friction on tilted hand-off rollers: axial
+  drag x50), friction (1, 0.005, 0.0001), solref (0.005, 1) (time constant >= 2 timestep; 0.02 lets the
+  chain layout drift in yaw), default solimp. These live on the floor geom, which has priority 1 > the
+  rollers' 0, so every roller contact takes the floor's parameters.
+* head-support contacts: condim 1 (frictionless: ideal omni casters) with priority 2 > the floor's, set on
+  the supports by the robot builder because they are part of the mechanism; their solref comes from
+  :func:`contact_solref`, the same as the floor's.
 
 Cameras: ``track`` (``names.TRACK_CAMERA``) and ``top`` (``names.TOP_CAMERA``) are world-body cameras in
-``trackcom`` mode: they keep their offset from the centre of mass of the world body's subtree, i.e. of the whole
-snake, so they follow it wherever it goes. ``track`` looks down at it obliquely from about 1.2 m, ``top`` straight
-down.
+``trackcom`` mode: they keep their offset from the centre of mass of the world body's subtree, i.e. of the
+whole snake, so they follow it wherever it goes. ``track`` looks down at it obliquely from about 1.2 m,
+``top`` straight down.
 """
 
 from __future__ import annotations
@@ -64,7 +62,7 @@ def apply_options(spec: mujoco.MjSpec, params: ModelParams) -> None:
 
 
 def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
-    """Add options, visual settings, floor, lights and cameras to ``spec`` (in place; returned for chaining)."""
+    """Add options, visual settings, floor, lights and cameras to ``spec`` (in place; also returned)."""
     apply_options(spec, params)
     vis = spec.visual
     vis.global_.offwidth = 1280
@@ -75,24 +73,56 @@ def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
     vis.headlight.diffuse = [0.5, 0.5, 0.5]
     vis.headlight.specular = [0.0, 0.0, 0.0]
     vis.rgba.haze = [0.15, 0.25, 0.35, 1.0]
-    spec.add_texture(name="skybox", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.3, 0.5, 0.7], rgb2=[0.0, 0.0, 0.0],
-                     width=512, height=3072)
-    spec.add_texture(name="groundplane", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, mark=mujoco.mjtMark.mjMARK_EDGE,
-                     rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3], markrgb=[0.8, 0.8, 0.8],
-                     width=300, height=300)
+    spec.add_texture(
+        name="skybox",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.3, 0.5, 0.7],
+        rgb2=[0.0, 0.0, 0.0],
+        width=512,
+        height=3072,
+    )
+    spec.add_texture(
+        name="groundplane",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        mark=mujoco.mjtMark.mjMARK_EDGE,
+        rgb1=[0.2, 0.3, 0.4],
+        rgb2=[0.1, 0.2, 0.3],
+        markrgb=[0.8, 0.8, 0.8],
+        width=300,
+        height=300,
+    )
     mat = spec.add_material(name="groundplane", texrepeat=[5.0, 5.0], texuniform=True, reflectance=0.2)
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "groundplane"
 
     world = spec.worldbody
-    world.add_light(name=names.TOP_LIGHT, pos=[0.0, 0.0, 3.0], dir=[0.0, 0.0, -1.0],
-                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.6, 0.6, 0.6])
-    world.add_light(name=names.FILL_LIGHT, pos=[1.0, -1.0, 2.0], dir=[-0.4, 0.4, -0.8],
-                    diffuse=[0.3, 0.3, 0.3], castshadow=False)
-    world.add_geom(name=names.FLOOR_GEOM, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
-                   material="groundplane", contype=1, conaffinity=1, condim=3, priority=FLOOR_PRIORITY,
-                   friction=list(params.friction), solref=contact_solref(params))
+    world.add_light(
+        name=names.TOP_LIGHT,
+        pos=[0.0, 0.0, 3.0],
+        dir=[0.0, 0.0, -1.0],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.6, 0.6, 0.6],
+    )
+    world.add_light(
+        name=names.FILL_LIGHT,
+        pos=[1.0, -1.0, 2.0],
+        dir=[-0.4, 0.4, -0.8],
+        diffuse=[0.3, 0.3, 0.3],
+        castshadow=False,
+    )
+    world.add_geom(
+        name=names.FLOOR_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0.0, 0.0, 0.05],
+        material="groundplane",
+        contype=1,
+        conaffinity=1,
+        condim=3,
+        priority=FLOOR_PRIORITY,
+        friction=list(params.friction),
+        solref=contact_solref(params),
+    )
 
     com = _straight_com(params)
     span = 2.0 * params.half_length * params.n_links
@@ -102,11 +132,18 @@ def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
     right = np.cross(look, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
     up = np.cross(right, look)
-    world.add_camera(name=names.TRACK_CAMERA, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-                     pos=_rounded(com - dist * look), xyaxes=_rounded(np.concatenate([right, up])))
-    world.add_camera(name=names.TOP_CAMERA, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-                     pos=_rounded(com + [0.0, 0.0, max(1.5, 1.6 * span)]),
-                     xyaxes=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
+    world.add_camera(
+        name=names.TRACK_CAMERA,
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+        pos=_rounded(com - dist * look),
+        xyaxes=_rounded(np.concatenate([right, up])),
+    )
+    world.add_camera(
+        name=names.TOP_CAMERA,
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+        pos=_rounded(com + [0.0, 0.0, max(1.5, 1.6 * span)]),
+        xyaxes=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+    )
     return spec
 
 
@@ -120,10 +157,10 @@ def build_scene_only_spec(params: ModelParams) -> mujoco.MjSpec:
 
 def _straight_com(params: ModelParams) -> np.ndarray:
     """Centre of mass [m] of the default pose (straight along +y from the origin, axis height R)."""
-    l = params.half_length
+    hl = params.half_length
     n_ring = params.n_rollers * params.roller_mass
     m_unit = params.unit_mass + n_ring
-    y = (params.head_mass * l + sum(m_unit * (2 * l * (i + 1) + l) for i in range(params.n_units)))
+    y = params.head_mass * hl + sum(m_unit * (2 * hl * (i + 1) + hl) for i in range(params.n_units))
     y /= params.head_mass + params.n_units * m_unit
     return np.array([0.0, y, params.roll_radius])
 
