@@ -26,7 +26,7 @@ from snake.compare import compare_dir
 from snake.figures import plot_run
 from snake.model.params import ModelParams
 from snake.scenarios import SCENARIOS, Scenario, get_scenario
-from snake.simulate import simulate
+from snake.simulate import RunAborted, simulate
 
 __all__ = ["BACKENDS", "make_backend", "model_params_for", "unit_weight", "prepare_output_dir", "run_scenario",
            "output_files", "summarize", "load_config", "compare_existing"]
@@ -111,8 +111,13 @@ def run_scenario(scenario: Scenario, backends: Sequence[str], out_dir: str | os.
     })
     results: dict[str, dict] = {}
     for name in backends:
-        log = simulate(scenario, make_backend(name, scenario, model, settings), progress=progress,
-                       label=f"{scenario.name} {name}")
+        try:
+            log = simulate(scenario, make_backend(name, scenario, model, settings), progress=progress,
+                           label=f"{scenario.name} {name}")
+        except RunAborted as exc:
+            partial = write_npz(out / f"{name}.incomplete.npz", exc.log)
+            raise RunAborted(f"{exc}; the log up to t = {exc.log['t'][-1]:.3f} s is in {partial}",
+                             exc.log) from None
         write_npz(out / f"{name}.npz", log)
         plot_run(log, half_length=scenario.geometry.half_length,
                  title=f"{scenario.name} ({name}): {scenario.title}", path=out / f"{name}.png")

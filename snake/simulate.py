@@ -12,7 +12,15 @@ from snake.backends.base import Backend, PlanarState
 from snake.progress import Progress
 from snake.scenarios import Scenario
 
-__all__ = ["simulate", "LOG_FIELDS"]
+__all__ = ["simulate", "LOG_FIELDS", "RunAborted"]
+
+
+class RunAborted(RuntimeError):
+    """A backend stopped the run (divergence); ``log`` holds every sample up to the failure."""
+
+    def __init__(self, message: str, log: dict[str, np.ndarray]) -> None:
+        super().__init__(message)
+        self.log = log
 
 LOG_FIELDS = {
     "t": "(T,) s",
@@ -41,6 +49,7 @@ def simulate(scenario: Scenario, backend: Backend, *, progress: bool = True,
     n_samples = scenario.n_steps + 1
     dt = backend.control_dt
     columns: dict[str, list] = {}
+    failure: Exception | None = None
     with Progress(n_samples, label or f"{scenario.name} {backend.name}", enabled=progress) as bar:
         for k in range(n_samples):
             t = k * dt
@@ -57,8 +66,14 @@ def simulate(scenario: Scenario, backend: Backend, *, progress: bool = True,
             for key, value in row.items():
                 columns.setdefault(key, []).append(value)
             if k < n_samples - 1:
-                backend.step(controller, t, record.u)
+                try:
+                    backend.step(controller, t, record.u)
+                except (RuntimeError, FloatingPointError) as exc:  # divergence detected by the backend
+                    failure = exc
+                    break
             bar.update(k + 1)
     log = {key: np.asarray(values) for key, values in columns.items()}
     log["switch_times"] = np.asarray(getattr(controller, "switch_times", []), dtype=float)
+    if failure is not None:
+        raise RunAborted(f"{scenario.name} on {backend.name} stopped: {failure}", log) from failure
     return log

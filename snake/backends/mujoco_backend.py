@@ -57,7 +57,8 @@ class MujocoSettings:
 
     position_gain: 1/s, joint-angle correction; settle_time: s of physics before t = 0 with the joints held at
     the initial shape; start_ramp: s, cosine ramp of u from 0 to 1 (0 = none); max_tilt: rad, a unit axis
-    further out of the ground plane stops the run; max_joint_speed: rad/s, runaway threshold.
+    further out of the ground plane stops the run; max_joint_speed: rad/s, runaway threshold;
+    joint_limit_margin: rad, the desired relative angles stay this far inside the yaw range and |phi| < pi/2.
     """
 
     position_gain: float = 20.0
@@ -65,9 +66,11 @@ class MujocoSettings:
     start_ramp: float = 0.5
     max_tilt: float = 0.5
     max_joint_speed: float = 100.0
+    joint_limit_margin: float = 0.02
+
 
     def __post_init__(self) -> None:
-        for name in ("position_gain", "settle_time", "start_ramp"):
+        for name in ("position_gain", "settle_time", "start_ramp", "joint_limit_margin"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
@@ -152,6 +155,9 @@ class MujocoBackend(Backend):
         self._rolls = np.zeros(n)
         self._readout: PlanarReadout | None = None
         self._axes = np.zeros((n, 3))
+        margin = self.settings.joint_limit_margin
+        self._phi_lo = max(params.yaw_range[0], -math.pi / 2) + margin
+        self._phi_hi = min(params.yaw_range[1], math.pi / 2) - margin
 
     # ----------------------------------------------------------------------------------------- set-up
     def reset(self, state: PlanarState) -> None:
@@ -257,7 +263,8 @@ class MujocoBackend(Backend):
             "roll_velocity": roll_velocity, "slip": lateral - roll_velocity, "tilt": r.tilt,
             "actuator_force": self.data.actuator_force.copy(),
             "axial_force": self._axial_contact_force(self._axes), "phi_desired": self._phi_d.copy(),
-            "gamma_desired": self._rho_d.copy(),
+            "gamma_desired": self._rho_d.copy(), "qpos": self.data.qpos.copy(),
+            "phi_at_limit": (self._phi_d <= self._phi_lo) | (self._phi_d >= self._phi_hi),
         }
         return StepRecord(u=u, omegadot=r.head_velocity.copy(), residual=float(np.linalg.norm(residual)),
                           det_ATA=float(np.linalg.det(A.T @ A)), damped=controller.info.damped, extra=extra)
@@ -277,7 +284,9 @@ class MujocoBackend(Backend):
         n, h, layout = self.n, self.control_dt, self.params.layout
         u = self._ramp(t) * np.asarray(u, dtype=float)
         now = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
-        self._phi_d = self._phi_d + h * u[:n]
+        # The yaw joints stop at their range; the decoupling needs |phi| < pi/2 (beyond it eq. (2) flips the
+        # pitch by pi and the unit would turn over), so the desired relative angles stop there too.
+        self._phi_d = np.clip(self._phi_d + h * u[:n], self._phi_lo, self._phi_hi)
         self._rho_d = self._rho_d + h * u[n:]
         nxt = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
         feedforward = (nxt - now) / h
