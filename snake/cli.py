@@ -70,7 +70,7 @@ def headline(metrics: dict) -> dict:
 def _cmd_export_model(args: argparse.Namespace) -> int:
     from snake.model.export import export_models
 
-    for path in export_models(Path(args.out)):
+    for path in export_models(Path(args.out), picture=args.picture):
         print(f"wrote {path}")
     return 0
 
@@ -96,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.set_defaults(func=_cmd_compare)
     export = sub.add_parser("export-model", help="regenerate the MJCF files in models/")
-    export.add_argument("--out", default="models", help="directory (default models/)")
+    export.add_argument("--out", default="models", help="directory (default models/); docs/model.md beside it")
+    export.add_argument("--picture", action="store_true", help="also render models/scene7.png (needs OpenGL)")
     export.set_defaults(func=_cmd_export_model)
     return parser
 
