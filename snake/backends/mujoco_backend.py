@@ -59,6 +59,9 @@ class MujocoSettings:
     the initial shape; start_ramp: s, cosine ramp of u from 0 to 1 (0 = none); max_tilt: rad, a unit axis
     further out of the ground plane stops the run; max_joint_speed: rad/s, runaway threshold;
     joint_limit_margin: rad, the desired relative angles stay this far inside the yaw range and |phi| < pi/2.
+    Default 0.35 (|phi| <= 70 deg): the decoupling's pitch alpha = atan2(-sin g sin phi, cos phi) turns by
+    up to 1/cos(phi) rad per rad of roll, 2.9 at 70 deg but 57 at 89 deg, and such pitch rates tip the units
+    (docs/paper-notes.md, "Joint limits in MuJoCo").
     """
 
     position_gain: float = 20.0
@@ -66,7 +69,7 @@ class MujocoSettings:
     start_ramp: float = 0.5
     max_tilt: float = 0.5
     max_joint_speed: float = 100.0
-    joint_limit_margin: float = 0.02
+    joint_limit_margin: float = 0.35
 
 
     def __post_init__(self) -> None:
@@ -284,8 +287,8 @@ class MujocoBackend(Backend):
         n, h, layout = self.n, self.control_dt, self.params.layout
         u = self._ramp(t) * np.asarray(u, dtype=float)
         now = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
-        # The yaw joints stop at their range; the decoupling needs |phi| < pi/2 (beyond it eq. (2) flips the
-        # pitch by pi and the unit would turn over), so the desired relative angles stop there too.
+        # The yaw joints stop inside their range: the decoupling needs |phi| < pi/2 (beyond it eq. (2) flips
+        # the pitch by pi and the unit turns over) and is ill-conditioned close to it (see MujocoSettings).
         self._phi_d = np.clip(self._phi_d + h * u[:n], self._phi_lo, self._phi_hi)
         self._rho_d = self._rho_d + h * u[n:]
         nxt = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
