@@ -191,6 +191,10 @@ class VideoOptions:
     shadows, reflection: off by default; each costs llvmpipe much of its frame rate (docs/video.md).
     msaa_samples: offscreen multisampling, 0, 1, 2, 4 or 8. Default 0: on llvmpipe 2 or more samples cost 2x
         the CPU per frame, and after H.264 the jagged edges hardly show; use 4 for stills and GIFs.
+    numslices: tessellation of round geoms (spheres, ellipsoids, capsules, cylinders) for the video, in
+        [4, 64], with numstacks = numslices // 2; None keeps the model's vis.quality (MuJoCo default 28 / 16).
+        Default 16: llvmpipe's cost grows with triangles; 16 / 8 looks like 28 / 16 at 640x480 and halves
+        the render time of the 10-unit snake (docs/video.md).
     ghost_rgba: colour of the ghost, 4 values in [0, 1]; alpha < 1 makes it translucent.
     path_rgba: colour of the desired path, 4 values in [0, 1].
     path_width_px: px in [1, 20]; the path is a GL line (constant width on screen) at z = PATH_Z_M.
@@ -210,6 +214,7 @@ class VideoOptions:
     shadows: bool = False
     reflection: bool = False
     msaa_samples: int = 0
+    numslices: int | None = 16
     ghost_rgba: tuple[float, float, float, float] = (0.3, 0.7, 1.0, 0.3)
     path_rgba: tuple[float, float, float, float] = (1.0, 0.35, 0.1, 1.0)
     path_width_px: float = 3.0
@@ -241,6 +246,12 @@ class VideoOptions:
             raise ValueError(f"VideoOptions.preset={self.preset!r}: need one of {', '.join(X264_PRESETS)}")
         if self.msaa_samples not in (0, 1, 2, 4, 8):
             raise ValueError(f"VideoOptions.msaa_samples={self.msaa_samples!r}: need one of 0, 1, 2, 4, 8")
+        if self.numslices is not None and (
+            not isinstance(self.numslices, int)
+            or isinstance(self.numslices, bool)
+            or not 4 <= self.numslices <= 64
+        ):
+            raise ValueError(f"VideoOptions.numslices={self.numslices!r}: need an integer in [4, 64] or None")
         _check_rgba("ghost_rgba", self.ghost_rgba)
         _check_rgba("path_rgba", self.path_rgba)
         if not (isinstance(self.path_width_px, (int, float)) and 1 <= self.path_width_px <= 20):
@@ -448,6 +459,9 @@ def iter_frames(
     render_model.vis.global_.offwidth = max(render_model.vis.global_.offwidth, options.width)
     render_model.vis.global_.offheight = max(render_model.vis.global_.offheight, options.height)
     render_model.vis.quality.offsamples = options.msaa_samples
+    if options.numslices is not None:
+        render_model.vis.quality.numslices = options.numslices
+        render_model.vis.quality.numstacks = options.numslices // 2
     data = mujoco.MjData(render_model)
     ghost_model = None if ghost_qpos is None else _ghost_model(render_model, options.ghost_rgba)
     ghost_data = None if ghost_model is None else mujoco.MjData(ghost_model)
@@ -611,15 +625,20 @@ def save_preview_gif(
         )
     out_path = Path(out_path)
     wall0 = time.perf_counter()
-    images: list[Image.Image] = []
+    frames: list[np.ndarray] = []
     frames_iter = iter_frames(
         model, times, qpos, options, ghost_qpos=ghost_qpos, path_xy=path_xy, caption=caption
     )
     with contextlib.closing(frames_iter):
         for _, _, frame in frames_iter:
-            images.append(Image.fromarray(frame).quantize(colors=256, method=Image.Quantize.MEDIANCUT))
+            frames.append(frame)
     render_s = time.perf_counter() - wall0
     t = time.perf_counter()
+    # One palette for all frames, from a strip of up to 4 of them, and no dithering: colours do not flicker
+    # and, without dither noise, the file is about half the size of one with per-frame palettes.
+    strip = np.concatenate(frames[:: max(1, len(frames) // 4)][:4], axis=1)
+    palette = Image.fromarray(strip).quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
     with atomic_path(out_path) as tmp:
         images[0].save(
             tmp,
@@ -628,7 +647,6 @@ def save_preview_gif(
             append_images=images[1:],
             duration=round(1000 / options.fps),
             loop=0,
-            optimize=False,
         )
     encode_s = time.perf_counter() - t
     return RenderStats(

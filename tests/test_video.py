@@ -163,6 +163,7 @@ def test_sample_indices_pick_the_sample_at_or_before_each_frame() -> None:
         ("crf", 52),
         ("preset", "warp"),
         ("msaa_samples", 3),
+        ("numslices", 2),
         ("camera", ""),
         ("ghost_rgba", (1, 1, 1)),
         ("path_rgba", (1, 1, 1, 2)),
