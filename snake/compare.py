@@ -22,6 +22,11 @@ from snake.figures import snake_polyline  # noqa: E402
 __all__ = ["comparison_metrics", "compare_dir", "plot_comparison", "load_log", "path_length"]
 
 
+#: Slip is reported in % of R |gammadot| only for units whose RMS roll-driven speed reaches this [m/s]
+#: (5 % of the paper's 0.1 m/s target speed); below it the ratio measures noise, not rolling.
+MIN_ROLL_SPEED = 0.005
+
+
 def load_log(path: str | os.PathLike) -> dict[str, np.ndarray]:
     """Read a log written by snake.runner (copies, the file is closed)."""
     with np.load(path) as data:
@@ -88,7 +93,7 @@ def comparison_metrics(kinematic: dict[str, np.ndarray], mujoco: dict[str, np.nd
             "mean_m_s": np.mean(slip, axis=0).tolist(),
             "rms_m_s": _rms(slip, axis=0).tolist(),
             "max_abs_m_s": np.abs(slip).max(axis=0).tolist(),
-            "rms_percent_of_roll_speed": [float(100.0 * s / r) if r > 1e-9 else None
+            "rms_percent_of_roll_speed": [float(100.0 * s / r) if r >= MIN_ROLL_SPEED else None
                                           for s, r in zip(_rms(slip, axis=0), rms_roll)],
         }
         out["slip_rms_all_m_s"] = float(_rms(slip))
