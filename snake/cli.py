@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -36,12 +37,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
     command = "python -m snake " + shlex.join(sys.argv[1:]) if sys.argv[1:] else None
     overrides = {"timestep": args.timestep} if args.timestep is not None else {}
     model = model_params_for(scenario, **overrides)
-    results = run_scenario(scenario, backends, out, model=model, force=args.force, progress=not args.quiet,
-                           command=command)
+    video = None
+    if not args.no_video:
+        from snake.video import VideoOptions
+
+        video = VideoOptions(width=args.width, height=args.height, fps=args.fps, camera=args.camera,
+                             t_start=args.t_start, t_end=args.t_end)
+    results = run_scenario(scenario, backends, out, model=model, video=video, force=args.force,
+                           progress=not args.quiet, command=command)
     for name in backends:
         print(f"{scenario.name} {name}: " + json.dumps(summarize(results[name], scenario.geometry.n_units)))
     if "comparison" in results:
         print(f"{scenario.name} comparison: " + json.dumps(headline(results["comparison"])))
+    for name, stats in results.get("video", {}).items():
+        print(f"{scenario.name} video {stats.path}: {stats.frames} frames {stats.width}x{stats.height}, "
+              f"{stats.fps:.1f} frames/s (render {stats.render_ms_per_frame:.1f} ms, encode "
+              f"{stats.encode_ms_per_frame:.1f} ms per frame), {stats.file_bytes / 1e3:.0f} kB")
     print(f"wrote {out}/")
     return 0
 
@@ -87,6 +98,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--control-dt", type=float, help="control step [s] (default: the scenario's)")
     run.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
     run.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    run.add_argument("--no-video", action="store_true", help="skip the MP4 videos")
+    run.add_argument("--width", type=int, default=640, help="video width [px] (even)")
+    run.add_argument("--height", type=int, default=480, help="video height [px] (even)")
+    run.add_argument("--fps", type=float, default=30.0, help="video frame rate [1/s]")
+    run.add_argument("--camera", default="track", help="video camera: track (follows the snake) or top")
+    run.add_argument("--t-start", type=float, help="start of the rendered window [s]")
+    run.add_argument("--t-end", type=float, help="end of the rendered window [s]")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_cmd_run)
     compare = sub.add_parser("compare", help="compare DIR/kinematic.npz with DIR/mujoco.npz")
@@ -105,6 +123,14 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede the first `import mujoco`
+    try:
+        import mujoco  # noqa: F401  (mujoco 4 sets up its GL backend at import)
+    except Exception as exc:  # a MUJOCO_GL whose library is missing breaks the import itself
+        print(f"error: mujoco failed to import with MUJOCO_GL={os.environ['MUJOCO_GL']!r} "
+              f"({type(exc).__name__}: {exc}); set MUJOCO_GL=egl with Mesa EGL installed "
+              "(apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri) or unset it", file=sys.stderr)
+        return 4
     from snake.simulate import RunAborted
 
     try:
@@ -115,6 +141,11 @@ def main(argv: list[str] | None = None) -> int:
     except RunAborted as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
+    except RuntimeError as exc:  # GLUnavailableError and other one-line failures
+        if type(exc).__name__ != "GLUnavailableError":
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return 4
     except KeyboardInterrupt:
         print("interrupted: no partial output was left under a final name", file=sys.stderr)
         return 130

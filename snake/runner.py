@@ -25,6 +25,8 @@ from snake.backends.mujoco_backend import MujocoBackend, MujocoSettings
 from snake.compare import compare_dir
 from snake.figures import plot_run
 from snake.model.params import ModelParams
+from snake.scenario_video import render_run_video
+from snake.video import GL_FIX_HINT, GLUnavailableError, VideoOptions, gl_available
 from snake.scenarios import SCENARIOS, Scenario, get_scenario
 from snake.simulate import RunAborted, simulate
 
@@ -58,17 +60,18 @@ def make_backend(name: str, scenario: Scenario, model: ModelParams | None = None
     raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
 
 
-def output_files(out_dir: Path, backends: Sequence[str]) -> list[Path]:
+def output_files(out_dir: Path, backends: Sequence[str], video: bool = False) -> list[Path]:
     """The final paths a run writes."""
     files = [out_dir / "config.json"]
     for name in backends:
-        files += [out_dir / f"{name}.npz", out_dir / f"{name}.png"]
+        files += [out_dir / f"{name}.npz", out_dir / f"{name}.png"] + ([out_dir / f"{name}.mp4"] if video else [])
     if set(BACKENDS) <= set(backends):
         files += [out_dir / "comparison.json", out_dir / "comparison.png"]
     return files
 
 
-def prepare_output_dir(out_dir: str | os.PathLike, backends: Sequence[str], *, force: bool) -> Path:
+def prepare_output_dir(out_dir: str | os.PathLike, backends: Sequence[str], *, force: bool,
+                       video: bool = False) -> Path:
     """Create ``out_dir`` and check it is writable and that no output would be overwritten without force."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -79,7 +82,7 @@ def prepare_output_dir(out_dir: str | os.PathLike, backends: Sequence[str], *, f
         raise ValueError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
     if not os.access(out, os.W_OK | os.X_OK):
         raise ValueError(f"--out {str(out)!r} is not writable")
-    existing = [p.name for p in output_files(out, backends) if p.exists()]
+    existing = [p.name for p in output_files(out, backends, video) if p.exists()]
     if existing and not force:
         raise ValueError(f"--out {str(out)!r} already holds {', '.join(existing)}; pass --force to overwrite")
     return out
@@ -87,15 +90,19 @@ def prepare_output_dir(out_dir: str | os.PathLike, backends: Sequence[str], *, f
 
 def run_scenario(scenario: Scenario, backends: Sequence[str], out_dir: str | os.PathLike, *,
                  model: ModelParams | None = None, settings: MujocoSettings | None = None,
-                 force: bool = False, progress: bool = True, command: str | None = None) -> dict[str, dict]:
-    """Run ``scenario`` on each backend and write the outputs; with both backends also the comparison.
-    Returns {backend: log} (and "comparison": metrics when both ran)."""
+                 video: VideoOptions | None = None, force: bool = False, progress: bool = True,
+                 command: str | None = None) -> dict[str, dict]:
+    """Run ``scenario`` on each backend and write the outputs; with both backends also the comparison, with
+    ``video`` an MP4 per backend. Returns {backend: log} (and "comparison": metrics when both ran).
+    Everything that can be checked (names, output directory, GL for video) is checked before anything runs."""
     for name in backends:
         if name not in BACKENDS:
             raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
     model = model or model_params_for(scenario)
     settings = settings or MujocoSettings()
-    out = prepare_output_dir(out_dir, backends, force=force)
+    if video is not None and not gl_available():
+        raise GLUnavailableError(f"video was asked for but no OpenGL context can be made: {GL_FIX_HINT}")
+    out = prepare_output_dir(out_dir, backends, force=force, video=video is not None)
     catalog = SCENARIOS.get(scenario.name)
     write_json(out / "config.json", {
         "scenario_name": scenario.name,
@@ -105,6 +112,7 @@ def run_scenario(scenario: Scenario, backends: Sequence[str], out_dir: str | os.
         "backends": list(backends),
         "model": model.as_dict() if "mujoco" in backends else None,
         "mujoco_settings": dataclasses.asdict(settings) if "mujoco" in backends else None,
+        "video": dataclasses.asdict(video) if video is not None else None,
         "command": command,
         "versions": {"python": platform.python_version(), "numpy": np.__version__,
                      "mujoco": mujoco.__version__},
@@ -126,6 +134,11 @@ def run_scenario(scenario: Scenario, backends: Sequence[str], out_dir: str | os.
         results["comparison"] = compare_dir(out, half_length=scenario.geometry.half_length,
                                             unit_weight=unit_weight(model),
                                             title=f"{scenario.name}: kinematic vs MuJoCo")
+    if video is not None:
+        for name in backends:
+            stats = render_run_video(out, name, results, scenario_name=scenario.name, params=model,
+                                     options=video, progress=progress)
+            results.setdefault("video", {})[name] = stats
     return results
 
 

@@ -103,7 +103,9 @@ def _gl_context_class() -> type:
             from mujoco.glfw import GLContext
         else:
             raise GLUnavailableError(f"MUJOCO_GL={backend!r} is not one of egl, osmesa, glfw: {GL_FIX_HINT}")
-    except ImportError as err:
+    except Exception as err:  # ImportError, or PyOpenGL failing inside the import (AttributeError, OSError)
+        if isinstance(err, GLUnavailableError):
+            raise
         raise GLUnavailableError(_one_line(f"no OpenGL context (MUJOCO_GL={backend!r}: {err})")) from err
     return GLContext
 

@@ -75,14 +75,6 @@ def model() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_string(SCENE_XML)
 
 
-@pytest.fixture(scope="module")
-def gl() -> None:
-    if not video.gl_available():
-        if REQUIRE_GL:
-            pytest.fail(f"OMNISNAKE_REQUIRE_GL=1 but no OpenGL context can be made: {video.GL_FIX_HINT}")
-        pytest.skip("no OpenGL context (OMNISNAKE_REQUIRE_GL=1 turns this skip into a failure)")
-
-
 def trajectory(
     model: mujoco.MjModel, duration_s: float, x_m: float = 0.0, y_m: float = 0.0, vx_m_s: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,60 @@
+"""Videos of a run: pose the MuJoCo model at each backend's logged state and hand the frames to snake.video.
+
+* ``DIR/kinematic.mp4``: the model posed at the ideal state (qpos from the planar state by the chained
+  decoupling, snake.model.pose), so both backends look alike; no physics is stepped.
+* ``DIR/mujoco.mp4``: the logged MuJoCo qpos, with the ideal snake of the same instant as a translucent ghost
+  (when the kinematic log exists) and the desired head path as a line on the ground.
+Both carry a caption with scenario, backend and simulated time.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from snake.model.builder import build_model
+from snake.model.params import ModelParams
+from snake.model.pose import qpos_for_planar_state
+from snake.video import RenderStats, VideoOptions, frame_times, render_trajectory, sample_indices
+
+__all__ = ["planar_qpos", "render_run_video"]
+
+
+def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices: np.ndarray) -> np.ndarray:
+    """qpos (len(indices), nq) of the model posed at the log's planar states (omega, phi, gamma).
+
+    Relative angles beyond the decoupling's domain |phi| < pi/2 (the ideal model has no joint limits) are
+    drawn at the limit (+-(pi/2 - 1e-6))."""
+    limit = np.pi / 2 - 1e-6
+    return np.array([qpos_for_planar_state(model, params, log["omega"][k], np.clip(log["phi"][k], -limit, limit),
+                                           log["gamma"][k]) for k in indices])
+
+
+def render_run_video(out_dir: str | os.PathLike, backend: str, logs: dict[str, dict], *, scenario_name: str,
+                     params: ModelParams, options: VideoOptions, progress: bool = True) -> RenderStats:
+    """Write DIR/<backend>.mp4 from ``logs[backend]`` (ghost from ``logs["kinematic"]`` for MuJoCo)."""
+    model, _ = build_model(params)
+    log = logs[backend]
+    times = log["t"]
+    t0 = times[0] if options.t_start is None else options.t_start
+    t1 = times[-1] if options.t_end is None else options.t_end
+    # only the samples the frames show, plus the window's end so the frame count is ceil(window * fps)
+    end = int(np.searchsorted(times, t1, side="right") - 1)
+    idx = np.unique(np.append(sample_indices(times, frame_times(t0, t1, options.fps)), end))
+    if backend == "mujoco":
+        qpos = log["qpos"][idx]
+    else:
+        qpos = planar_qpos(model, params, log, idx)
+    ghost = None
+    if backend == "mujoco" and "kinematic" in logs:
+        kin = logs["kinematic"]
+        ghost = planar_qpos(model, params, kin, np.minimum(idx, kin["t"].size - 1))
+    sampled_t = times[idx]
+
+    def caption(k: int, t: float) -> str:
+        return f"{scenario_name}  {backend}{'  (ghost: ideal)' if ghost is not None else ''}  t = {t:5.2f} s"
+
+    return render_trajectory(model, sampled_t, qpos, Path(out_dir) / f"{backend}.mp4", options,
+                             ghost_qpos=ghost, path_xy=log["omega_d"][:, :2], caption=caption, progress=progress)
