@@ -71,6 +71,25 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_preview(args: argparse.Namespace) -> int:
+    from snake.compare import load_log
+    from snake.runner import load_config, model_params_for
+    from snake.scenario_video import render_preview_gif
+    from snake.video import VideoOptions
+
+    out = Path(args.dir)
+    scenario, model, _, _ = load_config(out)
+    logs = {name: load_log(out / f"{name}.npz") for name in ("kinematic", "mujoco") if (out / f"{name}.npz").exists()}
+    if "mujoco" not in logs:
+        raise ValueError(f"{out} has no mujoco.npz: run `python -m snake run {scenario.name} --backend both` first")
+    options = VideoOptions(width=args.width, height=args.height, fps=args.fps, t_start=args.t_start,
+                           t_end=args.t_end, msaa_samples=4, caption_px=11)
+    stats = render_preview_gif(out / "preview.gif", logs, scenario_name=scenario.name,
+                               params=model or model_params_for(scenario), options=options)
+    print(f"wrote {stats.path}: {stats.frames} frames, {stats.file_bytes / 1e3:.0f} kB")
+    return 0
+
+
 def headline(metrics: dict) -> dict:
     """The few comparison numbers printed on the terminal."""
     keys = ("head_deviation_rms_m", "head_deviation_max_m", "head_deviation_rms_percent_of_path",
@@ -113,6 +132,14 @@ def build_parser() -> argparse.ArgumentParser:
                          help="rerun the MuJoCo side at half the timestep and report how much each metric moves")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.set_defaults(func=_cmd_compare)
+    preview = sub.add_parser("preview", help="small looping GIF DIR/preview.gif of a finished run (MuJoCo + ghost)")
+    preview.add_argument("dir")
+    preview.add_argument("--t-start", type=float, default=0.0)
+    preview.add_argument("--t-end", type=float, default=12.0)
+    preview.add_argument("--fps", type=float, default=5.0)
+    preview.add_argument("--width", type=int, default=320)
+    preview.add_argument("--height", type=int, default=240)
+    preview.set_defaults(func=_cmd_preview)
     export = sub.add_parser("export-model", help="regenerate the MJCF files in models/")
     export.add_argument("--out", default="models", help="directory (default models/); docs/model.md beside it")
     export.add_argument("--picture", action="store_true", help="also render models/scene7.png (needs OpenGL)")

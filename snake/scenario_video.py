@@ -17,9 +17,16 @@ import numpy as np
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
-from snake.video import RenderStats, VideoOptions, frame_times, render_trajectory, sample_indices
+from snake.video import (
+    RenderStats,
+    VideoOptions,
+    frame_times,
+    render_trajectory,
+    sample_indices,
+    save_preview_gif,
+)
 
-__all__ = ["planar_qpos", "render_run_video"]
+__all__ = ["planar_qpos", "render_run_video", "render_preview_gif"]
 
 
 def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices: np.ndarray) -> np.ndarray:
@@ -32,29 +39,42 @@ def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices:
                                            log["gamma"][k]) for k in indices])
 
 
-def render_run_video(out_dir: str | os.PathLike, backend: str, logs: dict[str, dict], *, scenario_name: str,
-                     params: ModelParams, options: VideoOptions, progress: bool = True) -> RenderStats:
-    """Write DIR/<backend>.mp4 from ``logs[backend]`` (ghost from ``logs["kinematic"]`` for MuJoCo)."""
+def _frame_inputs(backend: str, logs: dict[str, dict], *, scenario_name: str, params: ModelParams,
+                  options: VideoOptions):
+    """(model, times, qpos, ghost_qpos, path_xy, caption) for the frames of ``options``' window: only the
+    logged samples the frames show, plus the window's end so the frame count is ceil(window * fps)."""
     model, _ = build_model(params)
     log = logs[backend]
     times = log["t"]
     t0 = times[0] if options.t_start is None else options.t_start
     t1 = times[-1] if options.t_end is None else options.t_end
-    # only the samples the frames show, plus the window's end so the frame count is ceil(window * fps)
     end = int(np.searchsorted(times, t1, side="right") - 1)
     idx = np.unique(np.append(sample_indices(times, frame_times(t0, t1, options.fps)), end))
-    if backend == "mujoco":
-        qpos = log["qpos"][idx]
-    else:
-        qpos = planar_qpos(model, params, log, idx)
+    qpos = log["qpos"][idx] if backend == "mujoco" else planar_qpos(model, params, log, idx)
     ghost = None
     if backend == "mujoco" and "kinematic" in logs:
         kin = logs["kinematic"]
         ghost = planar_qpos(model, params, kin, np.minimum(idx, kin["t"].size - 1))
-    sampled_t = times[idx]
 
     def caption(k: int, t: float) -> str:
         return f"{scenario_name}  {backend}{'  (ghost: ideal)' if ghost is not None else ''}  t = {t:5.2f} s"
 
-    return render_trajectory(model, sampled_t, qpos, Path(out_dir) / f"{backend}.mp4", options,
-                             ghost_qpos=ghost, path_xy=log["omega_d"][:, :2], caption=caption, progress=progress)
+    return model, times[idx], qpos, ghost, log["omega_d"][:, :2], caption
+
+
+def render_run_video(out_dir: str | os.PathLike, backend: str, logs: dict[str, dict], *, scenario_name: str,
+                     params: ModelParams, options: VideoOptions, progress: bool = True) -> RenderStats:
+    """Write DIR/<backend>.mp4 from ``logs[backend]`` (ghost from ``logs["kinematic"]`` for MuJoCo)."""
+    model, times, qpos, ghost, path, caption = _frame_inputs(backend, logs, scenario_name=scenario_name,
+                                                             params=params, options=options)
+    return render_trajectory(model, times, qpos, Path(out_dir) / f"{backend}.mp4", options, ghost_qpos=ghost,
+                             path_xy=path, caption=caption, progress=progress)
+
+
+def render_preview_gif(out_path: str | os.PathLike, logs: dict[str, dict], *, scenario_name: str,
+                       params: ModelParams, options: VideoOptions) -> RenderStats:
+    """A small looping GIF of the MuJoCo run with the ideal ghost (for the README)."""
+    model, times, qpos, ghost, path, caption = _frame_inputs("mujoco", logs, scenario_name=scenario_name,
+                                                             params=params, options=options)
+    return save_preview_gif(model, times, qpos, out_path, options, ghost_qpos=ghost, path_xy=path,
+                            caption=caption)
