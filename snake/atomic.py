@@ -9,6 +9,7 @@ import contextlib
 import json
 import os
 import tempfile
+import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,8 @@ import numpy as np
 __all__ = ["atomic_path", "write_json", "write_npz", "PARTIAL_MARK"]
 
 PARTIAL_MARK = ".partial-"
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 
 
 @contextlib.contextmanager
@@ -32,6 +35,7 @@ def atomic_path(final: str | os.PathLike) -> Iterator[Path]:
     fd, tmp = tempfile.mkstemp(prefix=f".{final.name}{PARTIAL_MARK}", suffix=final.suffix, dir=final.parent)
     os.close(fd)
     tmp_path = Path(tmp)
+    os.chmod(tmp_path, 0o666 & ~_UMASK)  # mkstemp creates 0600; finished files get the usual permissions
     try:
         yield tmp_path
         os.replace(tmp_path, final)
@@ -49,9 +53,12 @@ def write_json(final: str | os.PathLike, data: Any) -> Path:
 
 
 def write_npz(final: str | os.PathLike, arrays: dict[str, np.ndarray]) -> Path:
-    """Write arrays to an uncompressed .npz atomically (deterministic: fixed key order, no timestamps used
-    by numpy's zip writer beyond a constant)."""
+    """Write arrays to an uncompressed .npz atomically, byte-for-byte deterministic: sorted keys and a fixed
+    zip timestamp (np.savez stamps the wall-clock time), readable by np.load."""
     with atomic_path(final) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **{k: arrays[k] for k in sorted(arrays)})
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as archive:
+            for key in sorted(arrays):
+                info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+                with archive.open(info, "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, np.asanyarray(arrays[key]), allow_pickle=False)
     return Path(final)

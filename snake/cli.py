@@ -6,6 +6,7 @@ import argparse
 import json
 import os
 import shlex
+import signal
 import sys
 from pathlib import Path
 
@@ -160,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
         return 4
     from snake.simulate import RunAborted
 
+    # SIGTERM unwinds like Ctrl-C, so every atomic writer removes its temporary file on the way out
+    signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         return args.func(args)
     except ValueError as exc:
@@ -174,5 +177,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 4
     except KeyboardInterrupt:
-        print("interrupted: no partial output was left under a final name", file=sys.stderr)
+        print("interrupted: outputs finished before the signal are complete; nothing partial was left under "
+              "a final name", file=sys.stderr)
         return 130
+
+
+def _raise_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")

@@ -21,7 +21,7 @@ import numpy as np
 from snake.atomic import write_json, write_npz
 from snake.backends.base import Backend
 from snake.backends.kinematic import KinematicBackend
-from snake.backends.mujoco_backend import MujocoBackend, MujocoSettings
+from snake.backends.mujoco_backend import MujocoBackend, MujocoSettings, check_rates
 from snake.compare import compare_dir
 from snake.figures import plot_run
 from snake.model.params import ModelParams
@@ -100,6 +100,13 @@ def run_scenario(scenario: Scenario, backends: Sequence[str], out_dir: str | os.
             raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
     model = model or model_params_for(scenario)
     settings = settings or MujocoSettings()
+    if "mujoco" in backends:
+        check_rates(scenario.control_dt, model.timestep)
+        g = scenario.geometry
+        ours = (model.n_units, model.half_length, model.roll_radius)
+        theirs = (g.n_units, g.half_length, g.roll_radius)
+        if ours != theirs:
+            raise ValueError(f"model (n_units, half_length, roll_radius) = {ours} must equal the scenario's {theirs}")
     if video is not None and not gl_available():
         raise GLUnavailableError(f"video was asked for but no OpenGL context can be made: {GL_FIX_HINT}")
     out = prepare_output_dir(out_dir, backends, force=force, video=video is not None)

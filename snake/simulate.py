@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from snake.backends.base import Backend, PlanarState
+from snake.blas import single_threaded_blas
 from snake.progress import Progress
 from snake.scenarios import Scenario
 
@@ -41,7 +42,14 @@ LOG_FIELDS = {
 def simulate(scenario: Scenario, backend: Backend, *, progress: bool = True,
              label: str | None = None) -> dict[str, np.ndarray]:
     """Run ``scenario`` on ``backend``; returns the log as a dict of arrays (see LOG_FIELDS, plus the
-    backend's extra fields). Deterministic: same inputs, bit-identical arrays."""
+    backend's extra fields). Deterministic: same inputs, bit-identical arrays.
+
+    BLAS runs single-threaded during the run (snake.blas: threading the small matrices only costs time)."""
+    with single_threaded_blas():
+        return _simulate(scenario, backend, progress=progress, label=label)
+
+
+def _simulate(scenario: Scenario, backend: Backend, *, progress: bool, label: str | None) -> dict[str, np.ndarray]:
     omega0, phi0, gamma0 = scenario.initial_state()
     backend.reset(PlanarState(omega0, phi0, gamma0))
     controller = scenario.make_controller()
@@ -53,9 +61,13 @@ def simulate(scenario: Scenario, backend: Backend, *, progress: bool = True,
     with Progress(n_samples, label or f"{scenario.name} {backend.name}", enabled=progress) as bar:
         for k in range(n_samples):
             t = k * dt
-            state = backend.state()
-            controller.advance(t, state.omega, state.phi, state.gamma)
-            record = backend.observe(controller, t)
+            try:
+                state = backend.state()
+                controller.advance(t, state.omega, state.phi, state.gamma)
+                record = backend.observe(controller, t)
+            except (RuntimeError, FloatingPointError) as exc:  # non-finite command, divergence
+                failure = exc
+                break
             row = {
                 "t": t, "omega": state.omega, "omega_d": scenario.target.pose(t), "phi": state.phi,
                 "gamma": state.gamma, "u": record.u, "omegadot": record.omegadot, "det_ATA": record.det_ATA,

@@ -52,10 +52,13 @@ class KinematicBackend(Backend):
         self.solve = solve or SolveSettings()
         self.q = np.zeros(3)
         self.n = 0
+        # (t, q, u, qdot) of the last observe(): step() at the same t, q and u reuses qdot as its first RK4 stage
+        self._observed: tuple | None = None
 
     def reset(self, state: PlanarState) -> None:
         self.n = state.phi.size
         self.q = np.concatenate([state.omega, state.phi, state.gamma])
+        self._observed = None
 
     def state(self) -> PlanarState:
         n = self.n
@@ -70,19 +73,29 @@ class KinematicBackend(Backend):
         omega, phi, gamma = self._split(q)
         if u is None:
             u = controller(t, omega, phi, gamma)
-        A, B = constraint_matrices(omega, phi, self.l)
+            info = controller.info  # the controller just built eq. (6) at this very state: reuse its A, B
+            reuse = info.A is not None and controller.geometry.half_length == self.l
+            A, B = (info.A, info.B) if reuse else constraint_matrices(omega, phi, self.l)
+        else:
+            A, B = constraint_matrices(omega, phi, self.l)
         omegadot, residual, damped = head_velocity(A, B, self.R, u, self.solve)
         record = StepRecord(u=u, omegadot=omegadot, residual=residual, det_ATA=float(np.linalg.det(A.T @ A)),
                             damped=damped or controller.info.damped)
         return np.concatenate([omegadot, u]), record
 
     def observe(self, controller: Controller, t: float) -> StepRecord:
-        return self._derivative(controller, t, self.q)[1]
+        qdot, record = self._derivative(controller, t, self.q)
+        self._observed = (t, self.q, record.u, qdot)
+        return record
 
     def step(self, controller: Controller, t: float, u: np.ndarray) -> None:
         h = self.control_dt
         q = self.q
-        k1, _ = self._derivative(controller, t, q, u)
+        seen = self._observed
+        if seen is not None and seen[0] == t and seen[1] is q and seen[2] is u:
+            k1 = seen[3]  # observe() evaluated exactly this stage (same t, state and command)
+        else:
+            k1, _ = self._derivative(controller, t, q, u)
         k2, _ = self._derivative(controller, t + h / 2, q + h / 2 * k1)
         k3, _ = self._derivative(controller, t + h / 2, q + h / 2 * k2)
         k4, _ = self._derivative(controller, t + h, q + h * k3)

@@ -37,7 +37,7 @@ from snake.model.coupling import coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
 
-__all__ = ["MujocoSettings", "MujocoBackend", "SimulationDiverged", "joint_angles_for_planar_state"]
+__all__ = ["MujocoSettings", "MujocoBackend", "SimulationDiverged", "joint_angles_for_planar_state", "check_rates"]
 
 _WARNINGS = {
     mujoco.mjtWarning.mjWARN_BADQACC: "bad qacc (simulation unstable)",
@@ -83,6 +83,15 @@ class MujocoSettings:
                 raise ValueError(f"{name} must be finite and > 0, got {value!r}")
 
 
+def check_rates(control_dt: float, timestep: float) -> int:
+    """Physics steps per control step; ValueError unless control_dt is a whole multiple of the timestep."""
+    ratio = control_dt / timestep
+    if not (math.isfinite(ratio) and abs(ratio - round(ratio)) <= 1e-9 * max(ratio, 1.0) and round(ratio) >= 1):
+        raise ValueError(f"control_dt = {control_dt!r} s must be a whole multiple (>= 1) of the physics timestep "
+                         f"{timestep!r} s")
+    return int(round(ratio))
+
+
 def joint_angles_for_planar_state(phi: np.ndarray, rho: np.ndarray, layout: str) -> np.ndarray:
     """Joint angles (n, 3) rad, columns (roll, pitch, yaw), that realise relative angles phi (n,) and world
     rolls rho (n,): chained decoupling of eq. (1)-(3) (chain) or pitch 0, yaw phi, roll rho (shell)."""
@@ -123,13 +132,9 @@ class MujocoBackend(Backend):
 
     def __init__(self, *, params: ModelParams, control_dt: float, settings: MujocoSettings | None = None) -> None:
         super().__init__(control_dt)
-        ratio = control_dt / params.timestep
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-            raise ValueError(f"control_dt ({control_dt} s) must be a whole multiple of the physics timestep "
-                             f"({params.timestep} s)")
+        self.substeps = check_rates(control_dt, params.timestep)
         self.params = params
         self.settings = settings or MujocoSettings()
-        self.substeps = int(round(ratio))
         self.model, _ = build_model(params)
         self.data = mujoco.MjData(self.model)
         n = params.n_units

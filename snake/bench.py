@@ -1,0 +1,668 @@
+"""Benchmark of the simulator against bare MuJoCo, and how its cost grows (issue 6).
+
+``python -m snake.bench [--quick | --full] [--out renders/bench.json]`` prints a table and writes the JSON
+atomically. Every row is the median of ``repeats`` runs with its spread (min, max); the rows of one section
+are measured in interleaved rounds in one process, so ratios hold on a shared, noisy machine. The load average
+(``os.getloadavg()``) is recorded before and after. Times are wall-clock (``time.perf_counter``) except the
+bare ``mj_step`` grid, which reuses :func:`snake.model.measure.step_rate` (process CPU time, wall for
+reference).
+
+Sections (``rows[i]["section"]``):
+
+* ``bare``: ``mj_step`` of the straight snake rolling sideways for n = 6, 9, 15, 30 units and N = 8, 12, 16
+  rollers: steps/s and real-time factor.
+* ``closed_loop``: ``snake.simulate`` with the MuJoCo backend (state read, controller, decoupling, actuator
+  write, logging) for fig9 and fig12, against bare stepping of the same model for the same physics steps: the
+  bare run replays the closed loop's own ctrl sequence from its own post-settle state (``mj_setState``), so it
+  follows the same trajectory (same contacts, same solver work); ``replay_exact`` says the final qpos matched.
+  The settle phase (``MujocoSettings.settle_time``) is in both.
+* ``ideal``: the ideal backend (RK4, control step 0.01 s) running the composite law of Fig. 9 (configuration
+  rows 1, 3, 5, eps 0.05; the one law of the paper valid for every n >= 6 with the same options) for
+  n = 6 ... 50 with phi0 = paper_initial_angles(n): wall s per simulated s, and the fitted exponent p of
+  cost ~ n^p.
+* ``controller``: one call of each control law (fig7-fig12 options; grouped: every 2nd/3rd unit) and
+  ``constraint_matrices`` (eq. 6, A and B) and its derivatives, per call, for n = 6 ... 50.
+* ``render``: :func:`snake.video.render_trajectory` of a MuJoCo fig9 log at 640x480 and 1280x720 (default
+  VideoOptions): total fps, and ms/frame of rendering and of encoding (blocked time, and the encoder's CPU).
+* ``rollout``: a batch of independent rollouts on 1 and 2 workers. Our closed loop is Python (the controller
+  reads the state every control step), which ``mujoco.rollout`` (open-loop controls) cannot run, so the sweep
+  runs as a process pool of closed-loop runs; a bare ``mujoco.rollout`` row (open loop, zero ctrl) is the
+  reference for what the threads scale to.
+* ``memory``: peak RSS (``ru_maxrss``) of a child process running a closed-loop fig9 run with logging, and of
+  one rendering its log to MP4 (plus the ffmpeg child's peak).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import multiprocessing
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from snake.atomic import write_json
+from snake.kinematics import constraint_matrices, constraint_matrix_derivatives
+from snake.model.builder import build_model
+from snake.model.measure import step_rate
+from snake.model.params import ModelParams
+from snake.model.pose import qpos_for_planar_state
+from snake.runner import make_backend, model_params_for
+from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
+from snake.simulate import simulate
+
+__all__ = ["Budget", "BUDGETS", "run_benchmark", "format_table", "TARGETS", "REQUIRED_KEYS", "main"]
+
+DEFAULT_OUT = Path("renders/bench.json")
+REQUIRED_KEYS = (
+    "closed_loop_over_bare",
+    "ideal_realtime_factor_n6",
+    "ideal_growth_exponent",
+    "render_fps_640x480",
+    "rollout_scaling_2_workers",
+    "peak_rss_mb_closed_loop_60s",
+)
+#: key -> (comparison, threshold) of issue 6
+TARGETS = {
+    "closed_loop_over_bare": ("<=", 1.25),
+    "ideal_realtime_factor_n6": (">=", 5000.0),
+    "ideal_growth_exponent": ("<=", 2.0),
+    "render_fps_640x480": (">=", 15.0),
+    "rollout_scaling_2_workers": (">=", 1.8),
+}
+CLOSED_LOOP_SCENARIOS = ("fig9", "fig12")
+CONTROLLER_LAWS = ("eq8", "roll_only", "composite", "null_space", "grouped")
+#: the scenario whose options each law is benchmarked with
+LAW_SCENARIO = {"eq8": "fig7", "roll_only": "fig8", "composite": "fig9", "null_space": "fig11", "grouped": "fig12"}
+IDEAL_LAW_SCENARIO = "fig9"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Budget:
+    """How much of each measurement a mode does. Durations in simulated seconds unless noted."""
+
+    repeats: int
+    bare_units: tuple[int, ...] = (6, 9, 15, 30)
+    bare_rollers: tuple[int, ...] = (8, 12, 16)
+    bare_steps: int  # timed mj_step per repeat (after step_rate's 0.5 s ramp)
+    closed_loop_s: float
+    ideal_units: tuple[int, ...] = (6, 9, 12, 15, 20, 30, 40, 50)
+    ideal_s: float
+    controller_units: tuple[int, ...] = (6, 9, 15, 30, 50)
+    controller_calls: int
+    render_s: float  # seconds of video per repeat (30 fps)
+    rollout_tasks: int  # closed-loop runs in the process-pool batch
+    rollout_task_s: float
+    bare_rollout_batch: int
+    bare_rollout_steps: int
+    memory_s: float  # closed-loop run measured for peak RSS (issue: 60 s)
+    memory_video_s: float  # video measured for peak RSS (issue: 60 s)
+
+
+BUDGETS = {
+    "quick": Budget(repeats=3, bare_steps=200, closed_loop_s=1.0, ideal_s=0.2, controller_calls=100,
+                    render_s=0.5, rollout_tasks=4, rollout_task_s=0.5, bare_rollout_batch=4,
+                    bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5),
+    "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=2.0, controller_calls=1000,
+                   render_s=4.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
+                   bare_rollout_steps=1000, memory_s=60.0, memory_video_s=60.0),
+}
+
+
+# --------------------------------------------------------------------------------------------- rows
+def make_row(section: str, case: str, metric: str, unit: str, samples: Sequence[float], **extra: Any) -> dict:
+    """A table row: median of ``samples`` and their spread (min, max, (max - min) / median in %)."""
+    values = [float(v) for v in samples]
+    med = statistics.median(values)
+    spread = 100.0 * (max(values) - min(values)) / abs(med) if med else math.inf
+    return {"section": section, "case": case, "metric": metric, "unit": unit, "median": med,
+            "min": min(values), "max": max(values), "spread_pct": spread, "repeats": len(values), **extra}
+
+
+def _fmt(x: float) -> str:
+    if not math.isfinite(x):
+        return str(x)
+    if x == 0:
+        return "0"
+    mag = abs(x)
+    if mag >= 1e5 or mag < 1e-3:
+        return f"{x:.3g}"
+    if mag >= 100:
+        return f"{x:.0f}"
+    return f"{x:.3g}"
+
+
+def format_table(rows: Sequence[dict]) -> str:
+    """The rows as a Markdown table (section, case, metric, median, unit, min .. max, spread, repeats)."""
+    lines = ["| section | case | metric | median | unit | min .. max | spread | n |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['section']} | {r['case']} | {r['metric']} | {_fmt(r['median'])} | {r['unit']} | "
+                     f"{_fmt(r['min'])} .. {_fmt(r['max'])} | {r['spread_pct']:.0f} % | {r['repeats']} |")
+    return "\n".join(lines)
+
+
+def _say(msg: str, verbose: bool) -> None:
+    if verbose:
+        print(msg, file=sys.stderr, flush=True)
+
+
+# --------------------------------------------------------------------------------------------- bare
+def bench_bare(budget: Budget) -> list[dict]:
+    """mj_step rate of every (n, N), interleaved rounds of one step_rate repeat each."""
+    cases = [(n, k) for n in budget.bare_units for k in budget.bare_rollers]
+    samples: dict[tuple[int, int], list[dict]] = {c: [] for c in cases}
+    for _ in range(budget.repeats):
+        for n, k in cases:
+            samples[(n, k)].append(step_rate(ModelParams(n_units=n, n_rollers=k), n_steps=budget.bare_steps,
+                                             repeats=1))
+    rows = []
+    for (n, k), s in samples.items():
+        case = f"n={n} N={k} (nv {s[0]['nv']})"
+        rows.append(make_row("bare", case, "mj_step rate (CPU time)", "steps/s", [x["steps_per_s"] for x in s],
+                             n_units=n, n_rollers=k, nv=s[0]["nv"]))
+        rows.append(make_row("bare", case, "real-time factor (CPU time)", "x", [x["realtime_factor"] for x in s],
+                             n_units=n, n_rollers=k))
+        rows.append(make_row("bare", case, "mj_step wall", "us/step", [x["wall_us_per_step"] for x in s],
+                             n_units=n, n_rollers=k))
+    return rows
+
+
+# -------------------------------------------------------------------------------------- closed loop
+class _ControlRecorder:
+    """Wraps a MuJoCo backend for one untimed run: records the state after reset (settle included) and the
+    ctrl applied over every control step, so bare stepping can replay the same trajectory."""
+
+    def __init__(self, backend: Any) -> None:
+        self.inner = backend
+        self.name = backend.name
+        self.control_dt = backend.control_dt
+        self.ctrls: list[np.ndarray] = []
+        self.post_settle: np.ndarray | None = None
+        self.spec = mujoco.mjtState.mjSTATE_INTEGRATION
+
+    def reset(self, state: Any) -> None:
+        self.inner.reset(state)
+        m, d = self.inner.model, self.inner.data
+        self.post_settle = np.empty(mujoco.mj_stateSize(m, self.spec))
+        mujoco.mj_getState(m, d, self.post_settle, self.spec)
+
+    def state(self) -> Any:
+        return self.inner.state()
+
+    def observe(self, controller: Any, t: float) -> Any:
+        return self.inner.observe(controller, t)
+
+    def step(self, controller: Any, t: float, u: np.ndarray) -> None:
+        self.inner.step(controller, t, u)
+        self.ctrls.append(self.inner.data.ctrl.copy())
+
+
+def _bare_replay(backend: Any, scenario: Scenario, rec: _ControlRecorder) -> tuple[float, np.ndarray, int]:
+    """Bare mj_step of the closed loop's physics steps: the settle steps from the posed initial state (ctrl 0),
+    then the recorded ctrl sequence from the recorded post-settle state. Returns (wall s, final qpos, steps)."""
+    m = backend.model
+    d = mujoco.MjData(m)
+    omega0, phi0, gamma0 = scenario.initial_state()
+    d.qpos[:] = qpos_for_planar_state(m, backend.params, omega0, phi0, gamma0)
+    mujoco.mj_forward(m, d)
+    n_settle = int(round(backend.settings.settle_time / backend.params.timestep))
+    substeps = backend.substeps
+    t0 = time.perf_counter()
+    for _ in range(n_settle):
+        mujoco.mj_step(m, d)
+    wall = time.perf_counter() - t0
+    mujoco.mj_setState(m, d, rec.post_settle, rec.spec)
+    t0 = time.perf_counter()
+    for ctrl in rec.ctrls:
+        d.ctrl[:] = ctrl
+        for _ in range(substeps):
+            mujoco.mj_step(m, d)
+    wall += time.perf_counter() - t0
+    return wall, d.qpos.copy(), n_settle + substeps * len(rec.ctrls)
+
+
+def bench_closed_loop(budget: Budget) -> tuple[list[dict], dict[str, dict]]:
+    """Closed loop (snake.simulate, MuJoCo backend) vs bare replay, interleaved per repeat."""
+    setups = {}
+    for name in CLOSED_LOOP_SCENARIOS:
+        sc = get_scenario(name).replace(duration=budget.closed_loop_s)
+        backend = make_backend("mujoco", sc)
+        rec = _ControlRecorder(backend)
+        simulate(sc, rec, progress=False)  # untimed: warm-up and the ctrl sequence to replay
+        setups[name] = (sc, backend, rec)
+    cl = {n: [] for n in setups}
+    bare = {n: [] for n in setups}
+    exact = {n: True for n in setups}
+    logs: dict[str, dict] = {}
+    steps = {}
+    for _ in range(budget.repeats):
+        for name, (sc, backend, rec) in setups.items():
+            t0 = time.perf_counter()
+            log = simulate(sc, backend, progress=False)
+            cl[name].append(time.perf_counter() - t0)
+            wall, qpos, steps[name] = _bare_replay(backend, sc, rec)
+            bare[name].append(wall)
+            exact[name] = exact[name] and bool(np.array_equal(qpos, log["qpos"][-1]))
+            logs[name] = {"t": log["t"], "qpos": log["qpos"], "model": backend.model}
+    rows = []
+    for name, (sc, backend, _) in setups.items():
+        n_ctrl = sc.n_steps
+        ratios = [a / b for a, b in zip(cl[name], bare[name], strict=True)]
+        common = {"scenario": name, "law": sc.controller.law, "n_units": sc.geometry.n_units,
+                  "simulated_s": sc.duration, "physics_steps": steps[name], "control_steps": n_ctrl,
+                  "replay_exact": exact[name]}
+        case = f"{name} ({sc.controller.law}, n={sc.geometry.n_units}, {sc.duration:g} s)"
+        rows.append(make_row("closed_loop", case, "closed loop / bare mj_step", "x", ratios, **common))
+        rows.append(make_row("closed_loop", case, "closed loop wall", "s", cl[name], **common))
+        rows.append(make_row("closed_loop", case, "bare replay wall", "s", bare[name], **common))
+        rows.append(make_row("closed_loop", case, "bare physics per control step", "us",
+                             [1e6 * b / steps[name] * backend.substeps for b in bare[name]], **common))
+        rows.append(make_row("closed_loop", case, "overhead per control step", "us",
+                             [1e6 * (a - b) / n_ctrl for a, b in zip(cl[name], bare[name], strict=True)],
+                             **common))
+    return rows, logs
+
+
+# -------------------------------------------------------------------------------------------- ideal
+def scenario_for_units(base: str, n: int, duration: float) -> Scenario:
+    """Scenario ``base`` (its law and options) with n units, phi0 = paper_initial_angles(n)."""
+    sc = get_scenario(base)
+    spec = sc.controller
+    if spec.law == "grouped":  # the groups depend on n
+        spec = ControllerSpec(law="grouped", options=tuple((k, groups_for_units(n) if k == "groups" else v)
+                                                           for k, v in spec.options))
+    return sc.replace(name=f"{base}_n{n}", geometry=replace(sc.geometry, n_units=n), controller=spec,
+                      phi0=paper_initial_angles(n), duration=duration)
+
+
+def fit_exponent(ns: Sequence[int], costs: Sequence[float]) -> float:
+    """Least-squares slope p of log(cost) = p log(n) + c."""
+    return float(np.polyfit(np.log(np.asarray(ns, float)), np.log(np.asarray(costs, float)), 1)[0])
+
+
+def bench_ideal(budget: Budget) -> tuple[list[dict], float, float]:
+    """Ideal backend wall time per simulated second for each n; returns rows, exponent, RTF at n = 6."""
+    scen = {n: scenario_for_units(IDEAL_LAW_SCENARIO, n, budget.ideal_s) for n in budget.ideal_units}
+    for sc in scen.values():  # warm-up (lru caches, imports)
+        simulate(sc.replace(duration=sc.control_dt * 2), make_backend("kinematic", sc), progress=False)
+    walls: dict[int, list[float]] = {n: [] for n in scen}
+    for _ in range(budget.repeats):
+        for n, sc in scen.items():
+            backend = make_backend("kinematic", sc)
+            t0 = time.perf_counter()
+            simulate(sc, backend, progress=False)
+            walls[n].append((time.perf_counter() - t0) / sc.duration)
+    rows = []
+    for n, w in walls.items():
+        case = f"{IDEAL_LAW_SCENARIO} law (composite), n={n}"
+        rows.append(make_row("ideal", case, "wall per simulated s", "s/s", w, n_units=n))
+        rows.append(make_row("ideal", case, "real-time factor", "x", [1.0 / x for x in w], n_units=n))
+    ns = list(walls)
+    medians = [statistics.median(walls[n]) for n in ns]
+    p = fit_exponent(ns, medians)
+    rows.append(make_row("ideal", f"n={ns[0]}..{ns[-1]}", "growth exponent p (cost ~ n^p)", "-", [p]))
+    tail = [n for n in ns if n >= 20]
+    if len(tail) >= 2:
+        rows.append(make_row("ideal", f"n={tail[0]}..{tail[-1]}", "growth exponent p (cost ~ n^p)", "-",
+                             [fit_exponent(tail, [statistics.median(walls[n]) for n in tail])]))
+    rtf6 = 1.0 / statistics.median(walls[ns[0]]) if ns[0] == 6 else math.nan
+    return rows, p, rtf6
+
+
+# --------------------------------------------------------------------------------------- controllers
+def groups_for_units(n: int) -> tuple[tuple[int, ...], ...]:
+    """Grouped alternation groups for n units: every 3rd unit (Fig. 12's rule) when n >= 9, else every 2nd."""
+    k = 3 if n >= 9 else 2
+    return tuple(tuple(range(g + 1, n + 1, k)) for g in range(k))
+
+
+def _controller_for(law: str, n: int) -> tuple[Callable, tuple]:
+    sc = scenario_for_units(LAW_SCENARIO[law], n, 1.0)
+    ctrl = sc.make_controller()
+    omega, phi, gamma = sc.initial_state()
+    ctrl.reset(0.0, omega, phi, gamma)
+    return ctrl, (0.1, omega, phi, gamma)
+
+
+def _per_call(fn: Callable, args: tuple, calls: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        fn(*args)
+    return (time.perf_counter() - t0) / calls
+
+
+def bench_controllers(budget: Budget) -> list[dict]:
+    """Per-call cost of each control law and of eq. (6)'s A, B (and their derivatives) for each n."""
+    cases: dict[tuple[str, int], tuple[Callable, tuple]] = {}
+    for n in budget.controller_units:
+        for law in CONTROLLER_LAWS:
+            cases[(law, n)] = _controller_for(law, n)
+        omega = np.array([0.0, 0.0, 2.0 * math.pi / 3.0])
+        phi = np.array(paper_initial_angles(n))
+        cases[("A, B (eq. 6)", n)] = (constraint_matrices, (omega, phi, 0.05))
+        cases[("dA/dphi, dB/dphi", n)] = (constraint_matrix_derivatives, (omega, phi, 0.05))
+    for fn, args in cases.values():
+        _per_call(fn, args, 5)
+    samples: dict[tuple[str, int], list[float]] = {c: [] for c in cases}
+    for _ in range(budget.repeats):
+        for key, (fn, args) in cases.items():
+            samples[key].append(1e6 * _per_call(fn, args, budget.controller_calls))
+    rows = []
+    for (what, n), s in samples.items():
+        label = f"{what} ({LAW_SCENARIO[what]} options)" if what in LAW_SCENARIO else what
+        rows.append(make_row("controller", f"{label}, n={n}", "per call", "us", s, n_units=n, what=what))
+    return rows
+
+
+# -------------------------------------------------------------------------------------------- render
+def bench_render(budget: Budget, log: dict) -> tuple[list[dict], float | None]:
+    """render_trajectory of a MuJoCo fig9 log at 640x480 and 1280x720; None when no GL context exists."""
+    from snake.video import VideoOptions, gl_available, render_trajectory
+
+    if not gl_available():
+        return [], None
+    times, qpos, model = log["t"], log["qpos"], log["model"]
+    t_end = min(float(times[-1]), budget.render_s)
+    sizes = ((640, 480), (1280, 720))
+    stats: dict[tuple[int, int], list] = {s: [] for s in sizes}
+    with tempfile.TemporaryDirectory(prefix="bench-render-") as tmp:
+        for _ in range(budget.repeats):
+            for w, h in sizes:
+                options = VideoOptions(width=w, height=h, t_start=0.0, t_end=t_end)
+                stats[(w, h)].append(render_trajectory(model, times, qpos, Path(tmp) / f"{w}x{h}.mp4", options,
+                                                       progress=False))
+    rows = []
+    for (w, h), s in stats.items():
+        case = f"{w}x{h}, {s[0].frames} frames (fig9 MuJoCo log, default VideoOptions)"
+        common = {"width": w, "height": h, "frames": s[0].frames}
+        rows.append(make_row("render", case, "frames/s (total wall)", "fps", [x.fps for x in s], **common))
+        rows.append(make_row("render", case, "render", "ms/frame", [x.render_ms_per_frame for x in s], **common))
+        rows.append(make_row("render", case, "encode (blocked)", "ms/frame",
+                             [max(x.encode_ms_per_frame, 1e-6) for x in s], **common))
+        rows.append(make_row("render", case, "encoder CPU", "ms/frame",
+                             [max(x.encoder_cpu_ms_per_frame, 1e-6) for x in s], **common))
+        rows.append(make_row("render", case, "frames/s (render only)", "fps",
+                             [x.frames / x.render_s for x in s], **common))
+    return rows, statistics.median(x.fps for x in stats[(640, 480)])
+
+
+# ------------------------------------------------------------------------------------------ rollouts
+def closed_loop_task(args: tuple[str, float, float]) -> float:
+    """One sweep point (process-pool worker): scenario ``name`` on MuJoCo for ``duration`` s with
+    diag(K) = gain; returns the final head position error [m]."""
+    name, duration, gain = args
+    sc = get_scenario(name).replace(duration=duration, gain=(gain, gain, gain))
+    log = simulate(sc, make_backend("mujoco", sc), progress=False)
+    return float(np.hypot(*(log["omega"][-1, :2] - log["omega_d"][-1, :2])))
+
+
+def _warm_worker(_: int) -> int:
+    time.sleep(0.3)  # keeps this worker busy so the next warm-up task starts the other one
+    return os.getpid()
+
+
+def bench_rollouts(budget: Budget) -> tuple[list[dict], float]:
+    """Process pool of closed-loop runs on 1 and 2 workers; bare mujoco.rollout on 1 and 2 threads."""
+    ctx = multiprocessing.get_context("spawn")  # no fork after mujoco / GL are loaded
+    tasks = [("fig9", budget.rollout_task_s, g) for g in np.linspace(0.5, 1.5, budget.rollout_tasks)]
+    pools = {w: ProcessPoolExecutor(max_workers=w, mp_context=ctx) for w in (1, 2)}
+    throughput: dict[int, list[float]] = {1: [], 2: []}
+    try:
+        for w, pool in pools.items():  # start and import in every worker before timing
+            list(pool.map(_warm_worker, range(w)))
+            list(pool.map(closed_loop_task, [("fig9", 0.05, 1.0)] * w))
+        for _ in range(budget.repeats):
+            for w, pool in pools.items():
+                t0 = time.perf_counter()
+                list(pool.map(closed_loop_task, tasks))
+                throughput[w].append(len(tasks) * budget.rollout_task_s / (time.perf_counter() - t0))
+    finally:
+        for pool in pools.values():
+            pool.shutdown()
+    scaling = [b / a for a, b in zip(throughput[1], throughput[2], strict=True)]
+    case = f"{len(tasks)} fig9 MuJoCo closed loops x {budget.rollout_task_s:g} s (gain sweep), process pool"
+    rows = [make_row("rollout", case, f"throughput, {w} worker{'s' * (w > 1)}", "sim s/s", throughput[w],
+                     workers=w) for w in (1, 2)]
+    rows.append(make_row("rollout", case, "scaling 2 workers / 1", "x", scaling))
+    # bare reference: open-loop mujoco.rollout of the same model (zero ctrl) from the posed initial state
+    sc = get_scenario("fig9")
+    params = model_params_for(sc)
+    model, _ = build_model(params)
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos_for_planar_state(model, params, *sc.initial_state())
+    mujoco.mj_forward(model, data)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state0, spec)
+    nb, ns = budget.bare_rollout_batch, budget.bare_rollout_steps
+    init = np.tile(state0, (nb, 1))
+    control = np.zeros((nb, ns, model.nu))
+    rates: dict[int, list[float]] = {1: [], 2: []}
+    with mujoco.rollout.Rollout(nthread=1) as r1, mujoco.rollout.Rollout(nthread=2) as r2:
+        runners = {1: r1, 2: r2}
+        datas = {w: [mujoco.MjData(model) for _ in range(w)] for w in runners}
+        for w, r in runners.items():
+            r.rollout(model, datas[w], init[:w], control[:w, :10])
+        for _ in range(budget.repeats):
+            for w, r in runners.items():
+                t0 = time.perf_counter()
+                r.rollout(model, datas[w], init, control)
+                rates[w].append(nb * ns / (time.perf_counter() - t0))
+    case = f"bare mujoco.rollout, fig9 model, {nb} x {ns} steps, zero ctrl"
+    rows += [make_row("rollout", case, f"throughput, {w} thread{'s' * (w > 1)}", "steps/s", rates[w], threads=w)
+             for w in (1, 2)]
+    rows.append(make_row("rollout", case, "scaling 2 threads / 1", "x",
+                         [b / a for a, b in zip(rates[1], rates[2], strict=True)]))
+    return rows, statistics.median(scaling)
+
+
+# -------------------------------------------------------------------------------------------- memory
+def vm_hwm_mb(pid: int | str = "self") -> float:
+    """Peak resident set size [MB] of a process (``VmHWM`` of /proc/PID/status; unlike ``ru_maxrss`` it is not
+    inherited from the parent across fork + exec)."""
+    with open(f"/proc/{pid}/status") as fh:
+        for line in fh:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    raise RuntimeError(f"no VmHWM in /proc/{pid}/status")
+
+
+class _ChildPeakWatcher(threading.Thread):
+    """Polls the peak RSS (VmHWM) of this process's children every ``period`` s (for the ffmpeg encoder)."""
+
+    def __init__(self, period: float = 0.05) -> None:
+        super().__init__(daemon=True)
+        self.period = period
+        self.peak_mb = 0.0
+        self._stop_event = threading.Event()
+
+    def run(self) -> None:
+        while not self._stop_event.is_set():
+            for task in Path("/proc/self/task").iterdir():
+                with contextlib.suppress(OSError):
+                    for pid in (task / "children").read_text().split():
+                        with contextlib.suppress(OSError, RuntimeError):
+                            self.peak_mb = max(self.peak_mb, vm_hwm_mb(pid))
+            self._stop_event.wait(self.period)
+
+    def stop(self) -> float:
+        self._stop_event.set()
+        self.join()
+        return self.peak_mb
+
+
+def memory_child_closed_loop(duration: float, qpos_out: str) -> None:
+    """Child process: fig9 on MuJoCo for ``duration`` s with logging; prints JSON with peak RSS [MB]."""
+    base = vm_hwm_mb()
+    sc = get_scenario("fig9").replace(duration=duration)
+    log = simulate(sc, make_backend("mujoco", sc), progress=False)
+    log_mb = sum(np.asarray(v).nbytes for v in log.values()) / 2**20
+    peak = vm_hwm_mb()
+    np.savez(qpos_out, t=log["t"], qpos=log["qpos"])
+    print(json.dumps({"peak_rss_mb": peak, "rss_after_imports_mb": base, "log_mb": log_mb}))
+
+
+def memory_child_video(qpos_npz: str, seconds: float, out_mp4: str) -> None:
+    """Child process: render the first ``seconds`` of a fig9 MuJoCo log at 640x480; prints JSON with the peak
+    RSS of this process and of the ffmpeg encoder (polled) [MB]."""
+    from snake.video import VideoOptions, render_trajectory
+
+    base = vm_hwm_mb()
+    data = np.load(qpos_npz)
+    model, _ = build_model(model_params_for(get_scenario("fig9")))
+    t_end = min(seconds, float(data["t"][-1]))
+    watcher = _ChildPeakWatcher()
+    watcher.start()
+    try:
+        stats = render_trajectory(model, data["t"], data["qpos"], out_mp4,
+                                  VideoOptions(t_start=0.0, t_end=t_end), progress=False)
+    finally:
+        encoder_peak = watcher.stop()
+    print(json.dumps({"peak_rss_mb": vm_hwm_mb(), "encoder_peak_rss_mb": encoder_peak,
+                      "rss_after_imports_mb": base, "frames": stats.frames, "fps": stats.fps}))
+
+
+def _run_child(code: str, timeout: float) -> dict:
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout,
+                         env=env, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def bench_memory(budget: Budget, with_video: bool) -> tuple[list[dict], float]:
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-mem-") as tmp:
+        npz = str(Path(tmp) / "log.npz")
+        cl = _run_child(f"from snake.bench import memory_child_closed_loop as f; f({budget.memory_s!r}, {npz!r})",
+                        timeout=1200)
+        case = f"fig9 MuJoCo closed loop with logging, {budget.memory_s:g} s (child process)"
+        rows.append(make_row("memory", case, "peak RSS", "MB", [cl["peak_rss_mb"]],
+                             simulated_s=budget.memory_s))
+        rows.append(make_row("memory", case, "RSS after imports", "MB", [cl["rss_after_imports_mb"]]))
+        rows.append(make_row("memory", case, "log arrays", "MB", [cl["log_mb"]]))
+        if with_video:
+            mp4 = str(Path(tmp) / "video.mp4")
+            v = _run_child(f"from snake.bench import memory_child_video as f; "
+                           f"f({npz!r}, {budget.memory_video_s!r}, {mp4!r})", timeout=1200)
+            case = f"640x480 video of {budget.memory_video_s:g} s ({v['frames']} frames, child process)"
+            rows.append(make_row("memory", case, "peak RSS (Python)", "MB", [v["peak_rss_mb"]],
+                                 video_s=budget.memory_video_s))
+            rows.append(make_row("memory", case, "peak RSS (ffmpeg encoder, polled)", "MB",
+                                 [max(v["encoder_peak_rss_mb"], 1e-3)]))
+            rows.append(make_row("memory", case, "frames/s", "fps", [v["fps"]]))
+    return rows, cl["peak_rss_mb"]
+
+
+# ---------------------------------------------------------------------------------------------- main
+def _target_report(summary: dict) -> dict:
+    report = {}
+    for key, (op, threshold) in TARGETS.items():
+        value = summary.get(key)
+        values = list(value.values()) if isinstance(value, dict) else [value]
+        if any(v is None for v in values):
+            report[key] = {"target": f"{op} {threshold}", "met": None}
+            continue
+        met = all(v <= threshold for v in values) if op == "<=" else all(v >= threshold for v in values)
+        report[key] = {"target": f"{op} {threshold}", "value": value, "met": met}
+    return report
+
+
+def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
+    """Run every section of ``mode`` (a key of BUDGETS); returns the JSON-ready result."""
+    budget = BUDGETS[mode]
+    load_start = os.getloadavg()
+    wall0 = time.perf_counter()
+    rows: list[dict] = []
+    _say(f"bench {mode}: load average {load_start[0]:.2f} (1 min) on {os.cpu_count()} cores", verbose)
+    _say("bare mj_step ...", verbose)
+    rows += bench_bare(budget)
+    _say("closed loop vs bare ...", verbose)
+    cl_rows, logs = bench_closed_loop(budget)
+    rows += cl_rows
+    closed_loop_over_bare = {r["scenario"]: r["median"] for r in cl_rows if r["metric"].startswith("closed loop /")}
+    _say("ideal backend ...", verbose)
+    ideal_rows, exponent, rtf6 = bench_ideal(budget)
+    rows += ideal_rows
+    _say("controllers ...", verbose)
+    rows += bench_controllers(budget)
+    _say("rendering ...", verbose)
+    render_rows, fps640 = bench_render(budget, logs["fig9"])
+    rows += render_rows
+    _say("rollouts ...", verbose)
+    rollout_rows, scaling = bench_rollouts(budget)
+    rows += rollout_rows
+    _say("memory ...", verbose)
+    mem_rows, peak_cl = bench_memory(budget, with_video=fps640 is not None)
+    rows += mem_rows
+    video_peak = next((r["median"] for r in mem_rows if r["metric"] == "peak RSS (Python)"), None)
+    summary = {
+        "closed_loop_over_bare": closed_loop_over_bare,
+        "ideal_realtime_factor_n6": rtf6,
+        "ideal_growth_exponent": exponent,
+        "render_fps_640x480": fps640,
+        "rollout_scaling_2_workers": scaling,
+        "peak_rss_mb_closed_loop_60s": peak_cl,
+        "peak_rss_mb_video_60s": video_peak,
+    }
+    return {
+        **summary,
+        "targets": _target_report(summary),
+        "rows": rows,
+        "mode": mode,
+        "budget": budget.__dict__,
+        "memory_durations_s": {"closed_loop": budget.memory_s, "video": budget.memory_video_s},
+        "ideal_law": f"{IDEAL_LAW_SCENARIO} options: composite, eq. (11)-(14), rows 1, 3, 5, eps 0.05",
+        "load_average": {"start": list(load_start), "end": list(os.getloadavg())},
+        "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
+                    "python": platform.python_version(), "numpy": np.__version__, "mujoco": mujoco.__version__,
+                    "MUJOCO_GL": os.environ.get("MUJOCO_GL")},
+        "wall_s": time.perf_counter() - wall0,
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m snake.bench", description=__doc__.split("\n\n")[0])
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--quick", action="store_const", dest="mode", const="quick",
+                       help="short runs (< 60 s on 2 cores; CI); the default")
+    group.add_argument("--full", action="store_const", dest="mode", const="full", help="the full run (~10 min)")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output (default renders/bench.json)")
+    args = parser.parse_args(argv)
+    mode = args.mode or "quick"
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    result = run_benchmark(mode)
+    result["command"] = "python -m snake.bench " + " ".join(sys.argv[1:] if argv is None else argv)
+    print(format_table(result["rows"]))
+    print()
+    for key, t in result["targets"].items():
+        verdict = {True: "met", False: "MISSED", None: "not measured"}[t["met"]]
+        print(f"target {key} {t['target']}: {t.get('value')} -> {verdict}")
+    la = result["load_average"]
+    print(f"load average (1 min) {la['start'][0]:.2f} at start, {la['end'][0]:.2f} at end; "
+          f"{result['machine']['cpu_count']} cores; bench wall {result['wall_s']:.1f} s")
+    write_json(args.out, result)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    with contextlib.suppress(BrokenPipeError):
+        sys.exit(main())
