@@ -6,7 +6,7 @@ Interface: a controller is a callable ``u = controller(t, omega, phi, gamma)`` w
 ``u = [thetadot; gammadot]: (2n,) [rad/s]``. ``__call__`` has no side effects on the control law (it may be
 evaluated at every stage of an integrator); discrete decisions (the group switching of section 5) happen only in
 :meth:`Controller.advance`, which a backend calls once per control step. After each call ``controller.info``
-describes the solve that produced u (damping, singular values, motion group).
+describes the solve that produced u (damping, singular values, motion group) and holds the A, B it used.
 """
 
 from __future__ import annotations
@@ -108,6 +108,10 @@ class ControlInfo:
     sigma_min: float = math.nan
     motion_group: int = -1
     det_ATA_motion: float = math.nan
+    # eq. (6)'s A (n, 3) and B (n, n) at the state of the call, as passed to compute(): a backend that needs
+    # them at the same state reuses them instead of building them again (read-only by convention)
+    A: np.ndarray | None = field(default=None, repr=False, compare=False)
+    B: np.ndarray | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass
@@ -144,6 +148,7 @@ class Controller(ABC):
         self.info = ControlInfo()
         v = tracking_command(self.target, self.gain, t, omega)
         A, B = constraint_matrices(omega, phi, self.geometry.half_length)
+        self.info.A, self.info.B = A, B
         u = self.compute(omega, phi, v, A, B)
         if not np.all(np.isfinite(u)):
             raise FloatingPointError(f"{type(self).__name__} produced a non-finite u at t = {t:.6g} s")
