@@ -49,9 +49,14 @@ def simulate(scenario: Scenario, backend: Backend, *, progress: bool = True,
         return _simulate(scenario, backend, progress=progress, label=label)
 
 
-def _simulate(scenario: Scenario, backend: Backend, *, progress: bool, label: str | None) -> dict[str, np.ndarray]:
+def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
+              label: str | None) -> dict[str, np.ndarray]:
     omega0, phi0, gamma0 = scenario.initial_state()
-    backend.reset(PlanarState(omega0, phi0, gamma0))
+    try:
+        backend.reset(PlanarState(omega0, phi0, gamma0))
+    except RuntimeError as exc:  # diverged while settling: nothing to log yet
+        raise RunAborted(f"{scenario.name} on {backend.name} stopped before t = 0: {exc}",
+                         {"t": np.zeros(0)}) from exc
     controller = scenario.make_controller()
     controller.reset(0.0, omega0, phi0, gamma0)
     n_samples = scenario.n_steps + 1
