@@ -58,6 +58,7 @@ import mujoco.rollout
 import numpy as np
 
 from snake.atomic import write_json
+from snake.blas import single_threaded_blas
 from snake.kinematics import constraint_matrices, constraint_matrix_derivatives
 from snake.model.builder import build_model
 from snake.model.measure import step_rate
@@ -89,7 +90,8 @@ TARGETS = {
 CLOSED_LOOP_SCENARIOS = ("fig9", "fig12")
 CONTROLLER_LAWS = ("eq8", "roll_only", "composite", "null_space", "grouped")
 #: the scenario whose options each law is benchmarked with
-LAW_SCENARIO = {"eq8": "fig7", "roll_only": "fig8", "composite": "fig9", "null_space": "fig11", "grouped": "fig12"}
+LAW_SCENARIO = {"eq8": "fig7", "roll_only": "fig8", "composite": "fig9", "null_space": "fig11",
+                "grouped": "fig12"}
 IDEAL_LAW_SCENARIO = "fig9"
 
 
@@ -116,8 +118,9 @@ class Budget:
 
 
 BUDGETS = {
-    "quick": Budget(repeats=3, bare_steps=200, closed_loop_s=1.0, ideal_s=0.2, controller_calls=100,
-                    render_s=0.5, rollout_tasks=4, rollout_task_s=0.5, bare_rollout_batch=4,
+    "quick": Budget(repeats=3, bare_rollers=(8, 16), bare_steps=100, closed_loop_s=1.0, ideal_s=0.2,
+                    controller_calls=100, render_s=0.5, rollout_tasks=4, rollout_task_s=0.5,
+                    bare_rollout_batch=4,
                     bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5),
     "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=2.0, controller_calls=1000,
                    render_s=4.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
@@ -175,10 +178,10 @@ def bench_bare(budget: Budget) -> list[dict]:
     rows = []
     for (n, k), s in samples.items():
         case = f"n={n} N={k} (nv {s[0]['nv']})"
-        rows.append(make_row("bare", case, "mj_step rate (CPU time)", "steps/s", [x["steps_per_s"] for x in s],
-                             n_units=n, n_rollers=k, nv=s[0]["nv"]))
-        rows.append(make_row("bare", case, "real-time factor (CPU time)", "x", [x["realtime_factor"] for x in s],
-                             n_units=n, n_rollers=k))
+        rows.append(make_row("bare", case, "mj_step rate (CPU time)", "steps/s",
+                             [x["steps_per_s"] for x in s], n_units=n, n_rollers=k, nv=s[0]["nv"]))
+        rows.append(make_row("bare", case, "real-time factor (CPU time)", "x",
+                             [x["realtime_factor"] for x in s], n_units=n, n_rollers=k))
         rows.append(make_row("bare", case, "mj_step wall", "us/step", [x["wall_us_per_step"] for x in s],
                              n_units=n, n_rollers=k))
     return rows
@@ -215,8 +218,10 @@ class _ControlRecorder:
 
 
 def _bare_replay(backend: Any, scenario: Scenario, rec: _ControlRecorder) -> tuple[float, np.ndarray, int]:
-    """Bare mj_step of the closed loop's physics steps: the settle steps from the posed initial state (ctrl 0),
-    then the recorded ctrl sequence from the recorded post-settle state. Returns (wall s, final qpos, steps)."""
+    """Bare mj_step of the closed loop's physics steps: the settle steps from the posed initial state
+    (ctrl 0), then the recorded ctrl sequence from the recorded post-settle state.
+
+    Returns (wall s, final qpos, physics steps)."""
     m = backend.model
     d = mujoco.MjData(m)
     omega0, phi0, gamma0 = scenario.initial_state()
@@ -358,12 +363,13 @@ def bench_controllers(budget: Budget) -> list[dict]:
         phi = np.array(paper_initial_angles(n))
         cases[("A, B (eq. 6)", n)] = (constraint_matrices, (omega, phi, 0.05))
         cases[("dA/dphi, dB/dphi", n)] = (constraint_matrix_derivatives, (omega, phi, 0.05))
-    for fn, args in cases.values():
-        _per_call(fn, args, 5)
     samples: dict[tuple[str, int], list[float]] = {c: [] for c in cases}
-    for _ in range(budget.repeats):
-        for key, (fn, args) in cases.items():
-            samples[key].append(1e6 * _per_call(fn, args, budget.controller_calls))
+    with single_threaded_blas():  # as inside snake.simulate
+        for fn, args in cases.values():
+            _per_call(fn, args, 5)
+        for _ in range(budget.repeats):
+            for key, (fn, args) in cases.items():
+                samples[key].append(1e6 * _per_call(fn, args, budget.controller_calls))
     rows = []
     for (what, n), s in samples.items():
         label = f"{what} ({LAW_SCENARIO[what]} options)" if what in LAW_SCENARIO else what
@@ -386,14 +392,15 @@ def bench_render(budget: Budget, log: dict) -> tuple[list[dict], float | None]:
         for _ in range(budget.repeats):
             for w, h in sizes:
                 options = VideoOptions(width=w, height=h, t_start=0.0, t_end=t_end)
-                stats[(w, h)].append(render_trajectory(model, times, qpos, Path(tmp) / f"{w}x{h}.mp4", options,
-                                                       progress=False))
+                out = Path(tmp) / f"{w}x{h}.mp4"
+                stats[(w, h)].append(render_trajectory(model, times, qpos, out, options, progress=False))
     rows = []
     for (w, h), s in stats.items():
         case = f"{w}x{h}, {s[0].frames} frames (fig9 MuJoCo log, default VideoOptions)"
         common = {"width": w, "height": h, "frames": s[0].frames}
         rows.append(make_row("render", case, "frames/s (total wall)", "fps", [x.fps for x in s], **common))
-        rows.append(make_row("render", case, "render", "ms/frame", [x.render_ms_per_frame for x in s], **common))
+        rows.append(make_row("render", case, "render", "ms/frame", [x.render_ms_per_frame for x in s],
+                             **common))
         rows.append(make_row("render", case, "encode (blocked)", "ms/frame",
                              [max(x.encode_ms_per_frame, 1e-6) for x in s], **common))
         rows.append(make_row("render", case, "encoder CPU", "ms/frame",
@@ -466,8 +473,8 @@ def bench_rollouts(budget: Budget) -> tuple[list[dict], float]:
                 r.rollout(model, datas[w], init, control)
                 rates[w].append(nb * ns / (time.perf_counter() - t0))
     case = f"bare mujoco.rollout, fig9 model, {nb} x {ns} steps, zero ctrl"
-    rows += [make_row("rollout", case, f"throughput, {w} thread{'s' * (w > 1)}", "steps/s", rates[w], threads=w)
-             for w in (1, 2)]
+    rows += [make_row("rollout", case, f"throughput, {w} thread{'s' * (w > 1)}", "steps/s", rates[w],
+                      threads=w) for w in (1, 2)]
     rows.append(make_row("rollout", case, "scaling 2 threads / 1", "x",
                          [b / a for a, b in zip(rates[1], rates[2], strict=True)]))
     return rows, statistics.median(scaling)
@@ -550,8 +557,8 @@ def bench_memory(budget: Budget, with_video: bool) -> tuple[list[dict], float]:
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-mem-") as tmp:
         npz = str(Path(tmp) / "log.npz")
-        cl = _run_child(f"from snake.bench import memory_child_closed_loop as f; f({budget.memory_s!r}, {npz!r})",
-                        timeout=1200)
+        cl = _run_child("from snake.bench import memory_child_closed_loop as f; "
+                        f"f({budget.memory_s!r}, {npz!r})", timeout=1200)
         case = f"fig9 MuJoCo closed loop with logging, {budget.memory_s:g} s (child process)"
         rows.append(make_row("memory", case, "peak RSS", "MB", [cl["peak_rss_mb"]],
                              simulated_s=budget.memory_s))
@@ -591,25 +598,28 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     wall0 = time.perf_counter()
     rows: list[dict] = []
     _say(f"bench {mode}: load average {load_start[0]:.2f} (1 min) on {os.cpu_count()} cores", verbose)
-    _say("bare mj_step ...", verbose)
-    rows += bench_bare(budget)
-    _say("closed loop vs bare ...", verbose)
-    cl_rows, logs = bench_closed_loop(budget)
+    sections: dict[str, float] = {}
+
+    def timed(name: str, fn: Callable, *args: Any) -> Any:
+        _say(f"{name} ...", verbose)
+        t0 = time.perf_counter()
+        out = fn(*args)
+        sections[name] = time.perf_counter() - t0
+        return out
+
+    rows += timed("bare", bench_bare, budget)
+    cl_rows, logs = timed("closed_loop", bench_closed_loop, budget)
     rows += cl_rows
-    closed_loop_over_bare = {r["scenario"]: r["median"] for r in cl_rows if r["metric"].startswith("closed loop /")}
-    _say("ideal backend ...", verbose)
-    ideal_rows, exponent, rtf6 = bench_ideal(budget)
+    closed_loop_over_bare = {r["scenario"]: r["median"] for r in cl_rows
+                             if r["metric"].startswith("closed loop /")}
+    ideal_rows, exponent, rtf6 = timed("ideal", bench_ideal, budget)
     rows += ideal_rows
-    _say("controllers ...", verbose)
-    rows += bench_controllers(budget)
-    _say("rendering ...", verbose)
-    render_rows, fps640 = bench_render(budget, logs["fig9"])
+    rows += timed("controller", bench_controllers, budget)
+    render_rows, fps640 = timed("render", bench_render, budget, logs["fig9"])
     rows += render_rows
-    _say("rollouts ...", verbose)
-    rollout_rows, scaling = bench_rollouts(budget)
+    rollout_rows, scaling = timed("rollout", bench_rollouts, budget)
     rows += rollout_rows
-    _say("memory ...", verbose)
-    mem_rows, peak_cl = bench_memory(budget, with_video=fps640 is not None)
+    mem_rows, peak_cl = timed("memory", bench_memory, budget, fps640 is not None)
     rows += mem_rows
     video_peak = next((r["median"] for r in mem_rows if r["metric"] == "peak RSS (Python)"), None)
     summary = {
@@ -631,9 +641,10 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
         "ideal_law": f"{IDEAL_LAW_SCENARIO} options: composite, eq. (11)-(14), rows 1, 3, 5, eps 0.05",
         "load_average": {"start": list(load_start), "end": list(os.getloadavg())},
         "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
-                    "python": platform.python_version(), "numpy": np.__version__, "mujoco": mujoco.__version__,
-                    "MUJOCO_GL": os.environ.get("MUJOCO_GL")},
+                    "python": platform.python_version(), "numpy": np.__version__,
+                    "mujoco": mujoco.__version__, "MUJOCO_GL": os.environ.get("MUJOCO_GL")},
         "wall_s": time.perf_counter() - wall0,
+        "section_wall_s": sections,
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
 
@@ -643,7 +654,8 @@ def main(argv: list[str] | None = None) -> int:
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--quick", action="store_const", dest="mode", const="quick",
                        help="short runs (< 60 s on 2 cores; CI); the default")
-    group.add_argument("--full", action="store_const", dest="mode", const="full", help="the full run (~10 min)")
+    group.add_argument("--full", action="store_const", dest="mode", const="full",
+                       help="the full run (~10 min)")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output (default renders/bench.json)")
     args = parser.parse_args(argv)
     mode = args.mode or "quick"

@@ -52,7 +52,7 @@ class KinematicBackend(Backend):
         self.solve = solve or SolveSettings()
         self.q = np.zeros(3)
         self.n = 0
-        # (t, q, u, qdot) of the last observe(): step() at the same t, q and u reuses qdot as its first RK4 stage
+        # (t, q, u, qdot) of the last observe(): step() at the same t, q and u reuses qdot as RK4 stage 1
         self._observed: tuple | None = None
 
     def reset(self, state: PlanarState) -> None:

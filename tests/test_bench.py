@@ -1,0 +1,67 @@
+"""The benchmark's quick mode runs end to end (issue 6): table and JSON structure, every figure finite and
+positive. No timing is asserted: the machine is shared, the numbers are what ``docs/bench.md`` reports."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from snake.bench import REQUIRED_KEYS, TARGETS
+
+ROW_FIELDS = ("section", "case", "metric", "unit", "median", "min", "max", "spread_pct", "repeats")
+SECTIONS = ("bare", "closed_loop", "ideal", "controller", "rollout", "memory")
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "bench.json"
+    proc = subprocess.run([sys.executable, "-m", "snake.bench", "--quick", "--out", str(out)],
+                          capture_output=True, text=True, timeout=300, check=True)
+    return proc.stdout, json.loads(out.read_text())
+
+
+def _finite_positive(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x > 0
+
+
+def test_bench_quick_json_has_the_issue_keys(quick_run):
+    _, result = quick_run
+    for key in REQUIRED_KEYS:
+        assert key in result, key
+    assert set(result["closed_loop_over_bare"]) == {"fig9", "fig12"}
+    for key in REQUIRED_KEYS:
+        value = result[key]
+        if key == "render_fps_640x480" and value is None:  # no GL context on this machine
+            continue
+        values = value.values() if isinstance(value, dict) else [value]
+        assert all(_finite_positive(v) for v in values), (key, value)
+    assert set(result["targets"]) == set(TARGETS)
+    assert len(result["load_average"]["start"]) == 3
+
+
+def test_bench_quick_rows_are_finite_and_positive(quick_run):
+    _, result = quick_run
+    rows = result["rows"]
+    assert {r["section"] for r in rows} >= set(SECTIONS)
+    for r in rows:
+        for field in ROW_FIELDS:
+            assert field in r, (field, r)
+        for field in ("median", "min", "max"):
+            assert _finite_positive(r[field]), (field, r)
+        assert r["min"] <= r["median"] <= r["max"], r
+        assert r["repeats"] >= 1 and math.isfinite(r["spread_pct"]) and r["spread_pct"] >= 0, r
+    ideal_n = {r["n_units"] for r in rows if r["section"] == "ideal" and "n_units" in r}
+    assert min(ideal_n) == 6 and max(ideal_n) == 50
+    replays = [r["replay_exact"] for r in rows if r["section"] == "closed_loop"]
+    assert replays and all(replays), "the bare replay did not follow the closed loop's trajectory"
+
+
+def test_bench_quick_prints_the_table(quick_run):
+    stdout, result = quick_run
+    assert stdout.startswith("| section | case | metric | median | unit | min .. max | spread | n |")
+    assert stdout.count("\n| ") >= len(result["rows"])
+    assert "load average" in stdout
