@@ -167,3 +167,17 @@ def test_sigterm_mid_video_leaves_no_partial_final_file(tmp_path, gl):
     assert not list(out.glob(".*partial-*"))  # temporary files removed too
     assert (out / "kinematic.npz").exists()  # what finished before the signal is complete
     np.load(out / "kinematic.npz")["t"]
+
+
+@pytest.mark.slow
+def test_endurance_600s_fig12_mujoco():
+    """600 s of fig12 on MuJoCo (~5 min wall): no NaN, no warning (the backend would stop), the link axes in
+    the plane, and memory growing no faster than the log (lists of per-step arrays cost up to ~2x their
+    payload in Python object overhead)."""
+    from snake.endurance import endurance
+
+    report = endurance("fig12", 600.0, progress=False)
+    assert report["completed"], report["failure"]
+    assert report["all_finite"]
+    assert report["tilt_max_deg"] < 2.0
+    assert report["rss_growth_over_log"] < 3.0

@@ -1,0 +1,86 @@
+"""Endurance run: ``python -m snake.endurance [--duration 600] [--scenario fig12]``.
+
+Runs the MuJoCo backend for a long simulated time and reports whether it completed without NaN, MuJoCo warning
+or drift of the link axes out of the plane, and how memory grew: the resident set size is sampled every second
+by a thread and compared with the size of the log itself (which grows linearly by design); memory is "flat" when
+RSS grows no faster than the log. Writes ``renders/endurance.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from snake.atomic import write_json
+from snake.runner import make_backend
+from snake.scenarios import get_scenario
+from snake.simulate import RunAborted, simulate
+
+__all__ = ["endurance", "rss_bytes"]
+
+
+def rss_bytes() -> int:
+    """Current resident set size of this process, bytes (Linux /proc)."""
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def endurance(scenario_name: str = "fig12", duration: float = 600.0, progress: bool = True) -> dict:
+    scenario = get_scenario(scenario_name).replace(duration=duration)
+    samples: list[tuple[float, int]] = []
+    stop = threading.Event()
+
+    def sample() -> None:
+        start = time.perf_counter()
+        while not stop.wait(1.0):
+            samples.append((time.perf_counter() - start, rss_bytes()))
+
+    backend = make_backend("mujoco", scenario)
+    rss0 = rss_bytes()
+    thread = threading.Thread(target=sample, daemon=True)
+    wall0 = time.perf_counter()
+    thread.start()
+    failure = None
+    try:
+        log = simulate(scenario, backend, progress=progress, label=f"{scenario_name} mujoco {duration:g} s")
+    except RunAborted as exc:
+        log, failure = exc.log, str(exc)
+    stop.set()
+    thread.join()
+    wall = time.perf_counter() - wall0
+    log_bytes = sum(np.asarray(v).nbytes for v in log.values())
+    rss = np.array([r for _, r in samples] or [rss_bytes()], dtype=float)
+    numeric = [v for v in log.values() if np.asarray(v).dtype.kind == "f"]
+    return {
+        "scenario": scenario_name, "duration_s": duration, "completed": failure is None, "failure": failure,
+        "samples": int(log["t"].size), "wall_s": wall, "realtime_factor": float(log["t"][-1] / wall),
+        "all_finite": bool(all(np.all(np.isfinite(v[~np.isnan(v)])) for v in numeric)),
+        "tilt_max_deg": float(np.degrees(np.abs(log["tilt"]).max())) if "tilt" in log else None,
+        "tilt_max_last_100s_deg": float(np.degrees(np.abs(log["tilt"][log["t"] >= log["t"][-1] - 100]).max()))
+        if "tilt" in log else None,
+        "final_head_error_m": float(np.linalg.norm(log["omega"][-1, :2] - log["omega_d"][-1, :2])),
+        "rss_start_mb": rss0 / 1e6, "rss_end_mb": float(rss[-1] / 1e6), "rss_peak_mb": float(rss.max() / 1e6),
+        "rss_growth_mb": float((rss[-1] - rss0) / 1e6), "log_mb": log_bytes / 1e6,
+        "rss_growth_over_log": float((rss[-1] - rss0) / log_bytes) if log_bytes else None,
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="fig12")
+    parser.add_argument("--duration", type=float, default=600.0)
+    parser.add_argument("--out", type=Path, default=Path("renders/endurance.json"))
+    args = parser.parse_args(argv)
+    report = endurance(args.scenario, args.duration)
+    write_json(args.out, report)
+    for key, value in report.items():
+        print(f"{key:26s} {value}")
+
+
+if __name__ == "__main__":
+    main()
