@@ -25,8 +25,12 @@ __all__ = ["VARIANTS", "run_causes"]
 VARIANTS: tuple[tuple[str, dict, dict, dict], ...] = (
     ("nominal", {}, {}, {}),
     ("no start ramp", {}, {}, {"start_ramp": 0.0}),
-    ("control step 0.0025 s (less zero-order hold)", {"control_dt": 0.0025}, {"timestep": 0.00125,
-                                                                             "contact_timeconst": 0.005}, {}),
+    (
+        "control step 0.0025 s (less zero-order hold)",
+        {"control_dt": 0.0025},
+        {"timestep": 0.00125, "contact_timeconst": 0.005},
+        {},
+    ),
     ("physics step 0.001 s", {}, {"timestep": 0.001}, {}),
     ("softer contact (solref 0.02 s)", {}, {"contact_timeconst": 0.02}, {}),
     ("16 rollers per ring", {}, {"n_rollers": 16}, {}),
@@ -47,7 +51,9 @@ def run_causes(names: list[str], duration: float, progress: bool = False) -> lis
             scenario = get_scenario(name).replace(duration=duration, **scen_changes)
             key = (name, scenario.control_dt)
             if key not in kinematic_cache:
-                kinematic_cache[key] = simulate(scenario, make_backend("kinematic", scenario), progress=progress)
+                kinematic_cache[key] = simulate(
+                    scenario, make_backend("kinematic", scenario), progress=progress
+                )
             model = model_params_for(scenario, **model_changes)
             settings = dataclasses.replace(MujocoSettings(), **settings_changes)
             row = {"scenario": name, "variant": label}
@@ -67,10 +73,12 @@ def run_causes(names: list[str], duration: float, progress: bool = False) -> lis
 def _format(row: dict) -> str:
     if "failed" in row:
         return f"| {row['scenario']} | {row['variant']} | failed: {row['failed']} | | | | | |"
-    return (f"| {row['scenario']} | {row['variant']} | {1000 * row['head_deviation_rms_m']:.2f} | "
-            f"{1000 * row['head_deviation_max_m']:.1f} | {row['heading_error_rms_rad']:.4f} | "
-            f"{1000 * row['slip_rms_all_m_s']:.2f} | {1000 * row['tracking_final_m']:.2f} | "
-            f"{row['tilt_max_deg']:.2f} |")
+    return (
+        f"| {row['scenario']} | {row['variant']} | {1000 * row['head_deviation_rms_m']:.2f} | "
+        f"{1000 * row['head_deviation_max_m']:.1f} | {row['heading_error_rms_rad']:.4f} | "
+        f"{1000 * row['slip_rms_all_m_s']:.2f} | {1000 * row['tracking_final_m']:.2f} | "
+        f"{row['tilt_max_deg']:.2f} |"
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -79,8 +87,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--duration", type=float, default=60.0)
     parser.add_argument("--out", type=Path, default=Path("renders/causes.json"))
     args = parser.parse_args(argv)
-    print("| scenario | variant | head dev RMS [mm] | head dev max [mm] | heading err RMS [rad] | "
-          "slip RMS [mm/s] | final tracking err [mm] | max tilt [deg] |\n|---|---|---|---|---|---|---|---|")
+    print(
+        "| scenario | variant | head dev RMS [mm] | head dev max [mm] | heading err RMS [rad] | "
+        "slip RMS [mm/s] | final tracking err [mm] | max tilt [deg] |\n|---|---|---|---|---|---|---|---|"
+    )
     rows = run_causes(args.scenarios, args.duration)
     write_json(args.out, {"duration_s": args.duration, "rows": rows})
 

@@ -1,4 +1,6 @@
-"""Command line: ``python -m snake {list, run, compare, export-model}``. Every run prints the command that reproduces it."""
+"""Command line: ``python -m snake {list, run, compare, preview, export-model}``.
+
+Every run records the command that reproduces it in its config.json."""
 
 from __future__ import annotations
 
@@ -42,18 +44,34 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.no_video:
         from snake.video import VideoOptions
 
-        video = VideoOptions(width=args.width, height=args.height, fps=args.fps, camera=args.camera,
-                             t_start=args.t_start, t_end=args.t_end)
-    results = run_scenario(scenario, backends, out, model=model, video=video, force=args.force,
-                           progress=not args.quiet, command=command)
+        video = VideoOptions(
+            width=args.width,
+            height=args.height,
+            fps=args.fps,
+            camera=args.camera,
+            t_start=args.t_start,
+            t_end=args.t_end,
+        )
+    results = run_scenario(
+        scenario,
+        backends,
+        out,
+        model=model,
+        video=video,
+        force=args.force,
+        progress=not args.quiet,
+        command=command,
+    )
     for name in backends:
         print(f"{scenario.name} {name}: " + json.dumps(summarize(results[name], scenario.geometry.n_units)))
     if "comparison" in results:
         print(f"{scenario.name} comparison: " + json.dumps(headline(results["comparison"])))
-    for name, stats in results.get("video", {}).items():
-        print(f"{scenario.name} video {stats.path}: {stats.frames} frames {stats.width}x{stats.height}, "
-              f"{stats.fps:.1f} frames/s (render {stats.render_ms_per_frame:.1f} ms, encode "
-              f"{stats.encode_ms_per_frame:.1f} ms per frame), {stats.file_bytes / 1e3:.0f} kB")
+    for stats in results.get("video", {}).values():
+        print(
+            f"{scenario.name} video {stats.path}: {stats.frames} frames {stats.width}x{stats.height}, "
+            f"{stats.fps:.1f} frames/s (render {stats.render_ms_per_frame:.1f} ms, encode "
+            f"{stats.encode_ms_per_frame:.1f} ms per frame), {stats.file_bytes / 1e3:.0f} kB"
+        )
     print(f"wrote {out}/")
     return 0
 
@@ -68,7 +86,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if args.convergence:
         report = convergence_study(out, progress=not args.quiet)
         print(json.dumps(report["summary"], indent=1))
-    print(f"wrote {out}/comparison.json, {out}/comparison.png" + (", convergence.json" if args.convergence else ""))
+    print(
+        f"wrote {out}/comparison.json, {out}/comparison.png"
+        + (", convergence.json" if args.convergence else "")
+    )
     return 0
 
 
@@ -80,21 +101,45 @@ def _cmd_preview(args: argparse.Namespace) -> int:
 
     out = Path(args.dir)
     scenario, model, _, _ = load_config(out)
-    logs = {name: load_log(out / f"{name}.npz") for name in ("kinematic", "mujoco") if (out / f"{name}.npz").exists()}
+    logs = {
+        name: load_log(out / f"{name}.npz")
+        for name in ("kinematic", "mujoco")
+        if (out / f"{name}.npz").exists()
+    }
     if "mujoco" not in logs:
-        raise ValueError(f"{out} has no mujoco.npz: run `python -m snake run {scenario.name} --backend both` first")
-    options = VideoOptions(width=args.width, height=args.height, fps=args.fps, t_start=args.t_start,
-                           t_end=args.t_end, msaa_samples=4, caption_px=11)
-    stats = render_preview_gif(out / "preview.gif", logs, scenario_name=scenario.name,
-                               params=model or model_params_for(scenario), options=options)
+        raise ValueError(
+            f"{out} has no mujoco.npz: run `python -m snake run {scenario.name} --backend both` first"
+        )
+    options = VideoOptions(
+        width=args.width,
+        height=args.height,
+        fps=args.fps,
+        t_start=args.t_start,
+        t_end=args.t_end,
+        msaa_samples=4,
+        caption_px=11,
+    )
+    stats = render_preview_gif(
+        out / "preview.gif",
+        logs,
+        scenario_name=scenario.name,
+        params=model or model_params_for(scenario),
+        options=options,
+    )
     print(f"wrote {stats.path}: {stats.frames} frames, {stats.file_bytes / 1e3:.0f} kB")
     return 0
 
 
 def headline(metrics: dict) -> dict:
     """The few comparison numbers printed on the terminal."""
-    keys = ("head_deviation_rms_m", "head_deviation_max_m", "head_deviation_rms_percent_of_path",
-            "heading_error_rms_rad", "slip_rms_all_m_s", "tilt_max_deg")
+    keys = (
+        "head_deviation_rms_m",
+        "head_deviation_max_m",
+        "head_deviation_rms_percent_of_path",
+        "heading_error_rms_rad",
+        "slip_rms_all_m_s",
+        "tilt_max_deg",
+    )
     return {k: metrics.get(k) for k in keys}
 
 
@@ -129,11 +174,16 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_cmd_run)
     compare = sub.add_parser("compare", help="compare DIR/kinematic.npz with DIR/mujoco.npz")
     compare.add_argument("dir", help="output directory of a `run --backend both`")
-    compare.add_argument("--convergence", action="store_true",
-                         help="rerun the MuJoCo side at half the timestep and report how much each metric moves")
+    compare.add_argument(
+        "--convergence",
+        action="store_true",
+        help="rerun the MuJoCo side at half the timestep and report how much each metric moves",
+    )
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.set_defaults(func=_cmd_compare)
-    preview = sub.add_parser("preview", help="small looping GIF DIR/preview.gif of a finished run (MuJoCo + ghost)")
+    preview = sub.add_parser(
+        "preview", help="small looping GIF DIR/preview.gif of a finished run (MuJoCo + ghost)"
+    )
     preview.add_argument("dir")
     preview.add_argument("--t-start", type=float, default=0.0)
     preview.add_argument("--t-end", type=float, default=12.0)
@@ -142,7 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
     preview.add_argument("--height", type=int, default=240)
     preview.set_defaults(func=_cmd_preview)
     export = sub.add_parser("export-model", help="regenerate the MJCF files in models/")
-    export.add_argument("--out", default="models", help="directory (default models/); docs/model.md beside it")
+    export.add_argument(
+        "--out", default="models", help="directory (default models/); docs/model.md beside it"
+    )
     export.add_argument("--picture", action="store_true", help="also render models/scene7.png (needs OpenGL)")
     export.set_defaults(func=_cmd_export_model)
     return parser
@@ -155,9 +207,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         import mujoco  # noqa: F401  (mujoco 4 sets up its GL backend at import)
     except Exception as exc:  # a MUJOCO_GL whose library is missing breaks the import itself
-        print(f"error: mujoco failed to import with MUJOCO_GL={os.environ['MUJOCO_GL']!r} "
-              f"({type(exc).__name__}: {exc}); set MUJOCO_GL=egl with Mesa EGL installed "
-              "(apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri) or unset it", file=sys.stderr)
+        print(
+            f"error: mujoco failed to import with MUJOCO_GL={os.environ['MUJOCO_GL']!r} "
+            f"({type(exc).__name__}: {exc}); set MUJOCO_GL=egl with Mesa EGL installed "
+            "(apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri) or unset it",
+            file=sys.stderr,
+        )
         return 4
     from snake.simulate import RunAborted
 
@@ -177,8 +232,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 4
     except KeyboardInterrupt:
-        print("interrupted: outputs finished before the signal are complete; nothing partial was left under "
-              "a final name", file=sys.stderr)
+        print(
+            "interrupted: outputs finished before the signal are complete; nothing partial was left under "
+            "a final name",
+            file=sys.stderr,
+        )
         return 130
 
 

@@ -46,8 +46,13 @@ def path_length(xy: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
 
 
-def comparison_metrics(kinematic: dict[str, np.ndarray], mujoco: dict[str, np.ndarray], *,
-                       unit_weight: float, joints: tuple[int, ...] = (2, 4)) -> dict:
+def comparison_metrics(
+    kinematic: dict[str, np.ndarray],
+    mujoco: dict[str, np.ndarray],
+    *,
+    unit_weight: float,
+    joints: tuple[int, ...] = (2, 4),
+) -> dict:
     """Metrics of the MuJoCo log against the kinematic log (same times). Units in the key names.
 
     unit_weight: N, one unit with its ring, for axial drag in % of weight; joints: paper joint numbers whose
@@ -55,7 +60,9 @@ def comparison_metrics(kinematic: dict[str, np.ndarray], mujoco: dict[str, np.nd
     """
     T = min(kinematic["t"].size, mujoco["t"].size)
     if not np.allclose(kinematic["t"][:T], mujoco["t"][:T], rtol=0, atol=1e-9):
-        raise ValueError("the two logs are not sampled at the same times; rerun both with the same control_dt")
+        raise ValueError(
+            "the two logs are not sampled at the same times; rerun both with the same control_dt"
+        )
     kin = {k: v[:T] for k, v in kinematic.items() if np.ndim(v) and len(v) >= T}
     mj = {k: v[:T] for k, v in mujoco.items() if np.ndim(v) and len(v) >= T}
     head_kin, head_mj = kin["omega"][:, :2], mj["omega"][:, :2]
@@ -67,9 +74,13 @@ def comparison_metrics(kinematic: dict[str, np.ndarray], mujoco: dict[str, np.nd
         err = log["omega"] - log["omega_d"]
         pos = np.linalg.norm(err[:, :2], axis=1)
         ang = np.abs(_wrap(err[:, 2]))
-        return {"position_rms_m": float(_rms(pos)), "position_max_m": float(pos.max()),
-                "position_final_m": float(pos[-1]), "heading_rms_rad": float(_rms(ang)),
-                "heading_final_rad": float(ang[-1])}
+        return {
+            "position_rms_m": float(_rms(pos)),
+            "position_max_m": float(pos.max()),
+            "position_final_m": float(pos[-1]),
+            "heading_rms_rad": float(_rms(ang)),
+            "heading_final_rad": float(ang[-1]),
+        }
 
     out = {
         "samples": int(T),
@@ -93,8 +104,10 @@ def comparison_metrics(kinematic: dict[str, np.ndarray], mujoco: dict[str, np.nd
             "mean_m_s": np.mean(slip, axis=0).tolist(),
             "rms_m_s": _rms(slip, axis=0).tolist(),
             "max_abs_m_s": np.abs(slip).max(axis=0).tolist(),
-            "rms_percent_of_roll_speed": [float(100.0 * s / r) if r >= MIN_ROLL_SPEED else None
-                                          for s, r in zip(_rms(slip, axis=0), rms_roll)],
+            "rms_percent_of_roll_speed": [
+                float(100.0 * s / r) if r >= MIN_ROLL_SPEED else None
+                for s, r in zip(_rms(slip, axis=0), rms_roll, strict=True)
+            ],
         }
         out["slip_rms_all_m_s"] = float(_rms(slip))
     if "axial_force" in mj:
@@ -115,8 +128,16 @@ def comparison_metrics(kinematic: dict[str, np.ndarray], mujoco: dict[str, np.nd
     return out
 
 
-def plot_comparison(kin: dict[str, np.ndarray], mj: dict[str, np.ndarray], *, half_length: float, title: str,
-                    path: str | os.PathLike, n_snapshots: int = 6, joints: tuple[int, int] = (2, 4)) -> Path:
+def plot_comparison(
+    kin: dict[str, np.ndarray],
+    mj: dict[str, np.ndarray],
+    *,
+    half_length: float,
+    title: str,
+    path: str | os.PathLike,
+    n_snapshots: int = 6,
+    joints: tuple[int, int] = (2, 4),
+) -> Path:
     """Overlay of both backends: head paths and snakes at the same instants, joint traces, slip per unit."""
     T = min(kin["t"].size, mj["t"].size)
     t = kin["t"][:T]
@@ -127,7 +148,9 @@ def plot_comparison(kin: dict[str, np.ndarray], mj: dict[str, np.ndarray], *, ha
     for idx, k in enumerate(picks):
         a = snake_polyline(kin["omega"][k], kin["phi"][k], half_length)
         b = snake_polyline(mj["omega"][k], mj["phi"][k], half_length)
-        ax.plot(a[:, 0], a[:, 1], "-", color="tab:blue", lw=2, alpha=0.6, label="kinematic" if idx == 0 else None)
+        ax.plot(
+            a[:, 0], a[:, 1], "-", color="tab:blue", lw=2, alpha=0.6, label="kinematic" if idx == 0 else None
+        )
         ax.plot(b[:, 0], b[:, 1], "-", color="tab:orange", lw=1.2, label="mujoco" if idx == 0 else None)
         ax.annotate(f"{t[k]:.0f} s", a[0], fontsize=7, xytext=(0, 6), textcoords="offset points")
     ax.plot(kin["omega_d"][:T, 0], kin["omega_d"][:T, 1], "r--", lw=0.8, label="desired head path")
@@ -140,7 +163,7 @@ def plot_comparison(kin: dict[str, np.ndarray], mj: dict[str, np.ndarray], *, ha
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     axj = fig.add_subplot(grid[1, 0])
-    for j, colour in zip(joints, ("tab:green", "tab:purple")):
+    for j, colour in zip(joints, ("tab:green", "tab:purple"), strict=False):
         axj.plot(t, kin["phi"][:T, j - 1], color=colour, lw=2, alpha=0.5, label=f"joint {j} kinematic")
         axj.plot(t, mj["phi"][:T, j - 1], "--", color=colour, lw=1, label=f"joint {j} mujoco")
     axj.set_xlabel("t [s]")
@@ -175,8 +198,10 @@ def compare_dir(out_dir: str | os.PathLike, *, half_length: float, unit_weight: 
     out = Path(out_dir)
     missing = [name for name in ("kinematic.npz", "mujoco.npz") if not (out / name).exists()]
     if missing:
-        raise ValueError(f"{out} lacks {', '.join(missing)}: run `python -m snake run SCENARIO --backend both "
-                         f"--out {out}` first")
+        raise ValueError(
+            f"{out} lacks {', '.join(missing)}: run `python -m snake run SCENARIO --backend both "
+            f"--out {out}` first"
+        )
     kin, mj = load_log(out / "kinematic.npz"), load_log(out / "mujoco.npz")
     metrics = comparison_metrics(kin, mj, unit_weight=unit_weight)
     write_json(out / "comparison.json", metrics)

@@ -22,9 +22,14 @@ __all__ = ["convergence_study", "flatten_scalars", "metric_changes"]
 
 #: Metrics reported in the summary (dotted paths into comparison_metrics()).
 SUMMARY_KEYS = (
-    "head_deviation_rms_m", "head_deviation_max_m", "heading_error_rms_rad", "slip_rms_all_m_s",
-    "tracking_mujoco.position_rms_m", "relative_angle_deviation.joint2.rms_rad",
-    "relative_angle_deviation.joint4.rms_rad", "tilt_max_deg",
+    "head_deviation_rms_m",
+    "head_deviation_max_m",
+    "heading_error_rms_rad",
+    "slip_rms_all_m_s",
+    "tracking_mujoco.position_rms_m",
+    "relative_angle_deviation.joint2.rms_rad",
+    "relative_angle_deviation.joint4.rms_rad",
+    "tilt_max_deg",
 )
 
 
@@ -50,8 +55,12 @@ def metric_changes(coarse: dict, fine: dict) -> dict[str, dict[str, float]]:
     out = {}
     for key in sorted(a.keys() & b.keys()):
         change = b[key] - a[key]
-        out[key] = {"coarse": a[key], "fine": b[key], "change": change,
-                    "relative_percent": float(100.0 * abs(change) / abs(b[key])) if b[key] != 0 else None}
+        out[key] = {
+            "coarse": a[key],
+            "fine": b[key],
+            "change": change,
+            "relative_percent": float(100.0 * abs(change) / abs(b[key])) if b[key] != 0 else None,
+        }
     return out
 
 
@@ -60,11 +69,16 @@ def convergence_study(out_dir: str | os.PathLike, *, progress: bool = True) -> d
     out = Path(out_dir)
     scenario, model, settings, _ = load_config(out)
     model = model or model_params_for(scenario)
-    fine_model = dataclasses.replace(model, timestep=model.timestep / 2,
-                                     contact_timeconst=max(model.contact_timeconst, model.timestep))
+    fine_model = dataclasses.replace(
+        model, timestep=model.timestep / 2, contact_timeconst=max(model.contact_timeconst, model.timestep)
+    )
     kin, coarse_log = load_log(out / "kinematic.npz"), load_log(out / "mujoco.npz")
-    fine_log = simulate(scenario, make_backend("mujoco", scenario, fine_model, settings), progress=progress,
-                        label=f"{scenario.name} mujoco dt={fine_model.timestep:g}")
+    fine_log = simulate(
+        scenario,
+        make_backend("mujoco", scenario, fine_model, settings),
+        progress=progress,
+        label=f"{scenario.name} mujoco dt={fine_model.timestep:g}",
+    )
     write_npz(out / "half_timestep" / "mujoco.npz", fine_log)
     weight = unit_weight(model)
     coarse = comparison_metrics(kin, coarse_log, unit_weight=weight)
@@ -73,10 +87,14 @@ def convergence_study(out_dir: str | os.PathLike, *, progress: bool = True) -> d
     summary = {key: changes[key] for key in SUMMARY_KEYS if key in changes}
     head = np.linalg.norm(fine_log["omega"][:, :2] - coarse_log["omega"][:, :2], axis=1)
     report = {
-        "timestep_coarse_s": model.timestep, "timestep_fine_s": fine_model.timestep,
+        "timestep_coarse_s": model.timestep,
+        "timestep_fine_s": fine_model.timestep,
         "contact_timeconst_s": fine_model.contact_timeconst,
         "head_path_change_max_m": float(head.max()),
-        "summary": summary, "changes": changes, "coarse": coarse, "fine": fine,
+        "summary": summary,
+        "changes": changes,
+        "coarse": coarse,
+        "fine": fine,
     }
     report["summary"]["head_path_change_max_m"] = float(head.max())
     write_json(out / "convergence.json", report)

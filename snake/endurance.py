@@ -57,15 +57,24 @@ def endurance(scenario_name: str = "fig12", duration: float = 600.0, progress: b
     rss = np.array([r for _, r in samples] or [rss_bytes()], dtype=float)
     numeric = [v for v in log.values() if np.asarray(v).dtype.kind == "f"]
     return {
-        "scenario": scenario_name, "duration_s": duration, "completed": failure is None, "failure": failure,
-        "samples": int(log["t"].size), "wall_s": wall, "realtime_factor": float(log["t"][-1] / wall),
+        "scenario": scenario_name,
+        "duration_s": duration,
+        "completed": failure is None,
+        "failure": failure,
+        "samples": int(log["t"].size),
+        "wall_s": wall,
+        "realtime_factor": float(log["t"][-1] / wall),
         "all_finite": bool(all(np.all(np.isfinite(v[~np.isnan(v)])) for v in numeric)),
         "tilt_max_deg": float(np.degrees(np.abs(log["tilt"]).max())) if "tilt" in log else None,
         "tilt_max_last_100s_deg": float(np.degrees(np.abs(log["tilt"][log["t"] >= log["t"][-1] - 100]).max()))
-        if "tilt" in log else None,
+        if "tilt" in log
+        else None,
         "final_head_error_m": float(np.linalg.norm(log["omega"][-1, :2] - log["omega_d"][-1, :2])),
-        "rss_start_mb": rss0 / 1e6, "rss_end_mb": float(rss[-1] / 1e6), "rss_peak_mb": float(rss.max() / 1e6),
-        "rss_growth_mb": float((rss[-1] - rss0) / 1e6), "log_mb": log_bytes / 1e6,
+        "rss_start_mb": rss0 / 1e6,
+        "rss_end_mb": float(rss[-1] / 1e6),
+        "rss_peak_mb": float(rss.max() / 1e6),
+        "rss_growth_mb": float((rss[-1] - rss0) / 1e6),
+        "log_mb": log_bytes / 1e6,
         "rss_growth_over_log": float((rss[-1] - rss0) / log_bytes) if log_bytes else None,
     }
 

@@ -19,26 +19,33 @@ def variant(name: str, **options) -> dict:
     """Run scenario ``name`` with its controller options overridden; return summarize() plus extras."""
     scenario = get_scenario(name)
     merged = dict(scenario.controller.kwargs, **options)
-    scenario = scenario.replace(controller=ControllerSpec(law=scenario.controller.law,
-                                                          options=tuple(merged.items())))
+    scenario = scenario.replace(
+        controller=ControllerSpec(law=scenario.controller.law, options=tuple(merged.items()))
+    )
     log = simulate(scenario, make_backend("kinematic", scenario), progress=False)
     out = summarize(log, scenario.geometry.n_units)
     out["head_x_at_60s_m"] = float(log["omega"][-1, 0])
     late = log["t"] >= 30.0
     out["phi_late_ptp_rad"] = float(np.ptp(log["phi"][late], axis=0).max())
-    out["mean_dwell_s"] = float(np.diff(log["switch_times"]).mean()) if log["switch_times"].size > 1 else float("nan")
+    out["mean_dwell_s"] = (
+        float(np.diff(log["switch_times"]).mean()) if log["switch_times"].size > 1 else float("nan")
+    )
     return out
 
 
 def _row(label: str, r: dict) -> str:
-    return (f"| {label} | {r['final_head_position_error_m']:.3g} | {r['min_det_ATA_m2']:.3g} | "
-            f"{r['max_abs_phi_rad']:.2f} | {r['phi_late_ptp_rad']:.3f} | "
-            f"{r['roll_rate_range_rad_s'][0]:.2f} .. {r['roll_rate_range_rad_s'][1]:.2f} | {r['switches']} |")
+    return (
+        f"| {label} | {r['final_head_position_error_m']:.3g} | {r['min_det_ATA_m2']:.3g} | "
+        f"{r['max_abs_phi_rad']:.2f} | {r['phi_late_ptp_rad']:.3f} | "
+        f"{r['roll_rate_range_rad_s'][0]:.2f} .. {r['roll_rate_range_rad_s'][1]:.2f} | {r['switches']} |"
+    )
 
 
 def main() -> None:
-    header = ("| variant | final head error [m] | min det(A^T A) [m^2] | max abs phi [rad] | "
-              "phi p-p after 30 s [rad] | roll rate [rad/s] | switches |\n|---|---|---|---|---|---|---|")
+    header = (
+        "| variant | final head error [m] | min det(A^T A) [m^2] | max abs phi [rad] | "
+        "phi p-p after 30 s [rad] | roll rate [rad/s] | switches |\n|---|---|---|---|---|---|---|"
+    )
     print("## Which D reproduces Fig. 7 (eq. 8)\n" + header)
     for drive in ("joints", "full"):
         print(_row(f"fig7 drive={drive}", variant("fig7", drive=drive)))

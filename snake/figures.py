@@ -23,8 +23,15 @@ def snake_polyline(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
     return np.vstack([np.asarray(omega)[:2], joint_positions(omega, phi, l)])
 
 
-def plot_run(log: dict[str, np.ndarray], *, half_length: float, title: str, path: str | os.PathLike,
-             n_snapshots: int = 12, joints: tuple[int, int] = (2, 4)) -> Path:
+def plot_run(
+    log: dict[str, np.ndarray],
+    *,
+    half_length: float,
+    title: str,
+    path: str | os.PathLike,
+    n_snapshots: int = 12,
+    joints: tuple[int, int] = (2, 4),
+) -> Path:
     """Write the figure of one run to ``path`` (PNG, atomically). joints: paper joint numbers (1-based)."""
     t = log["t"]
     fig = plt.figure(figsize=(13, 7.5), layout="constrained")
@@ -32,7 +39,7 @@ def plot_run(log: dict[str, np.ndarray], *, half_length: float, title: str, path
     ax_xy = fig.add_subplot(grid[0, :])
     picks = np.linspace(0, t.size - 1, n_snapshots).round().astype(int)
     colours = plt.cm.viridis(np.linspace(0, 1, picks.size))
-    for k, colour in zip(picks, colours):
+    for k, colour in zip(picks, colours, strict=True):
         line = snake_polyline(log["omega"][k], log["phi"][k], half_length)
         ax_xy.plot(line[:, 0], line[:, 1], "-", color=colour, lw=1.5)
         ax_xy.plot(line[0, 0], line[0, 1], "o", color=colour, ms=4)
@@ -41,8 +48,11 @@ def plot_run(log: dict[str, np.ndarray], *, half_length: float, title: str, path
     ax_xy.set_aspect("equal", adjustable="datalim")
     ax_xy.set_xlabel("x [m]")
     ax_xy.set_ylabel("y [m]")
-    ax_xy.set_title(f"(a) shape every {t[picks[1]] - t[picks[0]]:.1f} s (dot: head point)" if picks.size > 1
-                    else "(a) shape")
+    ax_xy.set_title(
+        f"(a) shape every {t[picks[1]] - t[picks[0]]:.1f} s (dot: head point)"
+        if picks.size > 1
+        else "(a) shape"
+    )
     ax_xy.legend(loc="best", fontsize=8)
     ax_xy.grid(alpha=0.3)
 
@@ -69,8 +79,11 @@ def plot_run(log: dict[str, np.ndarray], *, half_length: float, title: str, path
     n = log["phi"].shape[1]
     ax_roll.plot(t, log["u"][:, n:], lw=0.8)
     ax_roll.set_ylabel("roll rate [rad/s]")
-    ax_roll.set_title("(d) roll rates (black: motion group)" if "motion_group" in log
-                      and np.any(log["motion_group"] >= 0) else "(d) roll rates")
+    ax_roll.set_title(
+        "(d) roll rates (black: motion group)"
+        if "motion_group" in log and np.any(log["motion_group"] >= 0)
+        else "(d) roll rates"
+    )
     ax_roll.set_xlabel("t [s]")
     ax_roll.grid(alpha=0.3)
     if "motion_group" in log and np.any(log["motion_group"] >= 0):

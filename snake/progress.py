@@ -40,8 +40,9 @@ class Progress:
             rate = done / elapsed if elapsed > 0 else 0.0
             eta = (self.total - done) / rate if rate > 0 else float("nan")
             bar = "#" * int(30 * frac)
-            sys.stderr.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}% {rate:8.0f} {self.unit}/s "
-                             f"ETA {eta:5.1f} s")
+            sys.stderr.write(
+                f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}% {rate:8.0f} {self.unit}/s ETA {eta:5.1f} s"
+            )
             sys.stderr.flush()
         else:
             decile = int(10 * frac)
@@ -51,5 +52,6 @@ class Progress:
 
     def __exit__(self, *exc: object) -> None:
         if self.enabled and self.tty:
-            sys.stderr.write(f"\r{self.label}: done in {time.perf_counter() - self._start:.1f} s" + " " * 40 + "\n")
-
+            sys.stderr.write(
+                f"\r{self.label}: done in {time.perf_counter() - self._start:.1f} s" + " " * 40 + "\n"
+            )

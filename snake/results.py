@@ -37,7 +37,8 @@ def results_table(root: Path) -> str:
             f"{1000 * m['tracking_mujoco']['position_final_m']:.1f} | "
             f"{1000 * m.get('slip_rms_all_m_s', float('nan')):.2f} ({(f'{max(pct):.1f} %') if pct else '-'}) | "
             f"{max(drag) if drag else float('nan'):.2f} | "
-            f"{dev['joint2']['rms_rad']:.3f} / {dev['joint4']['rms_rad']:.3f} | {m.get('tilt_max_deg', float('nan')):.2f} |"
+            f"{dev['joint2']['rms_rad']:.3f} / {dev['joint4']['rms_rad']:.3f} | "
+            f"{m.get('tilt_max_deg', float('nan')):.2f} |"
         )
     return "\n".join(lines)
 

@@ -26,12 +26,22 @@ from snake.compare import compare_dir
 from snake.figures import plot_run
 from snake.model.params import ModelParams
 from snake.scenario_video import render_run_video
-from snake.video import GL_FIX_HINT, GLUnavailableError, VideoOptions, gl_available
 from snake.scenarios import SCENARIOS, Scenario, get_scenario
 from snake.simulate import RunAborted, simulate
+from snake.video import GL_FIX_HINT, GLUnavailableError, VideoOptions, gl_available
 
-__all__ = ["BACKENDS", "make_backend", "model_params_for", "unit_weight", "prepare_output_dir", "run_scenario",
-           "output_files", "summarize", "load_config", "compare_existing"]
+__all__ = [
+    "BACKENDS",
+    "make_backend",
+    "model_params_for",
+    "unit_weight",
+    "prepare_output_dir",
+    "run_scenario",
+    "output_files",
+    "summarize",
+    "load_config",
+    "compare_existing",
+]
 
 BACKENDS = ("kinematic", "mujoco")
 GRAVITY = 9.81  # m/s^2, for weights in % (the scene's gravity)
@@ -48,15 +58,20 @@ def unit_weight(params: ModelParams) -> float:
     return (params.unit_mass + params.n_rollers * params.roller_mass) * GRAVITY
 
 
-def make_backend(name: str, scenario: Scenario, model: ModelParams | None = None,
-                 settings: MujocoSettings | None = None) -> Backend:
+def make_backend(
+    name: str, scenario: Scenario, model: ModelParams | None = None, settings: MujocoSettings | None = None
+) -> Backend:
     """The backend called ``name`` set up for ``scenario`` (model/settings: MuJoCo only)."""
     if name == "kinematic":
-        return KinematicBackend(half_length=scenario.geometry.half_length,
-                                roll_radius=scenario.geometry.roll_radius, control_dt=scenario.control_dt)
+        return KinematicBackend(
+            half_length=scenario.geometry.half_length,
+            roll_radius=scenario.geometry.roll_radius,
+            control_dt=scenario.control_dt,
+        )
     if name == "mujoco":
-        return MujocoBackend(params=model or model_params_for(scenario), control_dt=scenario.control_dt,
-                             settings=settings)
+        return MujocoBackend(
+            params=model or model_params_for(scenario), control_dt=scenario.control_dt, settings=settings
+        )
     raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
 
 
@@ -64,14 +79,17 @@ def output_files(out_dir: Path, backends: Sequence[str], video: bool = False) ->
     """The final paths a run writes."""
     files = [out_dir / "config.json"]
     for name in backends:
-        files += [out_dir / f"{name}.npz", out_dir / f"{name}.png"] + ([out_dir / f"{name}.mp4"] if video else [])
+        files += [out_dir / f"{name}.npz", out_dir / f"{name}.png"] + (
+            [out_dir / f"{name}.mp4"] if video else []
+        )
     if set(BACKENDS) <= set(backends):
         files += [out_dir / "comparison.json", out_dir / "comparison.png"]
     return files
 
 
-def prepare_output_dir(out_dir: str | os.PathLike, backends: Sequence[str], *, force: bool,
-                       video: bool = False) -> Path:
+def prepare_output_dir(
+    out_dir: str | os.PathLike, backends: Sequence[str], *, force: bool, video: bool = False
+) -> Path:
     """Create ``out_dir`` and check it is writable and that no output would be overwritten without force."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -88,10 +106,18 @@ def prepare_output_dir(out_dir: str | os.PathLike, backends: Sequence[str], *, f
     return out
 
 
-def run_scenario(scenario: Scenario, backends: Sequence[str], out_dir: str | os.PathLike, *,
-                 model: ModelParams | None = None, settings: MujocoSettings | None = None,
-                 video: VideoOptions | None = None, force: bool = False, progress: bool = True,
-                 command: str | None = None) -> dict[str, dict]:
+def run_scenario(
+    scenario: Scenario,
+    backends: Sequence[str],
+    out_dir: str | os.PathLike,
+    *,
+    model: ModelParams | None = None,
+    settings: MujocoSettings | None = None,
+    video: VideoOptions | None = None,
+    force: bool = False,
+    progress: bool = True,
+    command: str | None = None,
+) -> dict[str, dict]:
     """Run ``scenario`` on each backend and write the outputs; with both backends also the comparison, with
     ``video`` an MP4 per backend. Returns {backend: log} (and "comparison": metrics when both ran).
     Everything that can be checked (names, output directory, GL for video) is checked before anything runs."""
@@ -106,45 +132,75 @@ def run_scenario(scenario: Scenario, backends: Sequence[str], out_dir: str | os.
         ours = (model.n_units, model.half_length, model.roll_radius)
         theirs = (g.n_units, g.half_length, g.roll_radius)
         if ours != theirs:
-            raise ValueError(f"model (n_units, half_length, roll_radius) = {ours} must equal the scenario's {theirs}")
+            raise ValueError(
+                f"model (n_units, half_length, roll_radius) = {ours} must equal the scenario's {theirs}"
+            )
     if video is not None and not gl_available():
         raise GLUnavailableError(f"video was asked for but no OpenGL context can be made: {GL_FIX_HINT}")
     out = prepare_output_dir(out_dir, backends, force=force, video=video is not None)
     catalog = SCENARIOS.get(scenario.name)
-    write_json(out / "config.json", {
-        "scenario_name": scenario.name,
-        "scenario_overrides": {f: getattr(scenario, f) for f in ("duration", "control_dt")
-                               if catalog is None or getattr(scenario, f) != getattr(catalog, f)},
-        "scenario": scenario.to_dict(),
-        "backends": list(backends),
-        "model": model.as_dict() if "mujoco" in backends else None,
-        "mujoco_settings": dataclasses.asdict(settings) if "mujoco" in backends else None,
-        "video": dataclasses.asdict(video) if video is not None else None,
-        "command": command,
-        "versions": {"python": platform.python_version(), "numpy": np.__version__,
-                     "mujoco": mujoco.__version__},
-    })
+    write_json(
+        out / "config.json",
+        {
+            "scenario_name": scenario.name,
+            "scenario_overrides": {
+                f: getattr(scenario, f)
+                for f in ("duration", "control_dt")
+                if catalog is None or getattr(scenario, f) != getattr(catalog, f)
+            },
+            "scenario": scenario.to_dict(),
+            "backends": list(backends),
+            "model": model.as_dict() if "mujoco" in backends else None,
+            "mujoco_settings": dataclasses.asdict(settings) if "mujoco" in backends else None,
+            "video": dataclasses.asdict(video) if video is not None else None,
+            "command": command,
+            "versions": {
+                "python": platform.python_version(),
+                "numpy": np.__version__,
+                "mujoco": mujoco.__version__,
+            },
+        },
+    )
     results: dict[str, dict] = {}
     for name in backends:
         try:
-            log = simulate(scenario, make_backend(name, scenario, model, settings), progress=progress,
-                           label=f"{scenario.name} {name}")
+            log = simulate(
+                scenario,
+                make_backend(name, scenario, model, settings),
+                progress=progress,
+                label=f"{scenario.name} {name}",
+            )
         except RunAborted as exc:
             partial = write_npz(out / f"{name}.incomplete.npz", exc.log)
-            raise RunAborted(f"{exc}; the log up to t = {exc.log['t'][-1]:.3f} s is in {partial}",
-                             exc.log) from None
+            raise RunAborted(
+                f"{exc}; the log up to t = {exc.log['t'][-1]:.3f} s is in {partial}", exc.log
+            ) from None
         write_npz(out / f"{name}.npz", log)
-        plot_run(log, half_length=scenario.geometry.half_length,
-                 title=f"{scenario.name} ({name}): {scenario.title}", path=out / f"{name}.png")
+        plot_run(
+            log,
+            half_length=scenario.geometry.half_length,
+            title=f"{scenario.name} ({name}): {scenario.title}",
+            path=out / f"{name}.png",
+        )
         results[name] = log
     if set(BACKENDS) <= set(backends):
-        results["comparison"] = compare_dir(out, half_length=scenario.geometry.half_length,
-                                            unit_weight=unit_weight(model),
-                                            title=f"{scenario.name}: kinematic vs MuJoCo")
+        results["comparison"] = compare_dir(
+            out,
+            half_length=scenario.geometry.half_length,
+            unit_weight=unit_weight(model),
+            title=f"{scenario.name}: kinematic vs MuJoCo",
+        )
     if video is not None:
         for name in backends:
-            stats = render_run_video(out, name, results, scenario_name=scenario.name, params=model,
-                                     options=video, progress=progress)
+            stats = render_run_video(
+                out,
+                name,
+                results,
+                scenario_name=scenario.name,
+                params=model,
+                options=video,
+                progress=progress,
+            )
             results.setdefault("video", {})[name] = stats
     return results
 
@@ -168,8 +224,12 @@ def compare_existing(out_dir: str | os.PathLike) -> dict:
     """Recompute DIR/comparison.json and .png from the logs of a finished `run --backend both`."""
     scenario, model, _, _ = load_config(out_dir)
     model = model or model_params_for(scenario)
-    return compare_dir(out_dir, half_length=scenario.geometry.half_length, unit_weight=unit_weight(model),
-                       title=f"{scenario.name}: kinematic vs MuJoCo")
+    return compare_dir(
+        out_dir,
+        half_length=scenario.geometry.half_length,
+        unit_weight=unit_weight(model),
+        title=f"{scenario.name}: kinematic vs MuJoCo",
+    )
 
 
 def summarize(log: dict[str, np.ndarray], n_units: int) -> dict[str, float]:
@@ -188,5 +248,3 @@ def summarize(log: dict[str, np.ndarray], n_units: int) -> dict[str, float]:
         "max_residual_m_s": float(log["residual"].max()),
         "damped_steps": int(np.sum(log["damped"])),
     }
-
-

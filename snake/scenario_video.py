@@ -35,12 +35,19 @@ def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices:
     Relative angles beyond the decoupling's domain |phi| < pi/2 (the ideal model has no joint limits) are
     drawn at the limit (+-(pi/2 - 1e-6))."""
     limit = np.pi / 2 - 1e-6
-    return np.array([qpos_for_planar_state(model, params, log["omega"][k], np.clip(log["phi"][k], -limit, limit),
-                                           log["gamma"][k]) for k in indices])
+    return np.array(
+        [
+            qpos_for_planar_state(
+                model, params, log["omega"][k], np.clip(log["phi"][k], -limit, limit), log["gamma"][k]
+            )
+            for k in indices
+        ]
+    )
 
 
-def _frame_inputs(backend: str, logs: dict[str, dict], *, scenario_name: str, params: ModelParams,
-                  options: VideoOptions):
+def _frame_inputs(
+    backend: str, logs: dict[str, dict], *, scenario_name: str, params: ModelParams, options: VideoOptions
+):
     """(model, times, qpos, ghost_qpos, path_xy, caption) for the frames of ``options``' window: only the
     logged samples the frames show, plus the window's end so the frame count is ceil(window * fps)."""
     model, _ = build_model(params)
@@ -62,19 +69,45 @@ def _frame_inputs(backend: str, logs: dict[str, dict], *, scenario_name: str, pa
     return model, times[idx], qpos, ghost, log["omega_d"][:, :2], caption
 
 
-def render_run_video(out_dir: str | os.PathLike, backend: str, logs: dict[str, dict], *, scenario_name: str,
-                     params: ModelParams, options: VideoOptions, progress: bool = True) -> RenderStats:
+def render_run_video(
+    out_dir: str | os.PathLike,
+    backend: str,
+    logs: dict[str, dict],
+    *,
+    scenario_name: str,
+    params: ModelParams,
+    options: VideoOptions,
+    progress: bool = True,
+) -> RenderStats:
     """Write DIR/<backend>.mp4 from ``logs[backend]`` (ghost from ``logs["kinematic"]`` for MuJoCo)."""
-    model, times, qpos, ghost, path, caption = _frame_inputs(backend, logs, scenario_name=scenario_name,
-                                                             params=params, options=options)
-    return render_trajectory(model, times, qpos, Path(out_dir) / f"{backend}.mp4", options, ghost_qpos=ghost,
-                             path_xy=path, caption=caption, progress=progress)
+    model, times, qpos, ghost, path, caption = _frame_inputs(
+        backend, logs, scenario_name=scenario_name, params=params, options=options
+    )
+    return render_trajectory(
+        model,
+        times,
+        qpos,
+        Path(out_dir) / f"{backend}.mp4",
+        options,
+        ghost_qpos=ghost,
+        path_xy=path,
+        caption=caption,
+        progress=progress,
+    )
 
 
-def render_preview_gif(out_path: str | os.PathLike, logs: dict[str, dict], *, scenario_name: str,
-                       params: ModelParams, options: VideoOptions) -> RenderStats:
+def render_preview_gif(
+    out_path: str | os.PathLike,
+    logs: dict[str, dict],
+    *,
+    scenario_name: str,
+    params: ModelParams,
+    options: VideoOptions,
+) -> RenderStats:
     """A small looping GIF of the MuJoCo run with the ideal ghost (for the README)."""
-    model, times, qpos, ghost, path, caption = _frame_inputs("mujoco", logs, scenario_name=scenario_name,
-                                                             params=params, options=options)
-    return save_preview_gif(model, times, qpos, out_path, options, ghost_qpos=ghost, path_xy=path,
-                            caption=caption)
+    model, times, qpos, ghost, path, caption = _frame_inputs(
+        "mujoco", logs, scenario_name=scenario_name, params=params, options=options
+    )
+    return save_preview_gif(
+        model, times, qpos, out_path, options, ghost_qpos=ghost, path_xy=path, caption=caption
+    )

@@ -57,8 +57,16 @@ def test_same_inputs_give_bit_identical_logs():
 def test_log_has_the_documented_fields_and_shapes():
     scenario, log = run("fig12", duration=0.5)
     T, n = scenario.n_steps + 1, scenario.geometry.n_units
-    shapes = {"t": (T,), "omega": (T, 3), "phi": (T, n), "gamma": (T, n), "u": (T, 2 * n), "det_ATA": (T,),
-              "residual": (T,), "motion_group": (T,)}
+    shapes = {
+        "t": (T,),
+        "omega": (T, 3),
+        "phi": (T, n),
+        "gamma": (T, n),
+        "u": (T, 2 * n),
+        "det_ATA": (T,),
+        "residual": (T,),
+        "motion_group": (T,),
+    }
     for key, shape in shapes.items():
         assert log[key].shape == shape, key
 
@@ -108,9 +116,11 @@ def test_literal_reading_of_eq13_moves_head_at_twice_v():
 
     scenario = get_scenario("fig9")
     options = dict(scenario.controller.kwargs, split="literal")
-    scenario = scenario.replace(controller=ControllerSpec(law="composite", options=tuple(options.items())),
-                                duration=30.0)
-    log = simulate(scenario, KinematicBackend(half_length=0.05, roll_radius=0.1, control_dt=0.01),
-                   progress=False)
+    scenario = scenario.replace(
+        controller=ControllerSpec(law="composite", options=tuple(options.items())), duration=30.0
+    )
+    log = simulate(
+        scenario, KinematicBackend(half_length=0.05, roll_radius=0.1, control_dt=0.01), progress=False
+    )
     lead = log["omega"][-1, 0] - log["omega_d"][-1, 0]
     assert abs(lead - 0.05) < 1e-6  # e(30 s) - e_ss ~ e^-60 (the gain doubles to 2 K)

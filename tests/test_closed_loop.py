@@ -35,8 +35,10 @@ def fig8_mujoco():
 @pytest.fixture(scope="module")
 def fig9_both():
     scenario = get_scenario("fig9").replace(duration=20.0)
-    return scenario, {name: simulate(scenario, make_backend(name, scenario), progress=False)
-                      for name in ("kinematic", "mujoco")}
+    return scenario, {
+        name: simulate(scenario, make_backend(name, scenario), progress=False)
+        for name in ("kinematic", "mujoco")
+    }
 
 
 def test_fig8_keeps_shape_and_follows_target(fig8_mujoco):
@@ -94,11 +96,30 @@ def test_mujoco_log_fields_and_shapes():
 
 def test_cli_both_backends_smoke(tmp_path):
     out = tmp_path / "fig9"
-    cmd = [sys.executable, "-m", "snake", "run", "fig9", "--backend", "both", "--duration", "2", "--out", str(out),
-           "--quiet"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "snake",
+        "run",
+        "fig9",
+        "--backend",
+        "both",
+        "--duration",
+        "2",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
-    for name in ("config.json", "kinematic.npz", "mujoco.npz", "kinematic.png", "mujoco.png", "comparison.json",
-                 "comparison.png"):
+    for name in (
+        "config.json",
+        "kinematic.npz",
+        "mujoco.npz",
+        "kinematic.png",
+        "mujoco.png",
+        "comparison.json",
+        "comparison.png",
+    ):
         assert (out / name).stat().st_size > 0, name
     metrics = json.loads((out / "comparison.json").read_text())
     assert metrics["samples"] == 201

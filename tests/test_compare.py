@@ -11,9 +11,15 @@ TOL = 1e-9
 
 def synthetic_log(T=201, n=4, offset=(0.0, 0.0), heading_offset=0.0, slip=None):
     t = np.linspace(0.0, 2.0, T)
-    omega = np.stack([0.1 * t + offset[0], np.zeros(T) + offset[1], np.full(T, np.pi + heading_offset)], axis=1)
-    log = {"t": t, "omega": omega, "omega_d": np.stack([0.1 * t, np.zeros(T), np.full(T, np.pi)], axis=1),
-           "phi": np.tile(np.linspace(0.1, 0.4, n), (T, 1))}
+    omega = np.stack(
+        [0.1 * t + offset[0], np.zeros(T) + offset[1], np.full(T, np.pi + heading_offset)], axis=1
+    )
+    log = {
+        "t": t,
+        "omega": omega,
+        "omega_d": np.stack([0.1 * t, np.zeros(T), np.full(T, np.pi)], axis=1),
+        "phi": np.tile(np.linspace(0.1, 0.4, n), (T, 1)),
+    }
     if slip is not None:
         log["slip"] = np.full((T, n), slip)
         log["roll_velocity"] = np.full((T, n), 0.2)

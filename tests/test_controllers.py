@@ -23,8 +23,13 @@ def state(rng, n):
 
 
 def build(law, n=6, **options):
-    return make_controller(law, geometry=Geometry(n_units=n, half_length=L, roll_radius=R),
-                           target=LinearTarget(), gain=np.ones(3), **options)
+    return make_controller(
+        law,
+        geometry=Geometry(n_units=n, half_length=L, roll_radius=R),
+        target=LinearTarget(),
+        gain=np.ones(3),
+        **options,
+    )
 
 
 def command(ctrl, t, omega):
@@ -128,8 +133,8 @@ def test_eta_full_B_term_is_zero_because_det_BBT_is_constant():
     omega, phi, _ = state(rng, 6)
     A, B = constraint_matrices(omega, phi, L)
     rows = np.arange(6)
-    assert np.isclose(np.linalg.det(B @ B.T), L ** 12, rtol=1e-9)
-    only_b = potential_gradient(omega, phi, L, A, B, rows, rows, PotentialWeights(a=0.0, b=0.1 / L ** 6))
+    assert np.isclose(np.linalg.det(B @ B.T), L**12, rtol=1e-9)
+    only_b = potential_gradient(omega, phi, L, A, B, rows, rows, PotentialWeights(a=0.0, b=0.1 / L**6))
     np.testing.assert_allclose(only_b, 0.0, atol=1e-9)
 
 
@@ -138,7 +143,9 @@ def test_eta_is_finite_at_an_exactly_singular_shape():
     omega, phi = np.array([0.0, 0.0, np.pi]), np.zeros(6)
     A, B = constraint_matrices(omega, phi, L)
     assert abs(np.linalg.det(A.T @ A)) < 1e-15
-    eta = potential_gradient(omega, phi, L, A, B, np.arange(6), np.array([1, 3, 5]), PotentialWeights.paper(L))
+    eta = potential_gradient(
+        omega, phi, L, A, B, np.arange(6), np.array([1, 3, 5]), PotentialWeights.paper(L)
+    )
     assert np.all(np.isfinite(eta))
 
 
@@ -182,28 +189,38 @@ def test_damped_solve_returns_finite_u_at_singular_matrix():
     assert damped and np.all(np.isfinite(omegadot)) and np.isfinite(residual)
 
 
-@pytest.mark.parametrize("make,message", [
-    (lambda: Geometry(n_units=2), "n_units"),
-    (lambda: Geometry(n_units=6, half_length=0.0), "half_length"),
-    (lambda: Geometry(n_units=6, half_length=float("nan")), "half_length"),
-    (lambda: Geometry(n_units=6, roll_radius=-0.1), "roll_radius"),
-    (lambda: build("composite", configuration_rows=(0, 3)), "configuration_rows"),
-    (lambda: build("composite", configuration_rows=(1, 7)), "configuration_rows"),
-    (lambda: build("composite", configuration_rows=(1, 1)), "duplicates"),
-    (lambda: build("composite", configuration_rows=(1, 2, 3, 4)), "at least 3"),
-    (lambda: build("grouped", 9, groups=((1, 2, 3), (4, 5, 6), (7, 8, 8))), "partition"),
-    (lambda: build("grouped", 9, threshold=0.0), "threshold"),
-    (lambda: build("eq8", drive="wheels"), "drive"),
-    (lambda: build("no_such_law"), "unknown control law"),
-    (lambda: build("eq8", bogus=1), "bad options"),
-    (lambda: get_scenario("fig99"), "unknown scenario"),
-    (lambda: get_scenario("fig9").replace(omega0=(0.0, float("inf"), 0.0)), "omega0"),
-    (lambda: get_scenario("fig9").replace(phi0=(2.0,) * 6), "phi0"),
-    (lambda: get_scenario("fig9").replace(duration=-1.0), "duration"),
-    (lambda: Scenario(name="x", title="x", geometry=Geometry(n_units=3), phi0=(0.1, 0.1, 0.1),
-                      controller=ControllerSpec(law="composite", options=(("configuration_rows", (1,)),))),
-     "at least 3"),
-])
+@pytest.mark.parametrize(
+    "make,message",
+    [
+        (lambda: Geometry(n_units=2), "n_units"),
+        (lambda: Geometry(n_units=6, half_length=0.0), "half_length"),
+        (lambda: Geometry(n_units=6, half_length=float("nan")), "half_length"),
+        (lambda: Geometry(n_units=6, roll_radius=-0.1), "roll_radius"),
+        (lambda: build("composite", configuration_rows=(0, 3)), "configuration_rows"),
+        (lambda: build("composite", configuration_rows=(1, 7)), "configuration_rows"),
+        (lambda: build("composite", configuration_rows=(1, 1)), "duplicates"),
+        (lambda: build("composite", configuration_rows=(1, 2, 3, 4)), "at least 3"),
+        (lambda: build("grouped", 9, groups=((1, 2, 3), (4, 5, 6), (7, 8, 8))), "partition"),
+        (lambda: build("grouped", 9, threshold=0.0), "threshold"),
+        (lambda: build("eq8", drive="wheels"), "drive"),
+        (lambda: build("no_such_law"), "unknown control law"),
+        (lambda: build("eq8", bogus=1), "bad options"),
+        (lambda: get_scenario("fig99"), "unknown scenario"),
+        (lambda: get_scenario("fig9").replace(omega0=(0.0, float("inf"), 0.0)), "omega0"),
+        (lambda: get_scenario("fig9").replace(phi0=(2.0,) * 6), "phi0"),
+        (lambda: get_scenario("fig9").replace(duration=-1.0), "duration"),
+        (
+            lambda: Scenario(
+                name="x",
+                title="x",
+                geometry=Geometry(n_units=3),
+                phi0=(0.1, 0.1, 0.1),
+                controller=ControllerSpec(law="composite", options=(("configuration_rows", (1,)),)),
+            ),
+            "at least 3",
+        ),
+    ],
+)
 def test_bad_input_raises_value_error_naming_parameter(make, message):
     with pytest.raises(ValueError, match=message):
         make()

@@ -65,8 +65,10 @@ def test_eq6_A_B_match_finite_differences_of_eq4_in_eq5(n):
     for _ in range(5):
         omega, phi = random_state(rng, n)
         omegadot, thetadot = rng.normal(size=3), rng.normal(size=n)
-        vel = (unit_positions(omega + H * omegadot, phi + H * thetadot, L)
-               - unit_positions(omega - H * omegadot, phi - H * thetadot, L)) / (2 * H)
+        vel = (
+            unit_positions(omega + H * omegadot, phi + H * thetadot, L)
+            - unit_positions(omega - H * omegadot, phi - H * thetadot, L)
+        ) / (2 * H)
         psi = omega[2] + np.cumsum(phi)
         lateral = vel[:, 0] * np.sin(psi) - vel[:, 1] * np.cos(psi)
         A, B = constraint_matrices(omega, phi, L)

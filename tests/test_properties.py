@@ -42,8 +42,12 @@ def law_and_options(draw, n):
         return law, {"eps": draw(st.floats(0, 0.2))}
     if law == "composite":
         rows = draw(st.sets(st.integers(1, n), max_size=n - 3))
-        return law, {"configuration_rows": tuple(sorted(rows)), "eps": draw(st.floats(0, 0.2)),
-                     "xi": draw(st.floats(0, 2)), "split": draw(st.sampled_from(["normalised", "complementary"]))}
+        return law, {
+            "configuration_rows": tuple(sorted(rows)),
+            "eps": draw(st.floats(0, 0.2)),
+            "xi": draw(st.floats(0, 2)),
+            "split": draw(st.sampled_from(["normalised", "complementary"])),
+        }
     k = draw(st.integers(1, n // 3))  # k groups of >= 3 units: a round-robin partition
     units = list(range(1, n + 1))
     groups = tuple(tuple(units[g::k]) for g in range(k))
@@ -105,8 +109,14 @@ def test_bad_lengths_always_raise_naming_the_field(field, value):
 @given(n=st.integers(3, 30), rollers=st.integers(3, 24), b_frac=st.floats(0.05, 0.45), R=st.floats(0.03, 0.3))
 def test_valid_model_params_are_accepted(n, rollers, b_frac, R):
     unit_radius = 0.5 * (R - 2 * b_frac * R)
-    params = ModelParams(n_units=n, n_rollers=rollers, roll_radius=R, roller_radius=b_frac * R,
-                         unit_radius=unit_radius, head_support_radius=0.1 * R)
+    params = ModelParams(
+        n_units=n,
+        n_rollers=rollers,
+        roll_radius=R,
+        roller_radius=b_frac * R,
+        unit_radius=unit_radius,
+        head_support_radius=0.1 * R,
+    )
     assert params.n_links == n + 1
 
 

@@ -26,8 +26,9 @@ DOCS = Path(__file__).resolve().parents[1] / "docs" / "robustness.md"
 
 
 def composite(**options):
-    return make_controller("composite", geometry=Geometry(n_units=6), target=LinearTarget(), gain=np.ones(3),
-                           **options)
+    return make_controller(
+        "composite", geometry=Geometry(n_units=6), target=LinearTarget(), gain=np.ones(3), **options
+    )
 
 
 #: id -> (callable raising ValueError, regex the message must match: parameter, value and what is allowed)
@@ -37,34 +38,69 @@ API_CASES = {
     "radius-non-finite": (lambda: ModelParams(roll_radius=math.nan), r"roll_radius = nan \[m\].*finite"),
     "mass-non-positive": (lambda: ModelParams(unit_mass=0.0), r"unit_mass = 0\.0 \[kg\].*allowed \(0, inf\)"),
     "gain-non-positive": (lambda: ModelParams(kv=-1.0), r"kv = -1\.0 \[N m s/rad\].*allowed \(0, inf\)"),
-    "controller-gain-negative": (lambda: make_controller("eq8", geometry=Geometry(n_units=6),
-                                                         gain=np.array([1.0, -1.0, 1.0])), r"gain.*>= 0.*-1"),
-    "timestep-non-positive": (lambda: ModelParams(timestep=0.0), r"timestep = 0\.0 \[s\].*allowed \(0, inf\)"),
+    "controller-gain-negative": (
+        lambda: make_controller("eq8", geometry=Geometry(n_units=6), gain=np.array([1.0, -1.0, 1.0])),
+        r"gain.*>= 0.*-1",
+    ),
+    "timestep-non-positive": (
+        lambda: ModelParams(timestep=0.0),
+        r"timestep = 0\.0 \[s\].*allowed \(0, inf\)",
+    ),
     "duration-non-positive": (lambda: get_scenario("fig9").replace(duration=-1.0), r"duration.*> 0 s.*-1\.0"),
-    "control-step-non-finite": (lambda: get_scenario("fig9").replace(control_dt=math.nan), r"control_dt.*nan"),
+    "control-step-non-finite": (
+        lambda: get_scenario("fig9").replace(control_dt=math.nan),
+        r"control_dt.*nan",
+    ),
     "too-few-units": (lambda: Geometry(n_units=2), r"n_units.*>= 3.*got 2"),
-    "roller-too-large": (lambda: ModelParams(roller_radius=0.06), r"roller_radius = 0\.06 \[m\].*roll_radius/2"),
+    "roller-too-large": (
+        lambda: ModelParams(roller_radius=0.06),
+        r"roller_radius = 0\.06 \[m\].*roll_radius/2",
+    ),
     "too-few-rollers": (lambda: ModelParams(n_rollers=2), r"n_rollers = 2 .*integer >= 3"),
-    "rows-out-of-range": (lambda: composite(configuration_rows=(0, 3)), r"configuration_rows.*1\.\.6.*bad: \[0\]"),
-    "rows-duplicated": (lambda: composite(configuration_rows=(3, 3)), r"configuration_rows has duplicates.*\(3, 3\)"),
-    "rows-leave-few-motion": (lambda: composite(configuration_rows=(1, 2, 3, 4)), r"leave 2 motion rows.*at least 3"),
-    "groups-not-partition": (lambda: make_controller("grouped", geometry=Geometry(n_units=9),
-                                                     groups=((1, 2, 3), (4, 5, 6), (7, 8, 8))),
-                             r"groups must partition the units 1\.\.9.*\(7, 8, 8\)"),
+    "rows-out-of-range": (
+        lambda: composite(configuration_rows=(0, 3)),
+        r"configuration_rows.*1\.\.6.*bad: \[0\]",
+    ),
+    "rows-duplicated": (
+        lambda: composite(configuration_rows=(3, 3)),
+        r"configuration_rows has duplicates.*\(3, 3\)",
+    ),
+    "rows-leave-few-motion": (
+        lambda: composite(configuration_rows=(1, 2, 3, 4)),
+        r"leave 2 motion rows.*at least 3",
+    ),
+    "groups-not-partition": (
+        lambda: make_controller(
+            "grouped", geometry=Geometry(n_units=9), groups=((1, 2, 3), (4, 5, 6), (7, 8, 8))
+        ),
+        r"groups must partition the units 1\.\.9.*\(7, 8, 8\)",
+    ),
     "unknown-scenario": (lambda: get_scenario("fig99"), r"unknown scenario 'fig99'; known: fig7"),
-    "initial-state-non-finite": (lambda: get_scenario("fig9").replace(omega0=(0.0, math.inf, 0.0)),
-                                 r"omega0 must be finite.*inf"),
-    "initial-shape-outside-limits": (lambda: get_scenario("fig9").replace(phi0=(2.0,) * 6),
-                                     r"phi0 must lie in the yaw range \(-pi/2, pi/2\).*2\.0"),
+    "initial-state-non-finite": (
+        lambda: get_scenario("fig9").replace(omega0=(0.0, math.inf, 0.0)),
+        r"omega0 must be finite.*inf",
+    ),
+    "initial-shape-outside-limits": (
+        lambda: get_scenario("fig9").replace(phi0=(2.0,) * 6),
+        r"phi0 must lie in the yaw range \(-pi/2, pi/2\).*2\.0",
+    ),
 }
 
 #: id -> (extra CLI arguments after `run`, regex of the single stderr line); the --out directory must stay absent
 CLI_CASES = {
     "cli-unknown-scenario": (["fig99"], r"unknown scenario 'fig99'"),
-    "cli-unknown-backend": (["fig9", "--backend", "bullet"], r"unknown backend 'bullet'; known: kinematic, mujoco"),
-    "cli-duration-non-positive": (["fig9", "--duration", "0"], r"duration must be finite and > 0 s, got 0\.0"),
-    "cli-control-step-not-multiple": (["fig9", "--backend", "mujoco", "--control-dt", "0.003"],
-                                      r"control_dt = 0\.003 s must be a whole multiple.*0\.002 s"),
+    "cli-unknown-backend": (
+        ["fig9", "--backend", "bullet"],
+        r"unknown backend 'bullet'; known: kinematic, mujoco",
+    ),
+    "cli-duration-non-positive": (
+        ["fig9", "--duration", "0"],
+        r"duration must be finite and > 0 s, got 0\.0",
+    ),
+    "cli-control-step-not-multiple": (
+        ["fig9", "--backend", "mujoco", "--control-dt", "0.003"],
+        r"control_dt = 0\.003 s must be a whole multiple.*0\.002 s",
+    ),
     "cli-video-size-odd": (["fig9", "--width", "641"], r"width=641 px: need an even integer"),
 }
 
@@ -80,8 +116,13 @@ def test_bad_input_raises_one_clear_line(case):
 
 
 def run_cli(args, env=None, timeout=120):
-    return subprocess.run([sys.executable, "-m", "snake", "run", *args], capture_output=True, text=True,
-                          env=env, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "snake", "run", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=timeout,
+    )
 
 
 @pytest.mark.parametrize("case", sorted(CLI_CASES))
@@ -124,8 +165,9 @@ def test_divergence_stops_within_the_step_and_keeps_a_partial_log(tmp_path):
     is written under an 'incomplete' name."""
     scenario = get_scenario("fig8").replace(duration=2.0)
     with pytest.raises(RunAborted) as info:
-        run_scenario(scenario, ["mujoco"], tmp_path, settings=MujocoSettings(max_joint_speed=0.5),
-                     progress=False)
+        run_scenario(
+            scenario, ["mujoco"], tmp_path, settings=MujocoSettings(max_joint_speed=0.5), progress=False
+        )
     message = str(info.value)
     assert re.search(r"t = \d+\.\d+ s: runaway joint unit\d_\w+ at \d+\.\d rad/s", message), message
     partial = np.load(tmp_path / "mujoco.incomplete.npz")
@@ -143,19 +185,40 @@ def test_same_inputs_give_byte_identical_logs_across_processes(tmp_path):
     digests = []
     for k in range(2):
         out = tmp_path / f"run{k}"
-        result = run_cli(["fig12", "--backend", "both", "--duration", "1", "--no-video", "--out", str(out),
-                          "--quiet"])
+        result = run_cli(
+            ["fig12", "--backend", "both", "--duration", "1", "--no-video", "--out", str(out), "--quiet"]
+        )
         assert result.returncode == 0, result.stderr
-        digests.append({name: hashlib.sha256((out / name).read_bytes()).hexdigest()
-                        for name in ("kinematic.npz", "mujoco.npz")})
+        digests.append(
+            {
+                name: hashlib.sha256((out / name).read_bytes()).hexdigest()
+                for name in ("kinematic.npz", "mujoco.npz")
+            }
+        )
     assert digests[0] == digests[1]
 
 
 @pytest.mark.render
 def test_sigterm_mid_video_leaves_no_partial_final_file(tmp_path, gl):
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "snake", "run", "fig9", "--backend", "kinematic",
-                             "--duration", "30", "--out", str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "snake",
+            "run",
+            "fig9",
+            "--backend",
+            "kinematic",
+            "--duration",
+            "30",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 120
     while not list(out.glob(".kinematic.mp4.partial-*")):  # the MP4 is being written
         assert proc.poll() is None and time.monotonic() < deadline, "the run ended before its video began"

@@ -20,9 +20,31 @@ MIN_PIXEL_STD = 10.0
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory, gl):
     out = tmp_path_factory.mktemp("fig9video")
-    subprocess.run([sys.executable, "-m", "snake", "run", "fig9", "--backend", "both", "--duration", str(DURATION),
-                    "--fps", str(FPS), "--width", str(WIDTH), "--height", str(HEIGHT), "--out", str(out),
-                    "--quiet"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "snake",
+            "run",
+            "fig9",
+            "--backend",
+            "both",
+            "--duration",
+            str(DURATION),
+            "--fps",
+            str(FPS),
+            "--width",
+            str(WIDTH),
+            "--height",
+            str(HEIGHT),
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return out
 
 
@@ -39,26 +61,60 @@ def test_ghost_is_drawn_in_the_mujoco_video(run_dir):
     kin = iio.imread(run_dir / "kinematic.mp4", index=0).astype(float)
     mj = iio.imread(run_dir / "mujoco.mp4", index=0).astype(float)
     diff = np.abs(kin - mj).mean(axis=2)
-    centre = diff[HEIGHT // 4: 3 * HEIGHT // 4, WIDTH // 4: 3 * WIDTH // 4].mean()
-    corner = diff[HEIGHT - 40:, :40].mean()  # floor only, far from snake and caption
+    centre = diff[HEIGHT // 4 : 3 * HEIGHT // 4, WIDTH // 4 : 3 * WIDTH // 4].mean()
+    corner = diff[HEIGHT - 40 :, :40].mean()  # floor only, far from snake and caption
     assert centre > 1.0 and centre > 5 * corner
 
 
 def test_no_video_flag_and_missing_gl_message(tmp_path):
     out = tmp_path / "novideo"
-    subprocess.run([sys.executable, "-m", "snake", "run", "fig8", "--duration", "0.2", "--no-video", "--out",
-                    str(out), "--quiet"], check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "snake",
+            "run",
+            "fig8",
+            "--duration",
+            "0.2",
+            "--no-video",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        check=True,
+        capture_output=True,
+    )
     assert not list(out.glob("*.mp4"))
     # EGL with no vendor library: libEGL loads (so mujoco imports) but no display/context can be made
     env = {"MUJOCO_GL": "egl", "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent.json", "PATH": "/usr/bin:/bin"}
-    bad = subprocess.run([sys.executable, "-m", "snake", "run", "fig8", "--duration", "0.2", "--out",
-                          str(tmp_path / "nogl"), "--quiet"], capture_output=True, text=True, env=env)
+    bad = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "snake",
+            "run",
+            "fig8",
+            "--duration",
+            "0.2",
+            "--out",
+            str(tmp_path / "nogl"),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert bad.returncode != 0
     lines = [line for line in bad.stderr.strip().splitlines() if line]
     assert len(lines) == 1 and "--no-video" in lines[0], bad.stderr
     assert not (tmp_path / "nogl").exists()  # checked before anything is written
     if ctypes.util.find_library("OSMesa"):
         return  # the broken-backend case below needs a machine without OSMesa
-    broken = subprocess.run([sys.executable, "-m", "snake", "run", "fig8", "--out", str(tmp_path / "x")],
-                            capture_output=True, text=True, env={"MUJOCO_GL": "osmesa", "PATH": "/usr/bin:/bin"})
+    broken = subprocess.run(
+        [sys.executable, "-m", "snake", "run", "fig8", "--out", str(tmp_path / "x")],
+        capture_output=True,
+        text=True,
+        env={"MUJOCO_GL": "osmesa", "PATH": "/usr/bin:/bin"},
+    )
     assert broken.returncode == 4 and len(broken.stderr.strip().splitlines()) == 1, broken.stderr

@@ -37,7 +37,13 @@ from snake.model.coupling import coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
 
-__all__ = ["MujocoSettings", "MujocoBackend", "SimulationDiverged", "joint_angles_for_planar_state", "check_rates"]
+__all__ = [
+    "MujocoSettings",
+    "MujocoBackend",
+    "SimulationDiverged",
+    "joint_angles_for_planar_state",
+    "check_rates",
+]
 
 _WARNINGS = {
     mujoco.mjtWarning.mjWARN_BADQACC: "bad qacc (simulation unstable)",
@@ -71,7 +77,6 @@ class MujocoSettings:
     max_joint_speed: float = 100.0
     joint_limit_margin: float = 0.35
 
-
     def __post_init__(self) -> None:
         for name in ("position_gain", "settle_time", "start_ramp", "joint_limit_margin"):
             value = getattr(self, name)
@@ -86,9 +91,13 @@ class MujocoSettings:
 def check_rates(control_dt: float, timestep: float) -> int:
     """Physics steps per control step; ValueError unless control_dt is a whole multiple of the timestep."""
     ratio = control_dt / timestep
-    if not (math.isfinite(ratio) and abs(ratio - round(ratio)) <= 1e-9 * max(ratio, 1.0) and round(ratio) >= 1):
-        raise ValueError(f"control_dt = {control_dt!r} s must be a whole multiple (>= 1) of the physics timestep "
-                         f"{timestep!r} s")
+    if not (
+        math.isfinite(ratio) and abs(ratio - round(ratio)) <= 1e-9 * max(ratio, 1.0) and round(ratio) >= 1
+    ):
+        raise ValueError(
+            f"control_dt = {control_dt!r} s must be a whole multiple (>= 1) of the physics timestep "
+            f"{timestep!r} s"
+        )
     return int(round(ratio))
 
 
@@ -130,7 +139,9 @@ class MujocoBackend(Backend):
 
     name = "mujoco"
 
-    def __init__(self, *, params: ModelParams, control_dt: float, settings: MujocoSettings | None = None) -> None:
+    def __init__(
+        self, *, params: ModelParams, control_dt: float, settings: MujocoSettings | None = None
+    ) -> None:
         super().__init__(control_dt)
         self.substeps = check_rates(control_dt, params.timestep)
         self.params = params
@@ -148,7 +159,9 @@ class MujocoBackend(Backend):
         joints = [[m.joint(j) for j in names.unit_joints(i)] for i in range(n)]
         self._qpos_adr = np.array([[int(j.qposadr[0]) for j in row] for row in joints])  # (n, 3)
         self._dof_adr = np.array([[int(j.dofadr[0]) for j in row] for row in joints])
-        self._actuators = np.array([[m.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(n)])
+        self._actuators = np.array(
+            [[m.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(n)]
+        )
         self._coupling = coupling_matrix(params)
         # unit index of every roller geom (-1 for other geoms), to sum ground-contact forces per ring
         self._geom_unit = np.full(m.ngeom, -1)
@@ -227,11 +240,18 @@ class MujocoBackend(Backend):
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, int(self._roll_bodies[i]), self._vel6, 0)
             roll_rate[i] = self._vel6[:3] @ roll_frames[i, :, 1]
         self._axes = axes
-        return PlanarReadout(omega=np.array([d.xpos[self._head_body, 0], d.xpos[self._head_body, 1],
-                                             self._heading]),
-                             phi=phi, gamma=self._rolls.copy(), psi=psi, tilt=tilt, unit_xy=unit_xy,
-                             unit_velocity=unit_vel, head_velocity=head_velocity, psi_rate=psi_rate,
-                             roll_rate=roll_rate)
+        return PlanarReadout(
+            omega=np.array([d.xpos[self._head_body, 0], d.xpos[self._head_body, 1], self._heading]),
+            phi=phi,
+            gamma=self._rolls.copy(),
+            psi=psi,
+            tilt=tilt,
+            unit_xy=unit_xy,
+            unit_velocity=unit_vel,
+            head_velocity=head_velocity,
+            psi_rate=psi_rate,
+            roll_rate=roll_rate,
+        )
 
     def _axial_contact_force(self, axes: np.ndarray) -> np.ndarray:
         """Sum over each ring's ground contacts of the contact force on the rollers along the unit axis, (n,) N:
@@ -241,11 +261,15 @@ class MujocoBackend(Backend):
         for c in range(d.ncon):
             contact = d.contact[c]
             g1, g2 = int(contact.geom1), int(contact.geom2)
-            unit, sign = (self._geom_unit[g2], 1.0) if self._geom_unit[g2] >= 0 else (self._geom_unit[g1], -1.0)
+            unit, sign = (
+                (self._geom_unit[g2], 1.0) if self._geom_unit[g2] >= 0 else (self._geom_unit[g1], -1.0)
+            )
             if unit < 0:
                 continue
             mujoco.mj_contactForce(m, d, c, self._force6)
-            world = contact.frame.reshape(3, 3).T @ self._force6[:3]  # frame rows: normal, tangent 1, tangent 2
+            world = (
+                contact.frame.reshape(3, 3).T @ self._force6[:3]
+            )  # frame rows: normal, tangent 1, tangent 2
             force[unit] += sign * world @ axes[unit]
         return force
 
@@ -267,15 +291,27 @@ class MujocoBackend(Backend):
         phi_rate = np.diff(np.concatenate([[r.head_velocity[2]], r.psi_rate]))
         residual = A @ r.head_velocity - B @ phi_rate - roll_velocity  # eq. (5)-(6) on the measured motion
         extra = {
-            "unit_xy": r.unit_xy, "lateral_velocity": lateral, "axial_velocity": axial,
-            "roll_velocity": roll_velocity, "slip": lateral - roll_velocity, "tilt": r.tilt,
+            "unit_xy": r.unit_xy,
+            "lateral_velocity": lateral,
+            "axial_velocity": axial,
+            "roll_velocity": roll_velocity,
+            "slip": lateral - roll_velocity,
+            "tilt": r.tilt,
             "actuator_force": self.data.actuator_force.copy(),
-            "axial_force": self._axial_contact_force(self._axes), "phi_desired": self._phi_d.copy(),
-            "gamma_desired": self._rho_d.copy(), "qpos": self.data.qpos.copy(),
+            "axial_force": self._axial_contact_force(self._axes),
+            "phi_desired": self._phi_d.copy(),
+            "gamma_desired": self._rho_d.copy(),
+            "qpos": self.data.qpos.copy(),
             "phi_at_limit": (self._phi_d <= self._phi_lo) | (self._phi_d >= self._phi_hi),
         }
-        return StepRecord(u=u, omegadot=r.head_velocity.copy(), residual=float(np.linalg.norm(residual)),
-                          det_ATA=float(np.linalg.det(A.T @ A)), damped=controller.info.damped, extra=extra)
+        return StepRecord(
+            u=u,
+            omegadot=r.head_velocity.copy(),
+            residual=float(np.linalg.norm(residual)),
+            det_ATA=float(np.linalg.det(A.T @ A)),
+            damped=controller.info.damped,
+            extra=extra,
+        )
 
     # ---------------------------------------------------------------------------------------- actuating
     def _apply_joint_rates(self, joint_rates: np.ndarray) -> None:
@@ -311,22 +347,33 @@ class MujocoBackend(Backend):
         d = self.data
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             bad = np.flatnonzero(~np.isfinite(d.qpos))
-            where = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT,
-                                      int(np.searchsorted(self.model.jnt_qposadr, bad[0], side="right") - 1)) \
-                if bad.size else "qvel"
+            where = (
+                mujoco.mj_id2name(
+                    self.model,
+                    mujoco.mjtObj.mjOBJ_JOINT,
+                    int(np.searchsorted(self.model.jnt_qposadr, bad[0], side="right") - 1),
+                )
+                if bad.size
+                else "qvel"
+            )
             raise SimulationDiverged(f"t = {t:.3f} s: non-finite state at joint {where}")
         for warning, what in _WARNINGS.items():
             if d.warning[warning].number > 0:
-                raise SimulationDiverged(f"t = {t:.3f} s: MuJoCo warning: {what} "
-                                         f"(count {d.warning[warning].number})")
+                raise SimulationDiverged(
+                    f"t = {t:.3f} s: MuJoCo warning: {what} (count {d.warning[warning].number})"
+                )
         speeds = np.abs(d.qvel[self._dof_adr])
         if speeds.max() > self.settings.max_joint_speed:
             i, k = np.unravel_index(int(np.argmax(speeds)), speeds.shape)
-            raise SimulationDiverged(f"t = {t:.3f} s: runaway joint {names.unit_joints(int(i))[k]} at "
-                                     f"{speeds[i, k]:.1f} rad/s (limit {self.settings.max_joint_speed})")
+            raise SimulationDiverged(
+                f"t = {t:.3f} s: runaway joint {names.unit_joints(int(i))[k]} at "
+                f"{speeds[i, k]:.1f} rad/s (limit {self.settings.max_joint_speed})"
+            )
         axes_z = d.xmat[self._link_bodies, 7]  # z component of each link's +y axis
         tilt = np.abs(np.arcsin(np.clip(axes_z, -1.0, 1.0)))
         if tilt.max() > self.settings.max_tilt:
             i = int(np.argmax(tilt))
-            raise SimulationDiverged(f"t = {t:.3f} s: unit {i + 1} (paper numbering) left the ground plane: "
-                                     f"tilt {math.degrees(tilt[i]):.1f} deg > {math.degrees(self.settings.max_tilt):.1f}")
+            raise SimulationDiverged(
+                f"t = {t:.3f} s: unit {i + 1} (paper numbering) left the ground plane: "
+                f"tilt {math.degrees(tilt[i]):.1f} deg > {math.degrees(self.settings.max_tilt):.1f}"
+            )

@@ -91,8 +91,13 @@ class Scenario:
 
     def make_controller(self) -> Controller:
         """A fresh controller (controllers carry discrete state, so each run gets its own)."""
-        return make_controller(self.controller.law, geometry=self.geometry, target=self.target,
-                               gain=np.asarray(self.gain, dtype=float), **self.controller.kwargs)
+        return make_controller(
+            self.controller.law,
+            geometry=self.geometry,
+            target=self.target,
+            gain=np.asarray(self.gain, dtype=float),
+            **self.controller.kwargs,
+        )
 
     def replace(self, **changes: Any) -> Scenario:
         return dataclasses.replace(self, **changes)
@@ -110,27 +115,54 @@ _TEN = Geometry(n_units=9, half_length=0.05, roll_radius=0.1)
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (
-        Scenario(name="fig7", title="Case 1, eq. (8): resolved rate, reaches a singular shape",
-                 geometry=_SEVEN, phi0=paper_initial_angles(6),
-                 controller=ControllerSpec(law="eq8", options=(("drive", "joints"),))),
-        Scenario(name="fig8", title="Case 2, eq. (13) with u1 = 0: rolls only, rigid shape",
-                 geometry=_SEVEN, phi0=paper_initial_angles(6),
-                 controller=ControllerSpec(law="roll_only", options=(("xi", 1.0),))),
-        Scenario(name="fig9", title="Case 3, eq. (11)-(14): configuration rows 1, 3, 5, eps = 0.05",
-                 geometry=_SEVEN, phi0=paper_initial_angles(6),
-                 controller=ControllerSpec(law="composite", options=(
-                     ("configuration_rows", (1, 3, 5)), ("eps", 0.05), ("xi", 1.0)))),
-        Scenario(name="fig10", title="Case 3, eq. (11)-(14): configuration rows 2, 4, 5, eps = 0.1",
-                 geometry=_SEVEN, phi0=paper_initial_angles(6),
-                 controller=ControllerSpec(law="composite", options=(
-                     ("configuration_rows", (2, 4, 5)), ("eps", 0.1), ("xi", 1.0)))),
-        Scenario(name="fig11", title="Case 4, eq. (15): D null space",
-                 geometry=_SEVEN, phi0=paper_initial_angles(6),
-                 controller=ControllerSpec(law="null_space", options=(("eps", 0.05),))),
-        Scenario(name="fig12", title="Section 5: grouped alternation, 10 links",
-                 geometry=_TEN, phi0=paper_initial_angles(9),
-                 controller=ControllerSpec(law="grouped", options=(
-                     ("groups", ((1, 4, 7), (2, 5, 8), (3, 6, 9))), ("threshold", 1e-3)))),
+        Scenario(
+            name="fig7",
+            title="Case 1, eq. (8): resolved rate, reaches a singular shape",
+            geometry=_SEVEN,
+            phi0=paper_initial_angles(6),
+            controller=ControllerSpec(law="eq8", options=(("drive", "joints"),)),
+        ),
+        Scenario(
+            name="fig8",
+            title="Case 2, eq. (13) with u1 = 0: rolls only, rigid shape",
+            geometry=_SEVEN,
+            phi0=paper_initial_angles(6),
+            controller=ControllerSpec(law="roll_only", options=(("xi", 1.0),)),
+        ),
+        Scenario(
+            name="fig9",
+            title="Case 3, eq. (11)-(14): configuration rows 1, 3, 5, eps = 0.05",
+            geometry=_SEVEN,
+            phi0=paper_initial_angles(6),
+            controller=ControllerSpec(
+                law="composite", options=(("configuration_rows", (1, 3, 5)), ("eps", 0.05), ("xi", 1.0))
+            ),
+        ),
+        Scenario(
+            name="fig10",
+            title="Case 3, eq. (11)-(14): configuration rows 2, 4, 5, eps = 0.1",
+            geometry=_SEVEN,
+            phi0=paper_initial_angles(6),
+            controller=ControllerSpec(
+                law="composite", options=(("configuration_rows", (2, 4, 5)), ("eps", 0.1), ("xi", 1.0))
+            ),
+        ),
+        Scenario(
+            name="fig11",
+            title="Case 4, eq. (15): D null space",
+            geometry=_SEVEN,
+            phi0=paper_initial_angles(6),
+            controller=ControllerSpec(law="null_space", options=(("eps", 0.05),)),
+        ),
+        Scenario(
+            name="fig12",
+            title="Section 5: grouped alternation, 10 links",
+            geometry=_TEN,
+            phi0=paper_initial_angles(9),
+            controller=ControllerSpec(
+                law="grouped", options=(("groups", ((1, 4, 7), (2, 5, 8), (3, 6, 9))), ("threshold", 1e-3))
+            ),
+        ),
     )
 }
 
