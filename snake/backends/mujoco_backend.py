@@ -33,7 +33,7 @@ from snake import names
 from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.kinematics import constraint_matrices, decouple, joint_rolls_from_world_rolls
 from snake.model.builder import build_model
-from snake.model.coupling import coupling_matrix
+from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
 
@@ -316,7 +316,7 @@ class MujocoBackend(Backend):
     # ---------------------------------------------------------------------------------------- actuating
     def _apply_joint_rates(self, joint_rates: np.ndarray) -> None:
         """joint_rates (n, 3) rad/s (roll, pitch, yaw) -> motor ctrl through the coupling matrix."""
-        self.data.ctrl[self._actuators] = joint_rates @ self._coupling.T
+        self.data.ctrl[self._actuators] = actuator_targets_from_joint_rates(joint_rates, C=self._coupling)
 
     def _ramp(self, t: float) -> float:
         T = self.settings.start_ramp
