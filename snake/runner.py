@@ -172,9 +172,8 @@ def run_scenario(
             )
         except RunAborted as exc:
             partial = write_npz(out / f"{name}.incomplete.npz", exc.log)
-            raise RunAborted(
-                f"{exc}; the log up to t = {exc.log['t'][-1]:.3f} s is in {partial}", exc.log
-            ) from None
+            t_last = f"t = {exc.log['t'][-1]:.3f} s" if exc.log["t"].size else "the start (no samples)"
+            raise RunAborted(f"{exc}; the log up to {t_last} is in {partial}", exc.log) from None
         write_npz(out / f"{name}.npz", log)
         plot_run(
             log,

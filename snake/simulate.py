@@ -61,7 +61,9 @@ def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
     controller.reset(0.0, omega0, phi0, gamma0)
     n_samples = scenario.n_steps + 1
     dt = backend.control_dt
-    columns: dict[str, list] = {}
+    # Preallocated from the first row's shapes, so memory grows by the log's own size and nothing else.
+    buffers: dict[str, np.ndarray] = {}
+    filled = 0
     failure: Exception | None = None
     with Progress(n_samples, label or f"{scenario.name} {backend.name}", enabled=progress) as bar:
         for k in range(n_samples):
@@ -80,8 +82,12 @@ def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
                 "motion_group": controller.info.motion_group, "det_ATA_motion": controller.info.det_ATA_motion,
                 **record.extra,
             }
+            if not buffers:
+                buffers = {key: np.empty((n_samples, *np.shape(value)), dtype=np.asarray(value).dtype)
+                           for key, value in row.items()}
             for key, value in row.items():
-                columns.setdefault(key, []).append(value)
+                buffers[key][k] = value
+            filled = k + 1
             if k < n_samples - 1:
                 try:
                     backend.step(controller, t, record.u)
@@ -89,7 +95,8 @@ def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
                     failure = exc
                     break
             bar.update(k + 1)
-    log = {key: np.asarray(values) for key, values in columns.items()}
+    log = {key: buf[:filled].copy() if filled < n_samples else buf for key, buf in buffers.items()}
+    log.setdefault("t", np.zeros(0))
     log["switch_times"] = np.asarray(getattr(controller, "switch_times", []), dtype=float)
     if failure is not None:
         raise RunAborted(f"{scenario.name} on {backend.name} stopped: {failure}", log) from failure

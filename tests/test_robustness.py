@@ -235,12 +235,12 @@ def test_sigterm_mid_video_leaves_no_partial_final_file(tmp_path, gl):
 @pytest.mark.slow
 def test_endurance_600s_fig12_mujoco():
     """600 s of fig12 on MuJoCo (~5 min wall): no NaN, no warning (the backend would stop), the link axes in
-    the plane, and memory growing no faster than the log (lists of per-step arrays cost up to ~2x their
-    payload in Python object overhead)."""
+    the plane, and memory flat apart from the log itself (preallocated, so RSS grows by the log's size; 1.3
+    leaves room for allocator slack and MuJoCo's arena)."""
     from snake.endurance import endurance
 
     report = endurance("fig12", 600.0, progress=False)
     assert report["completed"], report["failure"]
     assert report["all_finite"]
     assert report["tilt_max_deg"] < 2.0
-    assert report["rss_growth_over_log"] < 3.0
+    assert report["rss_growth_over_log"] < 1.3
