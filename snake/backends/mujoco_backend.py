@@ -53,6 +53,10 @@ _WARNINGS = {
 }
 
 
+_WARNING_INDEX = np.array([int(w) for w in _WARNINGS])
+_WARNING_TEXT = list(_WARNINGS.values())
+
+
 class SimulationDiverged(RuntimeError):
     """The MuJoCo simulation became invalid; the message says when, where and what."""
 
@@ -156,6 +160,8 @@ class MujocoBackend(Backend):
         self._link_bodies = np.array([m.body(names.unit_body(i)).id for i in range(n)])
         self._roll_bodies = np.array([m.body(roll_body(i)).id for i in range(n)])
         self._centre_sites = np.array([m.site(names.unit_centre_site(i)).id for i in range(n)])
+        self._site_bodies = m.site_bodyid[self._centre_sites].copy()
+        self._head_body_array = np.array([self._head_body])
         joints = [[m.joint(j) for j in names.unit_joints(i)] for i in range(n)]
         self._qpos_adr = np.array([[int(j.qposadr[0]) for j in row] for row in joints])  # (n, 3)
         self._dof_adr = np.array([[int(j.dofadr[0]) for j in row] for row in joints])
@@ -197,7 +203,8 @@ class MujocoBackend(Backend):
         for _ in range(int(round(self.settings.settle_time / self.params.timestep))):
             self._apply_joint_rates(self.settings.position_gain * (target - d.qpos[self._qpos_adr]))
             mujoco.mj_step(m, d)
-            self._track_angles()
+            if _ % self.substeps == 0:
+                self._track_angles()
         self._check(0.0)
         d.time = 0.0
         self._readout = self._read()
@@ -225,20 +232,15 @@ class MujocoBackend(Backend):
         psi = self._heading + np.cumsum(phi)
         tilt = np.arcsin(np.clip(axes[:, 2], -1.0, 1.0))
         unit_xy = d.site_xpos[self._centre_sites, :2].copy()
-        unit_vel = np.empty((self.n, 2))
-        for i, site in enumerate(self._centre_sites):
-            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, int(site), self._vel6, 0)
-            unit_vel[i] = self._vel6[3:5]
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._head_body, self._vel6, 0)
-        head_velocity = np.array([self._vel6[3], self._vel6[4], self._vel6[2]])
-        psi_rate = np.empty(self.n)
-        roll_rate = np.empty(self.n)
+        # Velocities from cvel (spatial velocity [rot; lin] about the subtree com of each body's root), the
+        # computation of mj_objectVelocity done for all objects at once.
+        unit_vel = self._point_velocity(self._site_bodies, d.site_xpos[self._centre_sites])[:, :2]
+        head = self._head_body_array
+        head_lin = self._point_velocity(head, d.xpos[head])[0]
+        head_velocity = np.array([head_lin[0], head_lin[1], d.cvel[self._head_body, 2]])
+        psi_rate = d.cvel[self._link_bodies, 2].copy()
         roll_frames = d.xmat[self._roll_bodies].reshape(-1, 3, 3)
-        for i in range(self.n):
-            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, int(self._link_bodies[i]), self._vel6, 0)
-            psi_rate[i] = self._vel6[2]
-            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, int(self._roll_bodies[i]), self._vel6, 0)
-            roll_rate[i] = self._vel6[:3] @ roll_frames[i, :, 1]
+        roll_rate = np.einsum("ij,ij->i", d.cvel[self._roll_bodies, :3], roll_frames[:, :, 1])
         self._axes = axes
         return PlanarReadout(
             omega=np.array([d.xpos[self._head_body, 0], d.xpos[self._head_body, 1], self._heading]),
@@ -253,24 +255,42 @@ class MujocoBackend(Backend):
             roll_rate=roll_rate,
         )
 
+    def _point_velocity(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """World linear velocity (k, 3) m/s of world points (k, 3) fixed to bodies (k,)."""
+        d = self.data
+        cvel = d.cvel[bodies]
+        w = cvel[:, :3]
+        r = points - d.subtree_com[self.model.body_rootid[bodies]]
+        v = cvel[:, 3:].copy()  # + w x r, written out: np.cross costs ~50 us on these small arrays
+        v[:, 0] += w[:, 1] * r[:, 2] - w[:, 2] * r[:, 1]
+        v[:, 1] += w[:, 2] * r[:, 0] - w[:, 0] * r[:, 2]
+        v[:, 2] += w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]
+        return v
+
     def _axial_contact_force(self, axes: np.ndarray) -> np.ndarray:
         """Sum over each ring's ground contacts of the contact force on the rollers along the unit axis, (n,) N:
         the axial drag the ideal model (axial motion free) leaves out."""
         m, d = self.model, self.data
         force = np.zeros(self.n)
-        for c in range(d.ncon):
-            contact = d.contact[c]
-            g1, g2 = int(contact.geom1), int(contact.geom2)
-            unit, sign = (
-                (self._geom_unit[g2], 1.0) if self._geom_unit[g2] >= 0 else (self._geom_unit[g1], -1.0)
-            )
-            if unit < 0:
-                continue
-            mujoco.mj_contactForce(m, d, c, self._force6)
-            world = (
-                contact.frame.reshape(3, 3).T @ self._force6[:3]
-            )  # frame rows: normal, tangent 1, tangent 2
-            force[unit] += sign * world @ axes[unit]
+        if d.ncon == 0:
+            return force
+        geoms = d.contact.geom  # (ncon, 2)
+        unit2 = self._geom_unit[geoms[:, 1]]
+        unit = np.where(unit2 >= 0, unit2, self._geom_unit[geoms[:, 0]])
+        roller = unit >= 0
+        if self.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC:
+            # elliptic cone: efc_force holds the roller contacts' (condim 3) force in the contact frame directly
+            sign = np.where(unit2 >= 0, 1.0, -1.0)[roller]
+            adr = d.contact.efc_address[roller]
+            local = d.efc_force[adr[:, None] + np.arange(3)]  # (k, 3): normal, tangent 1, tangent 2
+            frames = d.contact.frame[roller].reshape(-1, 3, 3)  # rows: the same three directions
+            world = np.einsum("kij,ki->kj", frames, local)
+            np.add.at(force, unit[roller], sign * np.einsum("kj,kj->k", world, axes[unit[roller]]))
+            return force
+        for c in np.flatnonzero(roller):
+            mujoco.mj_contactForce(m, d, int(c), self._force6)  # pyramidal cone: let MuJoCo convert
+            world = d.contact.frame[c].reshape(3, 3).T @ self._force6[:3]
+            force[unit[c]] += (1.0 if unit2[c] >= 0 else -1.0) * world @ axes[unit[c]]
         return force
 
     def state(self) -> PlanarState:
@@ -282,7 +302,9 @@ class MujocoBackend(Backend):
         r = self._readout
         u = controller(t, r.omega, r.phi, r.gamma)
         l, R = self.params.half_length, self.params.roll_radius
-        A, B = constraint_matrices(r.omega, r.phi, l)
+        A, B = controller.info.A, controller.info.B  # eq. (6) at this state, as the controller just built it
+        if A is None:
+            A, B = constraint_matrices(r.omega, r.phi, l)
         lateral_dir = np.stack([np.sin(r.psi), -np.cos(r.psi)], axis=-1)
         axial_dir = np.stack([np.cos(r.psi), np.sin(r.psi)], axis=-1)
         lateral = np.einsum("ij,ij->i", r.unit_velocity, lateral_dir)
@@ -336,9 +358,8 @@ class MujocoBackend(Backend):
         feedforward = (nxt - now) / h
         m, d = self.model, self.data
         self._apply_joint_rates(feedforward + self.settings.position_gain * (now - d.qpos[self._qpos_adr]))
-        for _ in range(self.substeps):
-            mujoco.mj_step(m, d)
-            self._track_angles()
+        for _ in range(self.substeps):  # angles are unwrapped once per control step (_read): a unit turns by
+            mujoco.mj_step(m, d)  # <= ctrl_limit * control_dt (0.05 rad by default) per step, far below pi
         self._check(t + h)
         self._readout = self._read()
 
@@ -357,11 +378,10 @@ class MujocoBackend(Backend):
                 else "qvel"
             )
             raise SimulationDiverged(f"t = {t:.3f} s: non-finite state at joint {where}")
-        for warning, what in _WARNINGS.items():
-            if d.warning[warning].number > 0:
-                raise SimulationDiverged(
-                    f"t = {t:.3f} s: MuJoCo warning: {what} (count {d.warning[warning].number})"
-                )
+        counts = d.warning.number[_WARNING_INDEX]
+        if counts.any():
+            k = int(np.argmax(counts > 0))
+            raise SimulationDiverged(f"t = {t:.3f} s: MuJoCo warning: {_WARNING_TEXT[k]} (count {counts[k]})")
         speeds = np.abs(d.qvel[self._dof_adr])
         if speeds.max() > self.settings.max_joint_speed:
             i, k = np.unravel_index(int(np.argmax(speeds)), speeds.shape)
