@@ -56,9 +56,9 @@ from typing import Any
 import mujoco
 import mujoco.rollout
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from snake.atomic import write_json
-from snake.blas import single_threaded_blas
 from snake.kinematics import constraint_matrices, constraint_matrix_derivatives
 from snake.model.builder import build_model
 from snake.model.measure import step_rate
@@ -364,7 +364,7 @@ def bench_controllers(budget: Budget) -> list[dict]:
         cases[("A, B (eq. 6)", n)] = (constraint_matrices, (omega, phi, 0.05))
         cases[("dA/dphi, dB/dphi", n)] = (constraint_matrix_derivatives, (omega, phi, 0.05))
     samples: dict[tuple[str, int], list[float]] = {c: [] for c in cases}
-    with single_threaded_blas():  # as inside snake.simulate
+    with threadpool_limits(limits=1, user_api="blas"):  # as inside snake.simulate
         for fn, args in cases.values():
             _per_call(fn, args, 5)
         for _ in range(budget.repeats):

@@ -7,9 +7,9 @@ what the backend applies over [t_k, t_k+1) (the ideal backend re-evaluates the l
 from __future__ import annotations
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from snake.backends.base import Backend, PlanarState
-from snake.blas import single_threaded_blas
 from snake.progress import Progress
 from snake.scenarios import Scenario
 
@@ -44,8 +44,10 @@ def simulate(scenario: Scenario, backend: Backend, *, progress: bool = True,
     """Run ``scenario`` on ``backend``; returns the log as a dict of arrays (see LOG_FIELDS, plus the
     backend's extra fields). Deterministic: same inputs, bit-identical arrays.
 
-    BLAS runs single-threaded during the run (snake.blas: threading the small matrices only costs time)."""
-    with single_threaded_blas():
+    BLAS runs single-threaded during the run (threadpoolctl): OpenBLAS threads matrices from ~48 x 48, and on two
+    shared cores that made a 50 x 50 SVD 34 ms instead of 0.39 ms (docs/bench.md); the paper's n = 6, 9 never
+    thread, so their results are unchanged to the bit."""
+    with threadpool_limits(limits=1, user_api="blas"):
         return _simulate(scenario, backend, progress=progress, label=label)
 
 

@@ -200,10 +200,10 @@ class MujocoBackend(Backend):
         self._rho_d = state.gamma.astype(float).copy()
         self._readout = self._read()
         target = joint_angles_for_planar_state(self._phi_d, self._rho_d, self.params.layout)
-        for _ in range(int(round(self.settings.settle_time / self.params.timestep))):
+        for k in range(int(round(self.settings.settle_time / self.params.timestep))):
             self._apply_joint_rates(self.settings.position_gain * (target - d.qpos[self._qpos_adr]))
             mujoco.mj_step(m, d)
-            if _ % self.substeps == 0:
+            if k % self.substeps == 0:
                 self._track_angles()
         self._check(0.0)
         d.time = 0.0
