@@ -71,7 +71,9 @@ class MujocoSettings:
     joint_limit_margin: rad, the desired relative angles stay this far inside the yaw range and |phi| < pi/2.
     Default 0.35 (|phi| <= 70 deg): the decoupling's pitch alpha = atan2(-sin g sin phi, cos phi) turns by
     up to 1/cos(phi) rad per rad of roll, 2.9 at 70 deg but 57 at 89 deg, and such pitch rates tip the units
-    (docs/paper-notes.md, "Joint limits in MuJoCo").
+    (docs/paper-notes.md, "Joint limits in MuJoCo"); motor_rate_budget: share of the motors' ctrl_limit the
+    feed-forward may use; a command whose feed-forward needs more is scaled down as a whole. Default 1: only
+    commands the motors cannot follow at all (fig10's 13 rad/s start: max tilt 6.3 -> 2.9 deg).
     """
 
     position_gain: float = 20.0
@@ -80,12 +82,15 @@ class MujocoSettings:
     max_tilt: float = 0.5
     max_joint_speed: float = 100.0
     joint_limit_margin: float = 0.35
+    motor_rate_budget: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("position_gain", "settle_time", "start_ramp", "joint_limit_margin"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        if not 0.0 < self.motor_rate_budget <= 1.0:
+            raise ValueError(f"motor_rate_budget must be in (0, 1], got {self.motor_rate_budget!r}")
         for name in ("max_tilt", "max_joint_speed"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -182,6 +187,7 @@ class MujocoBackend(Backend):
         self._rolls = np.zeros(n)
         self._readout: PlanarReadout | None = None
         self._axes = np.zeros((n, 3))
+        self._command_scale = 1.0  # of the last step (1 = the command as computed)
         margin = self.settings.joint_limit_margin
         self._phi_lo = max(params.yaw_range[0], -math.pi / 2) + margin
         self._phi_hi = min(params.yaw_range[1], math.pi / 2) - margin
@@ -325,6 +331,7 @@ class MujocoBackend(Backend):
             "gamma_desired": self._rho_d.copy(),
             "qpos": self.data.qpos.copy(),
             "phi_at_limit": (self._phi_d <= self._phi_lo) | (self._phi_d >= self._phi_hi),
+            "command_scale": self._command_scale,
         }
         return StepRecord(
             u=u,
@@ -350,12 +357,24 @@ class MujocoBackend(Backend):
         n, h, layout = self.n, self.control_dt, self.params.layout
         u = self._ramp(t) * np.asarray(u, dtype=float)
         now = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
-        # The yaw joints stop inside their range: the decoupling needs |phi| < pi/2 (beyond it eq. (2) flips
-        # the pitch by pi and the unit turns over) and is ill-conditioned close to it (see MujocoSettings).
-        self._phi_d = np.clip(self._phi_d + h * u[:n], self._phi_lo, self._phi_hi)
-        self._rho_d = self._rho_d + h * u[n:]
-        nxt = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
-        feedforward = (nxt - now) / h
+        # The motors cannot turn faster than ctrl_limit: a desired state that runs ahead of them leaves the
+        # joints behind, the pitch/yaw targets stop matching the rolls and the units tip. So the whole command
+        # is scaled down (direction kept) until its feed-forward fits motor_rate_budget * ctrl_limit.
+        budget = self.settings.motor_rate_budget * self.params.ctrl_limit
+        scale = 1.0
+        for _ in range(3):
+            # The yaw joints stop inside their range: the decoupling needs |phi| < pi/2 (beyond it eq. (2)
+            # flips the pitch by pi and the unit turns over) and is ill-conditioned close to it.
+            phi_next = np.clip(self._phi_d + h * scale * u[:n], self._phi_lo, self._phi_hi)
+            rho_next = self._rho_d + h * scale * u[n:]
+            nxt = joint_angles_for_planar_state(phi_next, rho_next, layout)
+            feedforward = (nxt - now) / h
+            peak = float(np.abs(actuator_targets_from_joint_rates(feedforward, C=self._coupling)).max())
+            if peak <= budget:
+                break
+            scale *= budget / peak
+        self._command_scale = scale
+        self._phi_d, self._rho_d = phi_next, rho_next
         m, d = self.model, self.data
         self._apply_joint_rates(feedforward + self.settings.position_gain * (now - d.qpos[self._qpos_adr]))
         for _ in range(self.substeps):  # angles are unwrapped once per control step (_read): a unit turns by
