@@ -69,6 +69,9 @@ def test_log_has_the_documented_fields_and_shapes():
     }
     for key, shape in shapes.items():
         assert log[key].shape == shape, key
+    from snake.simulate import LOG_FIELDS
+
+    assert set(log) - {"switch_times"} == set(LOG_FIELDS)  # every field documented
 
 
 def test_fig7_eq8_reaches_a_singular_shape_and_stops(full_runs):

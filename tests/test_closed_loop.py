@@ -92,6 +92,10 @@ def test_mujoco_log_fields_and_shapes():
     assert log["actuator_force"].shape == (T, 3 * n)
     assert log["u"].shape == (T, 2 * n) and log["residual"].shape == (T,)
     np.testing.assert_allclose(log["slip"], log["lateral_velocity"] - log["roll_velocity"])
+    from snake.backends.mujoco_backend import MUJOCO_LOG_FIELDS
+    from snake.simulate import LOG_FIELDS
+
+    assert set(LOG_FIELDS) | set(MUJOCO_LOG_FIELDS) == set(log) - {"switch_times"}  # every field documented
 
 
 def test_cli_both_backends_smoke(tmp_path):

@@ -53,6 +53,23 @@ _WARNINGS = {
 }
 
 
+#: Per-step fields the MuJoCo backend adds to the log (snake.simulate.LOG_FIELDS has the common ones).
+MUJOCO_LOG_FIELDS = {
+    "unit_xy": "(T, n, 2) m unit centres",
+    "lateral_velocity": "(T, n) m/s unit centre velocity along +x_local = (sin psi, -cos psi)",
+    "axial_velocity": "(T, n) m/s unit centre velocity along the unit axis",
+    "roll_velocity": "(T, n) m/s R times the measured roll rate about the unit axis",
+    "slip": "(T, n) m/s lateral_velocity - roll_velocity (eq. (5) on the measured motion)",
+    "tilt": "(T, n) rad unit axis out of the ground plane",
+    "actuator_force": "(T, 3n) N m motor forces",
+    "axial_force": "(T, n) N ground-contact force on each ring along its unit axis",
+    "qpos": "(T, nq) MuJoCo qpos (for rendering)",
+    "phi_desired": "(T, n) rad desired relative angles the joints are servoed to",
+    "gamma_desired": "(T, n) rad desired world rolls",
+    "phi_at_limit": "(T, n) bool desired relative angle held at the yaw margin",
+    "command_scale": "(T,) factor applied to u so the motors can follow it (1 = as computed)",
+}
+
 _WARNING_INDEX = np.array([int(w) for w in _WARNINGS])
 _WARNING_TEXT = list(_WARNINGS.values())
 
