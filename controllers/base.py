@@ -137,7 +137,7 @@ class Controller(ABC):
         """Start of a run; subclasses with discrete state initialise it here."""
         self.info = ControlInfo()
 
-    def advance(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> None:
+    def advance(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> None:  # noqa: B027
         """Discrete update at the start of a control step (no-op unless the law has discrete state)."""
 
     def __call__(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> np.ndarray:

@@ -244,7 +244,7 @@ class MujocoBackend(Backend):
         self._rolls = self._rolls + _wrap(rolls - self._rolls)
 
     def _read(self) -> PlanarReadout:
-        m, d = self.model, self.data
+        d = self.data
         self._track_angles()
         head = d.xmat[self._head_body].reshape(3, 3)
         links = d.xmat[self._link_bodies].reshape(-1, 3, 3)
