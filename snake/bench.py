@@ -547,9 +547,8 @@ def memory_child_video(qpos_npz: str, seconds: float, out_mp4: str) -> None:
 
 
 def _run_child(code: str, timeout: float) -> dict:
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout,
-                         env=env, check=True)
+                         check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -659,7 +658,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output (default renders/bench.json)")
     args = parser.parse_args(argv)
     mode = args.mode or "quick"
-    os.environ.setdefault("MUJOCO_GL", "egl")
     result = run_benchmark(mode)
     result["command"] = "python -m snake.bench " + " ".join(sys.argv[1:] if argv is None else argv)
     print(format_table(result["rows"]))

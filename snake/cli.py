@@ -203,7 +203,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede the first `import mujoco`
     try:
         import mujoco  # noqa: F401  (mujoco 4 sets up its GL backend at import)
     except Exception as exc:  # a MUJOCO_GL whose library is missing breaks the import itself

@@ -28,7 +28,7 @@ from snake.model.params import ModelParams
 from snake.scenario_video import render_run_video
 from snake.scenarios import SCENARIOS, Scenario, get_scenario
 from snake.simulate import RunAborted, simulate
-from snake.video import GL_FIX_HINT, GLUnavailableError, VideoOptions, gl_available
+from snake.video import GLUnavailableError, VideoOptions, gl_unavailable_reason
 
 __all__ = [
     "BACKENDS",
@@ -135,8 +135,8 @@ def run_scenario(
             raise ValueError(
                 f"model (n_units, half_length, roll_radius) = {ours} must equal the scenario's {theirs}"
             )
-    if video is not None and not gl_available():
-        raise GLUnavailableError(f"video was asked for but no OpenGL context can be made: {GL_FIX_HINT}")
+    if video is not None and (reason := gl_unavailable_reason()) is not None:
+        raise GLUnavailableError(f"video was asked for but {reason}")
     out = prepare_output_dir(out_dir, backends, force=force, video=video is not None)
     catalog = SCENARIOS.get(scenario.name)
     write_json(

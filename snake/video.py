@@ -1,16 +1,18 @@
-"""Headless video of a logged trajectory: MuJoCo's offscreen renderer -> H.264 MP4 (issue 5).
+"""Headless video of a logged trajectory: MuJoCo's offscreen renderer -> H.264 MP4.
 
 Rendering never steps physics. Each frame poses an ``MjData`` at a logged ``qpos`` and calls ``mj_forward``;
 the optional ghost (the ideal snake) is a second ``MjData`` whose geoms are appended to the same scene in one
 translucent colour, and the optional desired path is a polyline of GL lines just above the ground plane z = 0.
 
-GL: the backend is read from ``MUJOCO_GL`` when a renderer is made: ``egl`` (the default here; Mesa's
-software renderer llvmpipe on a machine without a GPU, the GPU's EGL where there is one), ``osmesa`` or
-``glfw``. The context comes straight from ``mujoco.egl`` / ``mujoco.osmesa`` / ``mujoco.glfw``, so it does not
-matter whether mujoco was imported before this module (``mujoco.Renderer`` fixes its backend at
-``import mujoco`` and fails headless if MUJOCO_GL was unset then). The module also runs
-``os.environ.setdefault("MUJOCO_GL", "egl")`` before importing mujoco, so a ``mujoco.Renderer`` made elsewhere
-in the process gets EGL too when this module is imported first. A MUJOCO_GL the user set wins.
+GL: every frame is drawn by ``mujoco.Renderer``, whose backend mujoco fixes from ``MUJOCO_GL`` when it is
+first imported. ``import snake`` sets ``MUJOCO_GL=egl`` when it is unset (Mesa's software renderer llvmpipe on
+a machine without a GPU, the GPU's EGL where there is one); a MUJOCO_GL the user set wins. A program that
+imports mujoco before snake without MUJOCO_GL gets mujoco's default (GLFW, which needs a display) and, headless,
+a one-line error saying to set MUJOCO_GL.
+
+Whether a context can be made is probed once per process in a child process (:func:`gl_available`): a broken
+GL library can print destructor tracebacks, leave a half-made context behind or crash, and none of that
+reaches this process or its stderr; the user sees one line (:class:`GLUnavailableError`).
 
 Frame timing (one rule, used by MP4 and GIF alike): for the window [t_start, t_end) the video has
 ``F = ceil((t_end - t_start) * fps)`` frames (less a 1e-9 frame tolerance, so 10 s at 30 fps is 300 frames
@@ -23,32 +25,33 @@ Docs and measured speeds: ``docs/video.md``.
 
 from __future__ import annotations
 
+import contextlib
+import copy
+import functools
+import math
 import os
+import resource
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
 
-# Before `import mujoco`, so that mujoco.Renderer elsewhere in the process also picks EGL (module docstring).
-os.environ.setdefault("MUJOCO_GL", "egl")
+import imageio_ffmpeg
+import mujoco
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
 
-import contextlib  # noqa: E402
-import copy  # noqa: E402
-import functools  # noqa: E402
-import math  # noqa: E402
-import resource  # noqa: E402
-import time  # noqa: E402
-from collections.abc import Callable, Iterator  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import imageio_ffmpeg  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from PIL import Image, ImageDraw, ImageFont  # noqa: E402
-
-from snake.atomic import atomic_path  # noqa: E402
-from snake.progress import Progress  # noqa: E402
+import snake
+from snake.atomic import atomic_path
+from snake.progress import Progress
 
 __all__ = [
     "GLUnavailableError",
     "gl_available",
+    "gl_unavailable_reason",
+    "offscreen_renderer",
     "VideoOptions",
     "RenderStats",
     "frame_times",
@@ -62,6 +65,8 @@ GL_FIX_HINT = (
     "install Mesa EGL (apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri) and set MUJOCO_GL=egl, "
     "or pass --no-video"
 )
+GL_PROBE_TIMEOUT_S = 120.0
+"""The child process that probes GL imports mujoco and renders 16x16 px: ~1 s; a hung driver is given up."""
 TIME_TOL_S = 1e-9
 """A frame at t_k shows a sample logged at t_k even if float rounding put it up to 1 ns later."""
 FRAME_COUNT_TOL = 1e-9
@@ -85,92 +90,72 @@ X264_PRESETS = (
 MAX_SIDE_PX = 4096
 _ZERO3 = np.zeros(3)
 _EYE9 = np.eye(3).ravel()
+_GL_PROBE = (
+    "import mujoco\n"
+    "model = mujoco.MjModel.from_xml_string('<mujoco/>')\n"
+    "with mujoco.Renderer(model, height=16, width=16, max_geom=16) as renderer:\n"
+    "    renderer.update_scene(mujoco.MjData(model))\n"
+    "    assert renderer.render().shape == (16, 16, 3)\n"
+    "print('gl ok')\n"
+)
 
 
 class GLUnavailableError(RuntimeError):
     """No OpenGL context could be created; the message says how to fix it in one line."""
 
 
-def _gl_context_class() -> type:
-    """The GLContext class of the backend named by MUJOCO_GL (egl, osmesa or glfw)."""
-    backend = os.environ.get("MUJOCO_GL", "egl").strip().lower()
-    try:
-        if backend == "egl":
-            from mujoco.egl import GLContext
-        elif backend == "osmesa":
-            from mujoco.osmesa import GLContext
-        elif backend == "glfw":
-            from mujoco.glfw import GLContext
-        else:
-            raise GLUnavailableError(f"MUJOCO_GL={backend!r} is not one of egl, osmesa, glfw: {GL_FIX_HINT}")
-    except Exception as err:  # ImportError, or PyOpenGL failing inside the import (AttributeError, OSError)
-        if isinstance(err, GLUnavailableError):
-            raise
-        raise GLUnavailableError(_one_line(f"no OpenGL context (MUJOCO_GL={backend!r}: {err})")) from err
-    return GLContext
-
-
 def _one_line(what: str) -> str:
     return " ".join(f"{what}: {GL_FIX_HINT}".split())
 
 
-class _Offscreen:
-    """An offscreen GL context + MuJoCo render context + scene, for one model and one frame size.
-
-    model.vis.global_.offwidth/offheight must be >= width/height (the caller sets them on its copy).
-    """
-
-    def __init__(self, model: mujoco.MjModel, width: int, height: int, max_geom: int) -> None:
-        self._gl = None
-        self._con = None
-        context_class = _gl_context_class()
-        try:
-            self._gl = context_class(width, height)
-            self._gl.make_current()
-            self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
-            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
-        except Exception as err:  # EGL, PyOpenGL and MuJoCo raise various types; all mean "no context"
-            self.close()
-            backend = os.environ.get("MUJOCO_GL", "egl")
-            raise GLUnavailableError(
-                _one_line(f"no OpenGL context (MUJOCO_GL={backend!r}: {type(err).__name__}: {err})")
-            ) from err
-        self.scene = mujoco.MjvScene(model, maxgeom=max_geom)
-        self._rect = mujoco.MjrRect(0, 0, width, height)
-        self._pixels = np.empty((height, width, 3), dtype=np.uint8)
-
-    def render(self) -> np.ndarray:
-        """(height, width, 3) uint8 RGB of the current scene, top row first; a fresh array."""
-        self._gl.make_current()
-        mujoco.mjr_render(self._rect, self.scene, self._con)
-        mujoco.mjr_readPixels(self._pixels, None, self._rect, self._con)
-        return np.flipud(self._pixels).copy()  # GL's rows run bottom-up
-
-    def close(self) -> None:
-        if self._con is not None:
-            self._gl.make_current()
-            self._con.free()
-            self._con = None
-        if self._gl is not None:
-            self._gl.free()
-            self._gl = None
+def _backend_name() -> str:
+    return os.environ.get("MUJOCO_GL", "")
 
 
 @functools.cache
+def gl_unavailable_reason() -> str | None:
+    """None when an offscreen GL context can be made here, else the one-line reason (with the fix).
+
+    Probes once per process, in a child process with this process's environment (module docstring), so a
+    broken backend cannot print into or crash this process.
+    """
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", _GL_PROBE],
+            capture_output=True,
+            text=True,
+            timeout=GL_PROBE_TIMEOUT_S,
+            env=dict(os.environ),
+        )
+    except subprocess.TimeoutExpired:
+        return _one_line(f"no OpenGL context (MUJOCO_GL={_backend_name()!r}: probe hung {GL_PROBE_TIMEOUT_S:.0f} s)")
+    if done.returncode == 0 and done.stdout.strip().endswith("gl ok"):
+        return None
+    lines = [line.strip() for line in done.stderr.splitlines() if line.strip()]
+    cause = lines[-1] if lines else f"probe exited with status {done.returncode}"
+    return _one_line(f"no OpenGL context (MUJOCO_GL={_backend_name()!r}: {cause})")
+
+
 def gl_available() -> bool:
-    """True when an offscreen GL context can be made (probes once per process with a 16x16 renderer)."""
-    model = mujoco.MjModel.from_xml_string("<mujoco/>")
+    """True when an offscreen GL context can be made (probed once per process, see gl_unavailable_reason)."""
+    return gl_unavailable_reason() is None
+
+
+def offscreen_renderer(model: mujoco.MjModel, width: int, height: int, max_geom: int) -> mujoco.Renderer:
+    """A ``mujoco.Renderer`` for ``model`` (its vis.global_.offwidth/offheight >= width/height), or
+    GLUnavailableError with a one-line message when no GL context can be made. Use it as a context manager."""
+    reason = gl_unavailable_reason()
+    if reason is not None:
+        raise GLUnavailableError(reason)
     try:
-        renderer = _Offscreen(model, 16, 16, max_geom=16)
-    except GLUnavailableError:
-        return False
-    try:
-        renderer.render()
-    except Exception:
-        return False
-    finally:
-        renderer.close()
-    return True
+        return mujoco.Renderer(model, height=height, width=width, max_geom=max_geom)
+    except Exception as err:  # the probe passed, so this process's mujoco picked another backend at import
+        hint = (
+            "mujoco was imported before snake with MUJOCO_GL unset; set MUJOCO_GL=egl before importing mujoco"
+            if snake.MUJOCO_IMPORTED_WITHOUT_GL
+            else f"{type(err).__name__}: {err}"
+        )
+        raise GLUnavailableError(_one_line(f"no OpenGL context (MUJOCO_GL={_backend_name()!r}: {hint})")) from err
 
 
 def _check_rgba(name: str, rgba: tuple[float, ...]) -> None:
@@ -474,8 +459,7 @@ def iter_frames(
     perturb = mujoco.MjvPerturb()
     max_geom = 2 * model.ngeom + len(segments) + 200  # main + ghost + path + decor margin
 
-    renderer = _Offscreen(render_model, options.width, options.height, max_geom)
-    try:
+    with offscreen_renderer(render_model, options.width, options.height, max_geom) as renderer:
         scene = renderer.scene
         scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = options.shadows
         scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = options.reflection
@@ -483,9 +467,7 @@ def iter_frames(
             data.qpos[:] = qpos[i]
             data.time = times[i]
             mujoco.mj_forward(render_model, data)
-            mujoco.mjv_updateScene(
-                render_model, data, scene_option, None, camera, mujoco.mjtCatBit.mjCAT_ALL, scene
-            )
+            renderer.update_scene(data, camera=camera, scene_option=scene_option)
             if ghost_data is not None:
                 ghost_data.qpos[:] = ghost_qpos[i]
                 mujoco.mj_kinematics(ghost_model, ghost_data)
@@ -503,8 +485,6 @@ def iter_frames(
             if text is not None:
                 frame = text.draw(frame, caption(k, float(t)))
             yield k, float(t), frame
-    finally:
-        renderer.close()
 
 
 def _children_cpu_s() -> float:

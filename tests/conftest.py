@@ -4,6 +4,8 @@ import os
 
 import pytest
 
+import snake  # noqa: F401  (first: sets the MUJOCO_GL default before any test module imports mujoco)
+
 
 @pytest.fixture(scope="session")
 def gl() -> None:
@@ -11,7 +13,8 @@ def gl() -> None:
     then it fails, so CI really renders."""
     from snake import video
 
-    if not video.gl_available():
+    reason = video.gl_unavailable_reason()
+    if reason is not None:
         if os.environ.get("OMNISNAKE_REQUIRE_GL") == "1":
-            pytest.fail(f"OMNISNAKE_REQUIRE_GL=1 but no OpenGL context can be made: {video.GL_FIX_HINT}")
-        pytest.skip("no OpenGL context (OMNISNAKE_REQUIRE_GL=1 turns this skip into a failure)")
+            pytest.fail(f"OMNISNAKE_REQUIRE_GL=1 but {reason}")
+        pytest.skip(f"{reason} (OMNISNAKE_REQUIRE_GL=1 turns this skip into a failure)")

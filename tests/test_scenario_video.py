@@ -66,55 +66,47 @@ def test_ghost_is_drawn_in_the_mujoco_video(run_dir):
     assert centre > 1.0 and centre > 5 * corner
 
 
-def test_no_video_flag_and_missing_gl_message(tmp_path):
+def test_no_video_flag_writes_no_mp4(tmp_path):
     out = tmp_path / "novideo"
     subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "snake",
-            "run",
-            "fig8",
-            "--duration",
-            "0.2",
-            "--no-video",
-            "--out",
-            str(out),
-            "--quiet",
-        ],
+        [sys.executable, "-m", "snake", "run", "fig8", "--duration", "0.2", "--no-video", "--out", str(out)]
+        + ["--quiet"],
         check=True,
         capture_output=True,
     )
     assert not list(out.glob("*.mp4"))
-    # EGL with no vendor library: libEGL loads (so mujoco imports) but no display/context can be made
-    env = {"MUJOCO_GL": "egl", "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent.json", "PATH": "/usr/bin:/bin"}
+
+
+# Environments in which no OpenGL context can be made, each a different way for a GL backend to break.
+BROKEN_GL = {
+    # libEGL loads (so mujoco imports) but finds no vendor library: no display, no context
+    "egl-no-vendor": {"MUJOCO_GL": "egl", "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent.json"},
+    # GLFW needs a display; there is none
+    "glfw-no-display": {"MUJOCO_GL": "glfw"},
+    # rendering switched off in mujoco
+    "disabled": {"MUJOCO_GL": "disable"},
+    # a value mujoco refuses at import
+    "invalid": {"MUJOCO_GL": "no-such-backend"},
+    # OSMesa: PyOpenGL 4 prints a destructor traceback from a half-made context where the library is missing
+    "osmesa": {"MUJOCO_GL": "osmesa"},
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN_GL))
+def test_no_gl_context_is_one_line_and_exit_4(tmp_path, case):
+    """Whatever MUJOCO_GL says and whichever PyOpenGL is installed, a video run without a GL context stops with
+    exit status 4 and exactly one line on stderr (with the fix), before anything is written."""
+    if case == "osmesa" and ctypes.util.find_library("OSMesa"):
+        pytest.skip("OSMesa is installed here, so MUJOCO_GL=osmesa works")
+    env = {"PATH": "/usr/bin:/bin", **BROKEN_GL[case]}
+    out = tmp_path / "nogl"
     bad = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "snake",
-            "run",
-            "fig8",
-            "--duration",
-            "0.2",
-            "--out",
-            str(tmp_path / "nogl"),
-            "--quiet",
-        ],
+        [sys.executable, "-m", "snake", "run", "fig8", "--duration", "0.2", "--out", str(out), "--quiet"],
         capture_output=True,
         text=True,
         env=env,
     )
-    assert bad.returncode != 0
-    lines = [line for line in bad.stderr.strip().splitlines() if line]
-    assert len(lines) == 1 and "--no-video" in lines[0], bad.stderr
-    assert not (tmp_path / "nogl").exists()  # checked before anything is written
-    if ctypes.util.find_library("OSMesa"):
-        return  # the broken-backend case below needs a machine without OSMesa
-    broken = subprocess.run(
-        [sys.executable, "-m", "snake", "run", "fig8", "--out", str(tmp_path / "x")],
-        capture_output=True,
-        text=True,
-        env={"MUJOCO_GL": "osmesa", "PATH": "/usr/bin:/bin"},
-    )
-    assert broken.returncode == 4 and len(broken.stderr.strip().splitlines()) == 1, broken.stderr
+    lines = [line for line in bad.stderr.splitlines() if line.strip()]
+    assert bad.returncode == 4, bad.stderr
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "MUJOCO_GL" in lines[0], bad.stderr
+    assert not out.exists()  # checked before anything is written

@@ -229,15 +229,26 @@ def test_no_gl_context_gives_one_line_fix_and_writes_nothing(model, tmp_path, mo
 # ---------------------------------------------------------------- rendering (needs GL)
 
 
-@pytest.mark.render
-def test_gl_works_even_if_mujoco_was_imported_first_without_mujoco_gl(gl) -> None:
-    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "PYOPENGL_PLATFORM")}
-    code = "import mujoco; from snake import video; print(video.gl_available())"
+def test_mujoco_imported_first_without_mujoco_gl_gives_one_line_fix(tmp_path) -> None:
+    """mujoco fixes its GL backend at import: imported before snake with MUJOCO_GL unset it picks GLFW, which
+    needs a display. Headless, rendering then fails with one line that says to set MUJOCO_GL."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    code = (
+        "import mujoco\n"
+        "import numpy as np\n"
+        "from snake import video\n"
+        "m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody></mujoco>')\n"
+        "try:\n"
+        "    list(video.iter_frames(m, np.array([0.0, 0.1]), np.zeros((2, 0)), video.VideoOptions(camera=None)))\n"
+        "except video.GLUnavailableError as err:\n"
+        "    print('error:', err)\n"
+    )
     root = Path(__file__).resolve().parents[1]
     done = subprocess.run(
-        [sys.executable, "-c", code], cwd=root, env=env, capture_output=True, text=True, timeout=60
+        [sys.executable, "-c", code], cwd=root, env=env, capture_output=True, text=True, timeout=120
     )
-    assert done.stdout.strip() == "True", done.stderr
+    lines = done.stdout.strip().splitlines()
+    assert len(lines) == 1 and "set MUJOCO_GL=egl before importing mujoco" in lines[0], done.stdout + done.stderr
 
 
 @pytest.mark.render

@@ -252,7 +252,9 @@ def render_picture(
             model, params, [0.0, 0.0, math.pi / 2], phi, np.zeros(params.n_units)
         )
     mujoco.mj_forward(model, data)
-    with mujoco.Renderer(model, width=width, height=height) as renderer:
+    from snake.video import offscreen_renderer
+
+    with offscreen_renderer(model, width, height, max_geom=10_000) as renderer:
         renderer.update_scene(data, camera=camera)
         pixels = renderer.render()
     tmp = png_path.with_suffix(".tmp.png")
