@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from snake.kinematics import constraint_matrices
-from snake.linalg import damped_pinv
+from snake.core.kinematics import constraint_matrices
+from snake.core.linalg import damped_pinv
 
 __all__ = [
     "Geometry",
@@ -88,7 +88,7 @@ def tracking_command(target: LinearTarget, gain: np.ndarray, t: float, omega: np
 
 @dataclass(frozen=True, kw_only=True)
 class SolveSettings:
-    """Damped least squares (see snake.linalg): exact while sigma_min >= sigma_threshold, else damped."""
+    """Damped least squares (see snake.core.linalg): exact while sigma_min >= sigma_threshold, else damped."""
 
     sigma_threshold: float = 1e-3  # m (B, D are in m); far below l = 0.05 m, so normal shapes are exact
     lambda_max: float = 1e-2  # m; bounds the weakest direction's gain at 1 / (2 lambda_max)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import Controller
-from snake.kinematics import constraint_matrices
+from snake.core.kinematics import constraint_matrices
 
 __all__ = ["GroupedAlternationController", "validate_groups"]
 

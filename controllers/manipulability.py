@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snake.kinematics import constraint_matrix_derivatives
+from snake.core.kinematics import constraint_matrix_derivatives
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient"]
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from controllers.base import Controller
 from controllers.manipulability import PotentialWeights, potential_gradient
-from snake.kinematics import drive_matrix
+from snake.core.kinematics import drive_matrix
 
 __all__ = ["NullSpaceController"]
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import Controller
-from snake.kinematics import drive_matrix
+from snake.core.kinematics import drive_matrix
 
 __all__ = ["ResolvedRateController"]
 

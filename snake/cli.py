@@ -1,10 +1,13 @@
-"""Command line: ``python -m snake {list, run, compare, preview, export-model}``.
+"""Command line: ``python -m snake COMMAND``, one parser for every tool of the project (``--help`` lists them).
 
-Every run records the command that reproduces it in its config.json."""
+Every run records the command that reproduces it in its config.json. The tools' own modules define their
+options (``add_arguments``) and their action (``run``); ``python -m snake.tools.bench`` and the like remain as
+aliases of the subcommands."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import shlex
@@ -24,7 +27,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from snake.runner import BACKENDS, model_params_for, run_scenario, summarize
+    from snake.run.runner import BACKENDS, model_params_for, run_scenario, summarize
     from snake.scenarios import get_scenario
 
     scenario = get_scenario(args.scenario)
@@ -42,7 +45,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     model = model_params_for(scenario, **overrides)
     video = None
     if not args.no_video:
-        from snake.video import VideoOptions
+        from snake.render.video import VideoOptions
 
         video = VideoOptions(
             width=args.width,
@@ -77,8 +80,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from snake.convergence import convergence_study
-    from snake.runner import compare_existing
+    from snake.run.runner import compare_existing
+    from snake.tools.convergence import convergence_study
 
     out = Path(args.dir)
     metrics = compare_existing(out)
@@ -94,10 +97,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_preview(args: argparse.Namespace) -> int:
-    from snake.compare import load_log
-    from snake.runner import load_config, model_params_for
-    from snake.scenario_video import render_preview_gif
-    from snake.video import VideoOptions
+    from snake.analysis.compare import load_log
+    from snake.render.scenario_video import render_preview_gif
+    from snake.render.video import VideoOptions
+    from snake.run.runner import load_config, model_params_for
 
     out = Path(args.dir)
     scenario, model, _, _ = load_config(out)
@@ -143,16 +146,33 @@ def headline(metrics: dict) -> dict:
     return {k: metrics.get(k) for k in keys}
 
 
-def _cmd_export_model(args: argparse.Namespace) -> int:
-    from snake.model.export import export_models
+# Subcommands whose module defines add_arguments(parser) and run(args) -> exit status.
+TOOL_COMMANDS = {
+    "export-model": ("snake.tools.export", "regenerate the MJCF files in models/ and the tables of docs/model.md"),
+    "bench": ("snake.tools.bench", "benchmark: physics, closed loop, ideal backend, rendering, memory"),
+    "causes": ("snake.tools.causes", "what causes the MuJoCo-vs-ideal deviation: one change at a time"),
+    "evidence": ("snake.tools.evidence", "the numbers behind the decisions in docs/paper-notes.md"),
+    "results": ("snake.analysis.results", "the README's MuJoCo-vs-ideal table from finished runs"),
+    "endurance": ("snake.tools.endurance", "one long MuJoCo run: drift, memory, NaNs"),
+    "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
+}
 
-    for path in export_models(Path(args.out), picture=args.picture):
-        print(f"wrote {path}")
+
+def _cmd_convergence(args: argparse.Namespace) -> int:
+    from snake.tools.convergence import convergence_study
+
+    report = convergence_study(Path(args.dir), progress=not args.quiet)
+    print(json.dumps(report["summary"], indent=1))
+    print(f"wrote {args.dir}/convergence.json")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m snake", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m snake",
+        description="omnisnake: the snake robot of Ye, Ma, Li and Wang (2004) on an ideal and a MuJoCo backend.",
+        epilog="`python -m snake COMMAND --help` gives the options of each command.",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=_cmd_list)
     run = sub.add_parser("run", help="run a scenario and write its log, config and figure")
@@ -191,29 +211,35 @@ def build_parser() -> argparse.ArgumentParser:
     preview.add_argument("--width", type=int, default=320)
     preview.add_argument("--height", type=int, default=240)
     preview.set_defaults(func=_cmd_preview)
-    export = sub.add_parser("export-model", help="regenerate the MJCF files in models/")
-    export.add_argument(
-        "--out", default="models", help="directory (default models/); docs/model.md beside it"
+    convergence = sub.add_parser(
+        "convergence", help="rerun DIR's MuJoCo side at half the timestep; how much each metric moves"
     )
-    export.add_argument("--picture", action="store_true", help="also render models/scene7.png (needs OpenGL)")
-    export.set_defaults(func=_cmd_export_model)
+    convergence.add_argument("dir", help="output directory of a `run --backend both`")
+    convergence.add_argument("--quiet", action="store_true", help="no progress bar")
+    convergence.set_defaults(func=_cmd_convergence)
+    for name, (module_name, help_text) in TOOL_COMMANDS.items():
+        module = importlib.import_module(module_name)
+        tool = sub.add_parser(name, help=help_text, description=help_text)
+        module.add_arguments(tool)
+        tool.set_defaults(func=module.run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        import mujoco  # noqa: F401  (mujoco 4 sets up its GL backend at import)
-    except Exception as exc:  # a MUJOCO_GL whose library is missing breaks the import itself
+    try:  # first: the tools' modules import mujoco while the parser is built
+        import mujoco  # noqa: F401  (mujoco fixes its GL backend at import)
+    except Exception as exc:  # a MUJOCO_GL mujoco refuses, or whose library is missing, breaks the import itself
         print(
-            f"error: mujoco failed to import with MUJOCO_GL={os.environ['MUJOCO_GL']!r} "
+            f"error: mujoco failed to import with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} "
             f"({type(exc).__name__}: {exc}); set MUJOCO_GL=egl with Mesa EGL installed "
             "(apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri) or unset it",
             file=sys.stderr,
         )
         return 4
-    from snake.simulate import RunAborted
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from snake.render.video import GLUnavailableError
+    from snake.run.simulate import RunAborted
 
     # SIGTERM unwinds like Ctrl-C, so every atomic writer removes its temporary file on the way out
     signal.signal(signal.SIGTERM, _raise_interrupt)
@@ -225,9 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     except RunAborted as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
-    except RuntimeError as exc:  # GLUnavailableError and other one-line failures
-        if type(exc).__name__ != "GLUnavailableError":
-            raise
+    except GLUnavailableError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 4
     except KeyboardInterrupt:

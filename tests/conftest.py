@@ -11,7 +11,7 @@ import snake  # noqa: F401  (first: sets the MUJOCO_GL default before any test m
 def gl() -> None:
     """Skip a render test when no OpenGL context can be made, unless OMNISNAKE_REQUIRE_GL=1 (CI sets it):
     then it fails, so CI really renders."""
-    from snake import video
+    from snake.render import video
 
     reason = video.gl_unavailable_reason()
     if reason is not None:

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from snake.backends.kinematic import KinematicBackend
-from snake.runner import make_backend
+from snake.run.runner import make_backend
+from snake.run.simulate import simulate
 from snake.scenarios import SCENARIOS, get_scenario
-from snake.simulate import simulate
 
 # Every law returns u with all n rows of eq. (7) consistent, so the least-squares head solve is exact and the
 # residual is rounding (entries <= 1, ~20 flops): 1e-12 m/s bounds it away from singular shapes.
@@ -69,7 +69,7 @@ def test_log_has_the_documented_fields_and_shapes():
     }
     for key, shape in shapes.items():
         assert log[key].shape == shape, key
-    from snake.simulate import LOG_FIELDS
+    from snake.run.simulate import LOG_FIELDS
 
     assert set(log) - {"switch_times"} == set(LOG_FIELDS)  # every field documented
 

@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from snake.bench import REQUIRED_KEYS, TARGETS
+from snake.tools.bench import REQUIRED_KEYS, TARGETS
 
 ROW_FIELDS = ("section", "case", "metric", "unit", "median", "min", "max", "spread_pct", "repeats")
 SECTIONS = ("bare", "closed_loop", "ideal", "controller", "rollout", "memory")
@@ -19,7 +19,7 @@ SECTIONS = ("bare", "closed_loop", "ideal", "controller", "rollout", "memory")
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "bench.json"
-    proc = subprocess.run([sys.executable, "-m", "snake.bench", "--quick", "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "snake", "bench", "--quick", "--out", str(out)],
                           capture_output=True, text=True, timeout=300, check=True)
     return proc.stdout, json.loads(out.read_text())
 

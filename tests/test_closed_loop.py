@@ -8,9 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-from snake.runner import make_backend
+from snake.run.runner import make_backend
+from snake.run.simulate import simulate
 from snake.scenarios import get_scenario
-from snake.simulate import simulate
 
 # Shape kept while rolling (issue 4): every relative angle within 2 degrees of the initial one.
 SHAPE_TOL = np.radians(2.0)
@@ -93,7 +93,7 @@ def test_mujoco_log_fields_and_shapes():
     assert log["u"].shape == (T, 2 * n) and log["residual"].shape == (T,)
     np.testing.assert_allclose(log["slip"], log["lateral_velocity"] - log["roll_velocity"])
     from snake.backends.mujoco_backend import MUJOCO_LOG_FIELDS
-    from snake.simulate import LOG_FIELDS
+    from snake.run.simulate import LOG_FIELDS
 
     assert set(LOG_FIELDS) | set(MUJOCO_LOG_FIELDS) == set(log) - {"switch_times"}  # every field documented
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from snake.compare import comparison_metrics, path_length
+from snake.analysis.compare import comparison_metrics, path_length
 
 # Metrics are sums and square roots of a few thousand doubles: rounding < 1e-12 relative.
 TOL = 1e-9

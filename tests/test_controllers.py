@@ -7,7 +7,7 @@ import pytest
 from controllers import make_controller
 from controllers.base import Geometry, LinearTarget
 from controllers.manipulability import PotentialWeights, potential, potential_gradient
-from snake.kinematics import constraint_matrices, drive_matrix
+from snake.core.kinematics import constraint_matrices, drive_matrix
 from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
 
 L, R = 0.05, 0.1

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from snake.kinematics import (
+from snake.core.kinematics import (
     child_world_roll,
     constraint_matrices,
     constraint_matrix_derivatives,

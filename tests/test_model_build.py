@@ -12,7 +12,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from snake import kinematics, names
+from snake.core import kinematics
+from snake.model import names
 from snake.model.builder import build_model, build_spec
 from snake.model.coupling import (
     actuator_targets_from_joint_rates,

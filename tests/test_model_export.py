@@ -12,9 +12,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from snake import names
+from snake.model import names
 from snake.model.builder import build_model
-from snake.model.export import (
+from snake.tools.export import (
     PAPER_MODELS,
     docs_tables,
     export_models,

@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from snake.model.measure import ring_touch_yaw
 from snake.model.params import ModelParams
 from snake.model.ring import ring_geometry, support_radius
+from snake.tools.measure import ring_touch_yaw
 
 
 def test_paper_rings_first_touch_between_slab_and_thin_disc_limits():

@@ -11,14 +11,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from snake import names
-from snake.model import scene
+from snake.model import names, scene
 from snake.model.builder import build_model, build_spec
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
-from snake.model.measure import rig_axial_drag, rig_rolling, straight_roll_ctrl
 from snake.model.params import ModelParams
 from snake.model.pose import head_state, qpos_for_planar_state, unit_centres
 from snake.model.ring import ring_geometry
+from snake.tools.measure import rig_axial_drag, rig_rolling, straight_roll_ctrl
 
 # Slip of one ring rolled at constant rate (measured over whole roller pitches). The ring's mean support
 # radius is R by construction (snake/model/ring.py) and whole pitches average its ripple exactly for pure

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from controllers import make_controller
 from controllers.base import Geometry, LinearTarget
-from snake.kinematics import constraint_matrices, drive_matrix
+from snake.core.kinematics import constraint_matrices, drive_matrix
 from snake.model.params import ModelParams
 
 # Relative tolerance of the row identities: matrices with entries up to n * 2l and condition numbers up to

@@ -18,9 +18,9 @@ from controllers import make_controller
 from controllers.base import Geometry, LinearTarget
 from snake.backends.mujoco_backend import MujocoSettings
 from snake.model.params import ModelParams
-from snake.runner import run_scenario
+from snake.run.runner import run_scenario
+from snake.run.simulate import RunAborted
 from snake.scenarios import get_scenario
-from snake.simulate import RunAborted
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "robustness.md"
 
@@ -237,7 +237,7 @@ def test_endurance_600s_fig12_mujoco():
     """600 s of fig12 on MuJoCo (~5 min wall): no NaN, no warning (the backend would stop), the link axes in
     the plane, and memory flat apart from the log itself (preallocated, so RSS grows by the log's size; 1.3
     leaves room for allocator slack and MuJoCo's arena)."""
-    from snake.endurance import endurance
+    from snake.tools.endurance import endurance
 
     report = endurance("fig12", 600.0, progress=False)
     assert report["completed"], report["failure"]

@@ -1,4 +1,4 @@
-"""Tests of the rendering layer (snake/video.py) on a small self-made scene, independent of the snake model.
+"""Tests of the rendering layer (snake/render/video.py) on a small self-made scene, independent of the snake model.
 
 Render tests are marked ``render`` and need an OpenGL context (Mesa EGL on CPU-only machines). They are
 skipped when none can be made, unless OMNISNAKE_REQUIRE_GL=1 (CI sets it), which turns the skip into a
@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from snake import video
-from snake.atomic import PARTIAL_MARK
+from snake.io.atomic import PARTIAL_MARK
+from snake.render import video
 
 REQUIRE_GL = os.environ.get("OMNISNAKE_REQUIRE_GL") == "1"
 
@@ -236,7 +236,7 @@ def test_mujoco_imported_first_without_mujoco_gl_gives_one_line_fix(tmp_path) ->
     code = (
         "import mujoco\n"
         "import numpy as np\n"
-        "from snake import video\n"
+        "from snake.render import video\n"
         "m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody></mujoco>')\n"
         "try:\n"
         "    list(video.iter_frames(m, np.array([0.0, 0.1]), np.zeros((2, 0)), video.VideoOptions(camera=None)))\n"

@@ -1,7 +1,7 @@
 """The interface every backend implements, so one controller drives the ideal model and MuJoCo alike.
 
 A backend holds the planar state (omega, phi, gamma) of one snake and advances it by one control step of
-``control_dt`` seconds. Per control step the simulation loop (snake.simulate) calls
+``control_dt`` seconds. Per control step the simulation loop (snake.run.simulate) calls
 
     record = backend.observe(controller, t)   # u_k and diagnostics at the current state, nothing advances
     backend.step(controller, t, record.u)     # advance to t + control_dt

@@ -4,7 +4,7 @@ State q = [omega (3), phi (n), gamma (n)]; dynamics qdot = [omegadot, u1, u2] wi
 head velocity omegadot the least-squares solution of the n rows of eq. (7), A omegadot = D u. Every control law
 of the package returns a u for which all n rows are consistent (D u lies in the range of A: each law builds D u
 row by row as A v, see docs/paper-notes.md), so the solve is exact and the residual |A omegadot - D u| is
-rounding error, except where A loses rank and the damped solve (snake.linalg) takes over.
+rounding error, except where A loses rank and the damped solve (snake.core.linalg) takes over.
 
 The controller is evaluated at every RK4 stage: the ideal model integrates the continuous-time closed loop, so
 its error is O(dt^4) (tests/test_backend_kinematic.py checks the order). The MuJoCo backend instead holds u over
@@ -17,8 +17,8 @@ import numpy as np
 
 from controllers.base import Controller, SolveSettings
 from snake.backends.base import Backend, PlanarState, StepRecord
-from snake.kinematics import constraint_matrices
-from snake.linalg import damped_pinv
+from snake.core.kinematics import constraint_matrices
+from snake.core.linalg import damped_pinv
 
 __all__ = ["KinematicBackend", "head_velocity"]
 
@@ -27,7 +27,7 @@ def head_velocity(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray,
                   solve: SolveSettings) -> tuple[np.ndarray, float, bool]:
     """Head velocity implied by eq. (7): least-squares omegadot of A omegadot = D u = B u1 + R u2.
 
-    A: (n, 3) with columns [1, 1, m]; B: (n, n) m; R: m; u: (2n,) rad/s. The damped solve (snake.linalg) uses
+    A: (n, 3) with columns [1, 1, m]; B: (n, n) m; R: m; u: (2n,) rad/s. The damped solve (snake.core.linalg) uses
     ``solve``'s thresholds on A's singular values as numbers (A's columns mix units; at the paper's shapes its
     singular values are 0.05-2, far above the default threshold 1e-3). Returns (omegadot (3,),
     residual |A omegadot - D u| m/s, damped).

@@ -8,7 +8,7 @@ Per control step (``control_dt``, several physics steps of ``params.timestep``):
    axis from the vertical, unwrapped so it is continuous over many turns).
 2. The controller maps the measured state to u = [thetadot; gammadot] (the same code as the ideal backend).
 3. **Actuate** (:meth:`MujocoBackend.step`): u advances a desired planar state (phi_d, gamma_d) by one control
-   step; the chained decoupling of eq. (1)-(3) with the world-roll relation (snake.kinematics) turns the
+   step; the chained decoupling of eq. (1)-(3) with the world-roll relation (snake.core.kinematics) turns the
    desired planar state at both ends of the step into roll, pitch and yaw angles of every joint; their finite
    difference over the step is the joint-rate feed-forward, and a position correction
    ``position_gain * (q_joint_desired - q_joint_measured)`` keeps the drift between commanded and actual joint
@@ -29,9 +29,9 @@ import mujoco
 import numpy as np
 
 from controllers.base import Controller
-from snake import names
 from snake.backends.base import Backend, PlanarState, StepRecord
-from snake.kinematics import constraint_matrices, decouple, joint_rolls_from_world_rolls
+from snake.core.kinematics import constraint_matrices, decouple, joint_rolls_from_world_rolls
+from snake.model import names
 from snake.model.builder import build_model
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
@@ -53,7 +53,7 @@ _WARNINGS = {
 }
 
 
-#: Per-step fields the MuJoCo backend adds to the log (snake.simulate.LOG_FIELDS has the common ones).
+#: Per-step fields the MuJoCo backend adds to the log (snake.run.simulate.LOG_FIELDS has the common ones).
 MUJOCO_LOG_FIELDS = {
     "unit_xy": "(T, n, 2) m unit centres",
     "lateral_velocity": "(T, n) m/s unit centre velocity along +x_local = (sin psi, -cos psi)",

@@ -36,7 +36,7 @@ import math
 import mujoco
 import numpy as np
 
-from snake import names
+from snake.model import names
 from snake.model import scene as scene_mod
 from snake.model.coupling import coupling_matrix
 from snake.model.params import ModelParams
@@ -93,7 +93,7 @@ def build_rig_spec(params: ModelParams) -> mujoco.MjSpec:
     plus a roll hinge about its axis (world y), so the axle stays horizontal (one ring alone would tip).
 
     The ring's centre is the body origin, at height R. Velocity servos (gain ``params.kv``) on the roll hinge
-    and a stiff one (1000 N s/m) on the axial slide y, named :func:`snake.names.rig_actuator`; slides x and z
+    and a stiff one (1000 N s/m) on the axial slide y, named :func:`snake.model.names.rig_actuator`; slides x and z
     are free.
     """
     spec = mujoco.MjSpec()

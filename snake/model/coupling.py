@@ -12,7 +12,7 @@ so pitch and yaw motions each use both differential motors and the joint torques
 
 With velocity-semantics actuators on the tendons the ctrl is the tendon velocity ``C @ qdot``. The helpers
 below map joint-rate targets to actuator ctrl and back; they hold for both layouts (the columns are always the
-unit's roll, pitch and yaw joints, see :func:`snake.names.unit_joints`). Pure numpy."""
+unit's roll, pitch and yaw joints, see :func:`snake.model.names.unit_joints`). Pure numpy."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Put the MuJoCo snake at a planar state of the kinematic model (eq. (1)-(4)), and read it back.
 
 Chain layout: the roll joints follow from the world rolls by the chained decoupling of
-:mod:`snake.kinematics` (g_i = rho_{i-1} + gamma_joint_i, rho_{-1} = 0 for the head), and pitch/yaw from
+:mod:`snake.core.kinematics` (g_i = rho_{i-1} + gamma_joint_i, rho_{-1} = 0 for the head), and pitch/yaw from
 eq. (2)-(3) for the total roll g_i: (alpha_i, beta_i) = decouple(g_i, phi_i). Shell layout: the spine is
 upright, so pitch = 0, yaw = phi_i and the shell's roll joint is the world roll rho_i itself.
 """
@@ -13,7 +13,8 @@ import math
 import mujoco
 import numpy as np
 
-from snake import kinematics, names
+from snake.core import kinematics
+from snake.model import names
 from snake.model.params import ModelParams
 
 __all__ = ["qpos_for_planar_state", "unit_centres", "head_state"]

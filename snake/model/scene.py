@@ -27,7 +27,7 @@ import math
 import mujoco
 import numpy as np
 
-from snake import names
+from snake.model import names
 from snake.model.params import ModelParams
 
 __all__ = ["add_scene", "apply_options", "contact_solref", "build_scene_only_spec", "FLOOR_PRIORITY"]

@@ -1,4 +1,4 @@
-"""Scenarios named after the paper's figures (configuration only; running them is snake.simulate's job)."""
+"""Scenarios named after the paper's figures (configuration only; running them is snake.run.simulate's job)."""
 
 from snake.scenarios.catalog import SCENARIOS, ControllerSpec, Scenario, get_scenario, paper_initial_angles
 

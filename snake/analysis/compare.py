@@ -16,8 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from snake.atomic import atomic_path, write_json  # noqa: E402
-from snake.figures import snake_polyline  # noqa: E402
+from snake.io.atomic import atomic_path, write_json  # noqa: E402
+from snake.render.figures import snake_polyline  # noqa: E402
 
 __all__ = ["comparison_metrics", "compare_dir", "plot_comparison", "load_log", "path_length"]
 
@@ -28,7 +28,7 @@ MIN_ROLL_SPEED = 0.005
 
 
 def load_log(path: str | os.PathLike) -> dict[str, np.ndarray]:
-    """Read a log written by snake.runner (copies, the file is closed)."""
+    """Read a log written by snake.run.runner (copies, the file is closed)."""
     with np.load(path) as data:
         return {key: data[key].copy() for key in data.files}
 

@@ -1,23 +1,24 @@
 """What makes the MuJoCo snake depart from the ideal one: vary one cause at a time and measure
-(``python -m snake.causes [--scenarios fig8 fig9] [--duration 60]``).
+(``python -m snake causes [--scenarios fig8 fig9] [--duration 60]``).
 
 Each row reruns the MuJoCo backend with one change from the nominal set-up and compares it with the kinematic
-run of the same scenario and control step (snake.compare.comparison_metrics). Prints a Markdown table and writes
-``renders/causes.json``.
+run of the same scenario and control step (snake.analysis.compare.comparison_metrics). Prints a Markdown table
+and writes ``renders/causes.json``.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 
-from snake.atomic import write_json
+from snake.analysis.compare import comparison_metrics
 from snake.backends.mujoco_backend import MujocoSettings
-from snake.compare import comparison_metrics
-from snake.runner import make_backend, model_params_for, unit_weight
+from snake.io.atomic import write_json
+from snake.run.runner import make_backend, model_params_for, unit_weight
+from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import get_scenario
-from snake.simulate import RunAborted, simulate
 
 __all__ = ["VARIANTS", "run_causes"]
 
@@ -81,19 +82,25 @@ def _format(row: dict) -> str:
     )
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenarios", nargs="+", default=["fig8", "fig9"])
-    parser.add_argument("--duration", type=float, default=60.0)
-    parser.add_argument("--out", type=Path, default=Path("renders/causes.json"))
-    args = parser.parse_args(argv)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``python -m snake causes``."""
+    parser.add_argument("--scenarios", nargs="+", default=["fig8", "fig9"], help="scenario names")
+    parser.add_argument("--duration", type=float, default=60.0, help="simulated time per run [s]")
+    parser.add_argument("--out", type=Path, default=Path("renders/causes.json"), help="JSON output")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``python -m snake causes``: one change at a time against the nominal MuJoCo set-up."""
     print(
         "| scenario | variant | head dev RMS [mm] | head dev max [mm] | heading err RMS [rad] | "
         "slip RMS [mm/s] | final tracking err [mm] | max tilt [deg] |\n|---|---|---|---|---|---|---|---|"
     )
     rows = run_causes(args.scenarios, args.duration)
     write_json(args.out, {"duration_s": args.duration, "rows": rows})
+    return 0
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # alias of `python -m snake causes`
+    from snake.cli import main
+
+    sys.exit(main(["causes", *sys.argv[1:]]))

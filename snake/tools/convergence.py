@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from snake.atomic import write_json, write_npz
-from snake.compare import comparison_metrics, load_log
-from snake.runner import load_config, make_backend, model_params_for, unit_weight
-from snake.simulate import simulate
+from snake.analysis.compare import comparison_metrics, load_log
+from snake.io.atomic import write_json, write_npz
+from snake.run.runner import load_config, make_backend, model_params_for, unit_weight
+from snake.run.simulate import simulate
 
 __all__ = ["convergence_study", "flatten_scalars", "metric_changes"]
 

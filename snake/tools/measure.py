@@ -1,6 +1,6 @@
 """Measurements of the model quoted in ``docs/model.md`` (and bounded by ``tests/test_model_physics.py``).
 
-``python -m snake.model.measure`` prints every number of the docs' measurement section:
+``python -m snake measure`` prints every number of the docs' measurement section:
 
 * single-unit rig (:func:`snake.model.builder.build_rig_spec`): slip 1 - xdot / (R rolldot) at a constant roll
   rate, lateral-speed and axle-height ripple, and the axial drag (force to push the unit along its axis);
@@ -18,12 +18,13 @@ import dataclasses
 import math
 import os
 import statistics
+import sys
 import time
 
 import mujoco
 import numpy as np
 
-from snake import names
+from snake.model import names
 from snake.model.builder import build_model, build_rig_spec
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
@@ -198,10 +199,13 @@ def step_rate(params: ModelParams, *, n_steps: int = 2000, repeats: int = 5) -> 
     }
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Measure the numbers quoted in docs/model.md.")
-    parser.add_argument("--skip-speed", action="store_true")
-    args = parser.parse_args(argv)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``python -m snake measure``."""
+    parser.add_argument("--skip-speed", action="store_true", help="skip the mj_step timing")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``python -m snake measure``: the numbers quoted in docs/model.md."""
     base = ModelParams()
     print(f"mujoco {mujoco.__version__}")
     for n_rollers in (6, 8, 16):
@@ -245,7 +249,10 @@ def main(argv: list[str] | None = None) -> None:
                 f"(CPU time; wall "
                 f"{s['wall_us_per_step']:.1f} us/step; load average {os.getloadavg()[0]:.2f})"
             )
+    return 0
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # alias of `python -m snake measure`
+    from snake.cli import main
+
+    sys.exit(main(["measure", *sys.argv[1:]]))

@@ -1,6 +1,6 @@
 """Run a scenario on one or more backends and write its outputs into a directory.
 
-Outputs per backend NAME: ``NAME.npz`` (the log, fields in snake.simulate.LOG_FIELDS), ``NAME.png`` (the
+Outputs per backend NAME: ``NAME.npz`` (the log, fields in snake.run.simulate.LOG_FIELDS), ``NAME.png`` (the
 paper-style figure); and ``config.json`` (the scenario, backends and software versions). Every file is written
 atomically; existing outputs are only replaced with ``force=True``, checked before anything runs.
 """
@@ -18,17 +18,17 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from snake.atomic import write_json, write_npz
+from snake.analysis.compare import compare_dir
 from snake.backends.base import Backend
 from snake.backends.kinematic import KinematicBackend
 from snake.backends.mujoco_backend import MujocoBackend, MujocoSettings, check_rates
-from snake.compare import compare_dir
-from snake.figures import plot_run
+from snake.io.atomic import write_json, write_npz
 from snake.model.params import ModelParams
-from snake.scenario_video import render_run_video
+from snake.render.figures import plot_run
+from snake.render.scenario_video import render_run_video
+from snake.render.video import GLUnavailableError, VideoOptions, gl_unavailable_reason
+from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import SCENARIOS, Scenario, get_scenario
-from snake.simulate import RunAborted, simulate
-from snake.video import GLUnavailableError, VideoOptions, gl_unavailable_reason
 
 __all__ = [
     "BACKENDS",

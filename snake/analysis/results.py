@@ -1,4 +1,4 @@
-"""Markdown results table of finished `run --backend both` directories: ``python -m snake.results [ROOT]``.
+"""Markdown results table of finished `run --backend both` directories: ``python -m snake results [ROOT]``.
 
 Reads ROOT/figN/comparison.json (default ROOT = renders) for every scenario present; this is how the tables in
 README.md and docs/comparison.md are made.
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from snake.scenarios import SCENARIOS
@@ -43,11 +44,18 @@ def results_table(root: Path) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("root", nargs="?", type=Path, default=Path("renders"))
-    print(results_table(parser.parse_args(argv).root))
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``python -m snake results``."""
+    parser.add_argument("root", nargs="?", type=Path, default=Path("renders"), help="folder of the runs")
 
 
-if __name__ == "__main__":
-    main()
+def run(args: argparse.Namespace) -> int:
+    """``python -m snake results``: the README's MuJoCo-vs-ideal table from finished runs."""
+    print(results_table(args.root))
+    return 0
+
+
+if __name__ == "__main__":  # alias of `python -m snake results`
+    from snake.cli import main
+
+    sys.exit(main(["results", *sys.argv[1:]]))

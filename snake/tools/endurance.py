@@ -1,4 +1,4 @@
-"""Endurance run: ``python -m snake.endurance [--duration 600] [--scenario fig12]``.
+"""Endurance run: ``python -m snake endurance [--duration 600] [--scenario fig12]``.
 
 Runs the MuJoCo backend for a long simulated time and reports whether it completed without NaN, MuJoCo warning
 or drift of the link axes out of the plane, and how memory grew: the resident set size is sampled every second
@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
-from snake.atomic import write_json
-from snake.runner import make_backend
+from snake.io.atomic import write_json
+from snake.run.runner import make_backend
+from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import get_scenario
-from snake.simulate import RunAborted, simulate
 
 __all__ = ["endurance", "rss_bytes"]
 
@@ -79,17 +80,23 @@ def endurance(scenario_name: str = "fig12", duration: float = 600.0, progress: b
     }
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", default="fig12")
-    parser.add_argument("--duration", type=float, default=600.0)
-    parser.add_argument("--out", type=Path, default=Path("renders/endurance.json"))
-    args = parser.parse_args(argv)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``python -m snake endurance``."""
+    parser.add_argument("--scenario", default="fig12", help="scenario name")
+    parser.add_argument("--duration", type=float, default=600.0, help="simulated time [s]")
+    parser.add_argument("--out", type=Path, default=Path("renders/endurance.json"), help="JSON output")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``python -m snake endurance``: one long MuJoCo run, its drift and memory."""
     report = endurance(args.scenario, args.duration)
     write_json(args.out, report)
     for key, value in report.items():
         print(f"{key:26s} {value}")
+    return 0
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # alias of `python -m snake endurance`
+    from snake.cli import main
+
+    sys.exit(main(["endurance", *sys.argv[1:]]))

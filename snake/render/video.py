@@ -44,8 +44,8 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 import snake
-from snake.atomic import atomic_path
-from snake.progress import Progress
+from snake.io.atomic import atomic_path
+from snake.io.progress import Progress
 
 __all__ = [
     "GLUnavailableError",

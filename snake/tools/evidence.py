@@ -1,4 +1,4 @@
-"""Reproduce the numbers behind the decisions in docs/paper-notes.md: ``python -m snake.evidence``.
+"""Reproduce the numbers behind the decisions in docs/paper-notes.md: ``python -m snake evidence``.
 
 Each decision compares the alternatives on the ideal backend over the paper's 60 s and prints one table row per
 alternative. Runs take ~2 minutes in all on one core.
@@ -6,11 +6,14 @@ alternative. Runs take ~2 minutes in all on one core.
 
 from __future__ import annotations
 
+import argparse
+import sys
+
 import numpy as np
 
-from snake.runner import make_backend, summarize
+from snake.run.runner import make_backend, summarize
+from snake.run.simulate import simulate
 from snake.scenarios import ControllerSpec, get_scenario
-from snake.simulate import simulate
 
 __all__ = ["variant", "main"]
 
@@ -41,7 +44,12 @@ def _row(label: str, r: dict) -> str:
     )
 
 
-def main() -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """``python -m snake evidence`` has no options."""
+
+
+def run(args: argparse.Namespace) -> int:
+    """``python -m snake evidence``: the tables behind the decisions in docs/paper-notes.md."""
     header = (
         "| variant | final head error [m] | min det(A^T A) [m^2] | max abs phi [rad] | "
         "phi p-p after 30 s [rad] | roll rate [rad/s] | switches |\n|---|---|---|---|---|---|---|"
@@ -56,7 +64,10 @@ def main() -> None:
     print("\n## Which group takes over (section 5)\n" + header)
     for takeover in ("best", "next"):
         print(_row(f"fig12 takeover={takeover}", variant("fig12", takeover=takeover)))
+    return 0
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # alias of `python -m snake evidence`
+    from snake.cli import main
+
+    sys.exit(main(["evidence", *sys.argv[1:]]))

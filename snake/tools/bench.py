@@ -1,17 +1,17 @@
 """Benchmark of the simulator against bare MuJoCo, and how its cost grows (issue 6).
 
-``python -m snake.bench [--quick | --full] [--out renders/bench.json]`` prints a table and writes the JSON
+``python -m snake bench [--quick | --full] [--out renders/bench.json]`` prints a table and writes the JSON
 atomically. Every row is the median of ``repeats`` runs with its spread (min, max); the rows of one section
 are measured in interleaved rounds in one process, so ratios hold on a shared, noisy machine. The load average
 (``os.getloadavg()``) is recorded before and after. Times are wall-clock (``time.perf_counter``) except the
-bare ``mj_step`` grid, which reuses :func:`snake.model.measure.step_rate` (process CPU time, wall for
+bare ``mj_step`` grid, which reuses :func:`snake.tools.measure.step_rate` (process CPU time, wall for
 reference).
 
 Sections (``rows[i]["section"]``):
 
 * ``bare``: ``mj_step`` of the straight snake rolling sideways for n = 6, 9, 15, 30 units and N = 8, 12, 16
   rollers: steps/s and real-time factor.
-* ``closed_loop``: ``snake.simulate`` with the MuJoCo backend (state read, controller, decoupling, actuator
+* ``closed_loop``: ``snake.run.simulate`` with the MuJoCo backend (state read, controller, decoupling, actuator
   write, logging) for fig9 and fig12, against bare stepping of the same model for the same physics steps: the
   bare run replays the closed loop's own ctrl sequence from its own post-settle state (``mj_setState``), so it
   follows the same trajectory (same contacts, same solver work); ``replay_exact`` says the final qpos matched.
@@ -22,7 +22,7 @@ Sections (``rows[i]["section"]``):
   cost ~ n^p.
 * ``controller``: one call of each control law (fig7-fig12 options; grouped: every 2nd/3rd unit) and
   ``constraint_matrices`` (eq. 6, A and B) and its derivatives, per call, for n = 6 ... 50.
-* ``render``: :func:`snake.video.render_trajectory` of a MuJoCo fig9 log at 640x480 and 1280x720 (default
+* ``render``: :func:`snake.render.video.render_trajectory` of a MuJoCo fig9 log at 640x480 and 1280x720 (default
   VideoOptions): total fps, and ms/frame of rendering and of encoding (blocked time, and the encoder's CPU).
 * ``rollout``: a batch of independent rollouts on 1 and 2 workers. Our closed loop is Python (the controller
   reads the state every control step), which ``mujoco.rollout`` (open-loop controls) cannot run, so the sweep
@@ -58,15 +58,15 @@ import mujoco.rollout
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from snake.atomic import write_json
-from snake.kinematics import constraint_matrices, constraint_matrix_derivatives
+from snake.core.kinematics import constraint_matrices, constraint_matrix_derivatives
+from snake.io.atomic import write_json
 from snake.model.builder import build_model
-from snake.model.measure import step_rate
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
-from snake.runner import make_backend, model_params_for
+from snake.run.runner import make_backend, model_params_for
+from snake.run.simulate import simulate
 from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
-from snake.simulate import simulate
+from snake.tools.measure import step_rate
 
 __all__ = ["Budget", "BUDGETS", "run_benchmark", "format_table", "TARGETS", "REQUIRED_KEYS", "main"]
 
@@ -244,7 +244,7 @@ def _bare_replay(backend: Any, scenario: Scenario, rec: _ControlRecorder) -> tup
 
 
 def bench_closed_loop(budget: Budget) -> tuple[list[dict], dict[str, dict]]:
-    """Closed loop (snake.simulate, MuJoCo backend) vs bare replay, interleaved per repeat."""
+    """Closed loop (snake.run.simulate, MuJoCo backend) vs bare replay, interleaved per repeat."""
     setups = {}
     for name in CLOSED_LOOP_SCENARIOS:
         sc = get_scenario(name).replace(duration=budget.closed_loop_s)
@@ -364,7 +364,7 @@ def bench_controllers(budget: Budget) -> list[dict]:
         cases[("A, B (eq. 6)", n)] = (constraint_matrices, (omega, phi, 0.05))
         cases[("dA/dphi, dB/dphi", n)] = (constraint_matrix_derivatives, (omega, phi, 0.05))
     samples: dict[tuple[str, int], list[float]] = {c: [] for c in cases}
-    with threadpool_limits(limits=1, user_api="blas"):  # as inside snake.simulate
+    with threadpool_limits(limits=1, user_api="blas"):  # as inside snake.run.simulate
         for fn, args in cases.values():
             _per_call(fn, args, 5)
         for _ in range(budget.repeats):
@@ -380,7 +380,7 @@ def bench_controllers(budget: Budget) -> list[dict]:
 # -------------------------------------------------------------------------------------------- render
 def bench_render(budget: Budget, log: dict) -> tuple[list[dict], float | None]:
     """render_trajectory of a MuJoCo fig9 log at 640x480 and 1280x720; None when no GL context exists."""
-    from snake.video import VideoOptions, gl_available, render_trajectory
+    from snake.render.video import VideoOptions, gl_available, render_trajectory
 
     if not gl_available():
         return [], None
@@ -529,7 +529,7 @@ def memory_child_closed_loop(duration: float, qpos_out: str) -> None:
 def memory_child_video(qpos_npz: str, seconds: float, out_mp4: str) -> None:
     """Child process: render the first ``seconds`` of a fig9 MuJoCo log at 640x480; prints JSON with the peak
     RSS of this process and of the ffmpeg encoder (polled) [MB]."""
-    from snake.video import VideoOptions, render_trajectory
+    from snake.render.video import VideoOptions, render_trajectory
 
     base = vm_hwm_mb()
     data = np.load(qpos_npz)
@@ -556,7 +556,7 @@ def bench_memory(budget: Budget, with_video: bool) -> tuple[list[dict], float]:
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-mem-") as tmp:
         npz = str(Path(tmp) / "log.npz")
-        cl = _run_child("from snake.bench import memory_child_closed_loop as f; "
+        cl = _run_child("from snake.tools.bench import memory_child_closed_loop as f; "
                         f"f({budget.memory_s!r}, {npz!r})", timeout=1200)
         case = f"fig9 MuJoCo closed loop with logging, {budget.memory_s:g} s (child process)"
         rows.append(make_row("memory", case, "peak RSS", "MB", [cl["peak_rss_mb"]],
@@ -565,7 +565,7 @@ def bench_memory(budget: Budget, with_video: bool) -> tuple[list[dict], float]:
         rows.append(make_row("memory", case, "log arrays", "MB", [cl["log_mb"]]))
         if with_video:
             mp4 = str(Path(tmp) / "video.mp4")
-            v = _run_child(f"from snake.bench import memory_child_video as f; "
+            v = _run_child(f"from snake.tools.bench import memory_child_video as f; "
                            f"f({npz!r}, {budget.memory_video_s!r}, {mp4!r})", timeout=1200)
             case = f"640x480 video of {budget.memory_video_s:g} s ({v['frames']} frames, child process)"
             rows.append(make_row("memory", case, "peak RSS (Python)", "MB", [v["peak_rss_mb"]],
@@ -648,18 +648,21 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m snake.bench", description=__doc__.split("\n\n")[0])
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``python -m snake bench``."""
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--quick", action="store_const", dest="mode", const="quick",
                        help="short runs (< 60 s on 2 cores; CI); the default")
     group.add_argument("--full", action="store_const", dest="mode", const="full",
                        help="the full run (~10 min)")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output (default renders/bench.json)")
-    args = parser.parse_args(argv)
+
+
+def run(args: argparse.Namespace) -> int:
+    """``python -m snake bench``: run the benchmark, print the table and the targets, write the JSON."""
     mode = args.mode or "quick"
     result = run_benchmark(mode)
-    result["command"] = "python -m snake.bench " + " ".join(sys.argv[1:] if argv is None else argv)
+    result["command"] = f"python -m snake bench --{mode} --out {args.out}"
     print(format_table(result["rows"]))
     print()
     for key, t in result["targets"].items():
@@ -673,6 +676,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
-    with contextlib.suppress(BrokenPipeError):
-        sys.exit(main())
+if __name__ == "__main__":  # alias of `python -m snake bench`
+    from snake.cli import main
+
+    sys.exit(main(["bench", *sys.argv[1:]]))

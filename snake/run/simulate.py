@@ -10,7 +10,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from snake.backends.base import Backend, PlanarState
-from snake.progress import Progress
+from snake.io.progress import Progress
 from snake.scenarios import Scenario
 
 __all__ = ["simulate", "LOG_FIELDS", "RunAborted"]

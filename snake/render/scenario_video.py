@@ -1,4 +1,4 @@
-"""Videos of a run: pose the MuJoCo model at each backend's logged state and hand the frames to snake.video.
+"""Videos of a run: pose the MuJoCo model at each backend's logged state and hand the frames to snake.render.video.
 
 * ``DIR/kinematic.mp4``: the model posed at the ideal state (qpos from the planar state by the chained
   decoupling, snake.model.pose), so both backends look alike; no physics is stepped.
@@ -17,7 +17,7 @@ import numpy as np
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
-from snake.video import (
+from snake.render.video import (
     RenderStats,
     VideoOptions,
     frame_times,

@@ -12,8 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from snake.atomic import atomic_path  # noqa: E402
-from snake.kinematics import joint_positions  # noqa: E402
+from snake.core.kinematics import joint_positions  # noqa: E402
+from snake.io.atomic import atomic_path  # noqa: E402
 
 __all__ = ["plot_run", "snake_polyline"]
 

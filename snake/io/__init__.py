@@ -1,0 +1,1 @@
+"""Files and terminal: atomic writes, progress bars, Markdown tables. No physics."""

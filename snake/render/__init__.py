@@ -1,0 +1,1 @@
+"""Rendering of logged trajectories (videos, GIFs, figures). Never steps physics."""

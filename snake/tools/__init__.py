@@ -1,0 +1,2 @@
+"""Studies and tools on top of runs: benchmark, convergence, causes, evidence, endurance, model export and
+measurements."""
