@@ -1,4 +1,4 @@
-"""Planar kinematics of the omnidirectional snake, eq. (1)-(7) of Ye et al. (2004). Pure numpy.
+"""Planar kinematics of the omnidirectional snake, eq. (1)-(7) of Ye et al. (2004), compiled with numba.
 
 Conventions (see ``docs/paper-notes.md``):
 
@@ -10,14 +10,19 @@ Conventions (see ``docs/paper-notes.md``):
 * Rolls: ``rho: (n,) rad`` is each unit's *world* roll about its own axis (the roll of eq. (5));
   ``gamma_joint: (n,) rad`` the roll joint angles of the serial chain of eq. (1).
 
+One implementation per equation. Each is a numba ``@njit`` kernel (suffix ``_kernel``, float64 arrays in, no
+Python objects) that the compiled control laws and the compiled ideal rollout call directly; the public function
+of the same name converts its arguments with ``np.asarray`` and calls the kernel, so Python callers and the tests
+run the very code the compiled loops run. The elementwise roll relations are numba ufuncs (``@vectorize``) and
+broadcast like numpy. Compiled code is cached beside these sources (``__pycache__``, ``cache=True``).
+
 Nothing here imports mujoco.
 """
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
+from numba import njit, vectorize
 
 __all__ = [
     "absolute_angles",
@@ -31,20 +36,36 @@ __all__ = [
     "joint_roll_from_world_rolls",
     "world_rolls_from_joint_rolls",
     "joint_rolls_from_world_rolls",
+    # compiled kernels, for compiled callers (controllers, the ideal rollout)
+    "absolute_angles_kernel",
+    "constraint_matrices_kernel",
+    "constraint_matrix_derivatives_kernel",
+    "drive_matrix_kernel",
+    "decouple_alpha_scalar",
+    "decouple_beta_scalar",
+    "child_world_roll_scalar",
+    "joint_roll_scalar",
+    "world_rolls_from_joint_rolls_kernel",
 ]
 
+_F2 = ["float64(float64, float64)"]
+_F3 = ["float64(float64, float64, float64)"]
 
-@lru_cache(maxsize=64)
-def _masks(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Read-only index masks for n units: below[i, k] = k < i, upto[i, p] = p <= i, and
-    active[i, j, p] = j < p <= i (the support of dB/dphi)."""
-    below = np.tri(n, n, -1, dtype=bool)
-    upto = np.tri(n, n, 0, dtype=bool)
-    i, j, p = np.ogrid[:n, :n, :n]
-    active = (j < p) & (p <= i)
-    for mask in (below, upto, active):
-        mask.setflags(write=False)
-    return below, upto, active
+
+def _as_float(x) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=np.float64)
+
+
+@njit(cache=True)
+def absolute_angles_kernel(theta_h: float, phi: np.ndarray) -> np.ndarray:
+    """Absolute unit angles psi_i = theta_h + sum_{k<=i} phi_k (the cumulative sum first, then theta_h).
+
+    theta_h: rad; phi: (n,) float64 rad. Returns psi: (n,) rad.
+    """
+    psi = np.cumsum(phi)
+    for i in range(psi.size):
+        psi[i] = theta_h + psi[i]
+    return psi
 
 
 def absolute_angles(theta_h: float, phi: np.ndarray) -> np.ndarray:
@@ -52,7 +73,25 @@ def absolute_angles(theta_h: float, phi: np.ndarray) -> np.ndarray:
 
     theta_h: rad; phi: (n,) rad. Returns psi: (n,) rad.
     """
-    return theta_h + np.cumsum(np.asarray(phi, dtype=float))
+    return absolute_angles_kernel(float(theta_h), _as_float(phi))
+
+
+@njit(cache=True)
+def _joint_positions_kernel(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
+    psi = absolute_angles_kernel(omega[2], phi)
+    n = psi.size
+    out = np.empty((n + 1, 2))
+    x = omega[0] + 2.0 * l * np.cos(omega[2])
+    y = omega[1] + 2.0 * l * np.sin(omega[2])
+    out[0, 0], out[0, 1] = x, y
+    sx = 0.0
+    sy = 0.0
+    for i in range(n):  # cumulative sum of the steps first, then the head end (as eq. (4) groups it)
+        sx += 2.0 * l * np.cos(psi[i])
+        sy += 2.0 * l * np.sin(psi[i])
+        out[i + 1, 0] = x + sx
+        out[i + 1, 1] = y + sy
+    return out
 
 
 def joint_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
@@ -61,11 +100,7 @@ def joint_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
     omega: (3,) [m, m, rad]; phi: (n,) rad; l: m. Returns (n + 1, 2) m. Row 0 is joint 1, the distal end of
     the head link; row i + 1 is the distal end of unit i.
     """
-    omega = np.asarray(omega, dtype=float)
-    psi = absolute_angles(omega[2], phi)
-    head_end = omega[:2] + 2.0 * l * np.array([np.cos(omega[2]), np.sin(omega[2])])
-    steps = 2.0 * l * np.stack([np.cos(psi), np.sin(psi)], axis=-1)
-    return np.vstack([head_end, head_end + np.cumsum(steps, axis=0)])
+    return _joint_positions_kernel(_as_float(omega), _as_float(phi), float(l))
 
 
 def unit_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
@@ -79,6 +114,27 @@ def unit_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
     return 0.5 * (joints[:-1] + joints[1:])
 
 
+@njit(cache=True)
+def constraint_matrices_kernel(theta_h: float, phi: np.ndarray, l: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (6) compiled: A (n, 3) [1, 1, m] and lower-triangular B (n, n) m at heading theta_h [rad] and joint
+    angles phi (n,) float64 rad. See :func:`constraint_matrices`. Each row's sum over k runs from k = i - 1
+    down to j, one cosine per (i, k): O(n^2)."""
+    psi = absolute_angles_kernel(theta_h, phi)
+    n = psi.size
+    A = np.empty((n, 3))
+    B = np.zeros((n, n))
+    for i in range(n):
+        B[i, i] = l
+        tail = 0.0
+        for j in range(i - 1, -1, -1):
+            tail += np.cos(psi[i] - psi[j])
+            B[i, j] = 2.0 * l * tail + l
+        A[i, 0] = np.sin(psi[i])
+        A[i, 1] = -np.cos(psi[i])
+        A[i, 2] = -(2.0 * l * np.cos(theta_h - psi[i]) + B[i, 0])
+    return A, B
+
+
 def constraint_matrices(omega: np.ndarray, phi: np.ndarray, l: float) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (6): A(q) omegadot = B(q) thetadot + R gammadot, from eq. (4) substituted into eq. (5).
 
@@ -86,22 +142,39 @@ def constraint_matrices(omega: np.ndarray, phi: np.ndarray, l: float) -> tuple[n
     B is lower triangular: B_ii = l, B_ij = 2l sum_{k=j}^{i-1} cos(psi_i - psi_k) + l for j < i.
 
     omega: (3,) [m, m, rad]; phi: (n,) rad; l: m. Returns A: (n, 3) [1, 1, m], B: (n, n) m.
-    Cost O(n^2): one matrix of cosines and a reversed cumulative sum along each row.
+    Cost O(n^2) (compiled: :func:`constraint_matrices_kernel`).
     """
-    omega = np.asarray(omega, dtype=float)
-    theta_h = omega[2]
-    psi = absolute_angles(theta_h, phi)
+    return constraint_matrices_kernel(float(np.asarray(omega, dtype=float)[2]), _as_float(phi), float(l))
+
+
+@njit(cache=True)
+def constraint_matrix_derivatives_kernel(theta_h: float, phi: np.ndarray,
+                                         l: float) -> tuple[np.ndarray, np.ndarray]:
+    """Derivatives of eq. (6)'s A and B with respect to phi, compiled; see :func:`constraint_matrix_derivatives`.
+
+    theta_h: rad; phi: (n,) float64 rad; l: m. Returns dA: (n, 3, n), dB: (n, n, n); the last axis is p.
+    """
+    psi = absolute_angles_kernel(theta_h, phi)
     n = psi.size
-    below, upto, _ = _masks(n)
-    cos_ik = np.where(below, np.cos(psi[:, None] - psi[None, :]), 0.0)
-    # tail[i, j] = sum_{k >= j} cos_ik[i, k] (the mask already restricts k < i)
-    tail = np.cumsum(cos_ik[:, ::-1], axis=1)[:, ::-1]
-    B = np.where(upto, 2.0 * l * tail + l, 0.0)
-    A = np.empty((n, 3))
-    A[:, 0] = np.sin(psi)
-    A[:, 1] = -np.cos(psi)
-    A[:, 2] = -(2.0 * l * np.cos(theta_h - psi) + B[:, 0])
-    return A, B
+    prefix = np.zeros((n, n))  # P_i(q) = sum_{k < min(q, i)} sin(psi_i - psi_k)
+    for i in range(n):
+        for q in range(1, n):
+            s = np.sin(psi[i] - psi[q - 1]) if q - 1 < i else 0.0
+            prefix[i, q] = prefix[i, q - 1] + s
+    dA = np.zeros((n, 3, n))
+    dB = np.zeros((n, n, n))
+    for i in range(n):
+        c = np.cos(psi[i])
+        s = np.sin(psi[i])
+        h = 2.0 * l * np.sin(theta_h - psi[i])
+        for p in range(i + 1):
+            dA[i, 0, p] = c
+            dA[i, 1, p] = s
+            dA[i, 2, p] = 2.0 * l * prefix[i, p] - h
+        for j in range(i):
+            for p in range(j + 1, i + 1):
+                dB[i, j, p] = -2.0 * l * (prefix[i, p] - prefix[i, j])
+    return dA, dB
 
 
 def constraint_matrix_derivatives(
@@ -116,19 +189,19 @@ def constraint_matrix_derivatives(
 
     Returns dA: (n, 3, n), dB: (n, n, n); the last axis is p. Cost O(n^3) in memory (n = 50: 1 MB).
     """
-    omega = np.asarray(omega, dtype=float)
-    theta_h = omega[2]
-    psi = absolute_angles(theta_h, phi)
-    n = psi.size
-    below, upto, active = _masks(n)
-    sin_ik = np.where(below, np.sin(psi[:, None] - psi[None, :]), 0.0)
-    prefix = np.concatenate([np.zeros((n, 1)), np.cumsum(sin_ik, axis=1)], axis=1)[:, :n]  # P_i(q), q < n
-    dA = np.zeros((n, 3, n))
-    dA[:, 0, :] = np.where(upto, np.cos(psi)[:, None], 0.0)
-    dA[:, 1, :] = np.where(upto, np.sin(psi)[:, None], 0.0)
-    dA[:, 2, :] = np.where(upto, 2.0 * l * prefix - 2.0 * l * np.sin(theta_h - psi)[:, None], 0.0)
-    dB = np.where(active, -2.0 * l * (prefix[:, None, :] - prefix[:, :, None]), 0.0)
-    return dA, dB
+    return constraint_matrix_derivatives_kernel(float(np.asarray(omega, dtype=float)[2]), _as_float(phi),
+                                                float(l))
+
+
+@njit(cache=True)
+def drive_matrix_kernel(B: np.ndarray, R: float) -> np.ndarray:
+    """Eq. (7) compiled: D = [B, R E]; B: (n, n) m, R: m. Returns (n, 2n) m."""
+    n = B.shape[0]
+    D = np.zeros((n, 2 * n))
+    D[:, :n] = B
+    for i in range(n):
+        D[i, n + i] = R
+    return D
 
 
 def drive_matrix(B: np.ndarray, R: float) -> np.ndarray:
@@ -136,8 +209,29 @@ def drive_matrix(B: np.ndarray, R: float) -> np.ndarray:
 
     B: (n, n) m; R: m. Returns (n, 2n) m.
     """
-    n = B.shape[0]
-    return np.hstack([B, R * np.eye(n)])
+    return drive_matrix_kernel(_as_float(B), float(R))
+
+
+@njit(cache=True)
+def decouple_alpha_scalar(gamma: float, phi: float) -> float:
+    """Eq. (2): alpha = atan2(-sin gamma sin phi, cos phi) [rad] for one joint (gamma, phi in rad)."""
+    return np.arctan2(-np.sin(gamma) * np.sin(phi), np.cos(phi))
+
+
+@njit(cache=True)
+def decouple_beta_scalar(gamma: float, phi: float) -> float:
+    """Eq. (3) regularised: beta = asin(sin phi cos gamma) [rad] for one joint (gamma, phi in rad)."""
+    return np.arcsin(min(1.0, max(-1.0, np.sin(phi) * np.cos(gamma))))
+
+
+@vectorize(_F2, cache=True)
+def _decouple_alpha(gamma, phi):
+    return decouple_alpha_scalar(gamma, phi)
+
+
+@vectorize(_F2, cache=True)
+def _decouple_beta(gamma, phi):
+    return decouple_beta_scalar(gamma, phi)
 
 
 def decouple(gamma: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -152,9 +246,21 @@ def decouple(gamma: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray
     """
     gamma = np.asarray(gamma, dtype=float)
     phi = np.asarray(phi, dtype=float)
-    alpha = np.arctan2(-np.sin(gamma) * np.sin(phi), np.cos(phi))
-    beta = np.arcsin(np.clip(np.sin(phi) * np.cos(gamma), -1.0, 1.0))
-    return alpha, beta
+    return _decouple_alpha(gamma, phi), _decouple_beta(gamma, phi)
+
+
+@njit(cache=True)
+def child_world_roll_scalar(g: float, phi: float) -> float:
+    """World roll rho [rad] of a child whose joint sees total roll g [rad] at yaw phi [rad]; see
+    :func:`child_world_roll`."""
+    c = np.cos(g)
+    s = np.sin(g)
+    return g + np.arctan2((1.0 - np.cos(phi)) * s * c, c**2 * np.cos(phi) + s**2)
+
+
+@vectorize(_F2, cache=True)
+def _child_world_roll(g, phi):
+    return child_world_roll_scalar(g, phi)
 
 
 def child_world_roll(g: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -163,10 +269,24 @@ def child_world_roll(g: np.ndarray, phi: np.ndarray) -> np.ndarray:
     tan rho = tan g / cos phi, taken on the branch continuous in g (rho = g at multiples of pi/2, so the
     number of whole turns is kept). g, phi: rad, broadcast; |phi| < pi/2. Returns rho: rad.
     """
-    g = np.asarray(g, dtype=float)
-    phi = np.asarray(phi, dtype=float)
-    return g + np.arctan2((1.0 - np.cos(phi)) * np.sin(g) * np.cos(g),
-                          np.cos(g) ** 2 * np.cos(phi) + np.sin(g) ** 2)
+    return _child_world_roll(np.asarray(g, dtype=float), np.asarray(phi, dtype=float))
+
+
+@njit(cache=True)
+def joint_roll_scalar(rho_parent: float, rho_child: float, phi: float) -> float:
+    """Roll joint angle [rad] between a parent of world roll rho_parent and its child of world roll rho_child
+    at yaw phi (all rad); see :func:`joint_roll_from_world_rolls`."""
+    # tan g = cos(phi) tan(rho); same continuous-branch construction as child_world_roll with cos(phi) -> 1/cos
+    c = np.cos(phi)
+    cr = np.cos(rho_child)
+    sr = np.sin(rho_child)
+    g = rho_child + np.arctan2((c - 1.0) * sr * cr, cr**2 + c * sr**2)
+    return g - rho_parent
+
+
+@vectorize(_F3, cache=True)
+def _joint_roll(rho_parent, rho_child, phi):
+    return joint_roll_scalar(rho_parent, rho_child, phi)
 
 
 def joint_roll_from_world_rolls(rho_parent: np.ndarray, rho_child: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -175,13 +295,19 @@ def joint_roll_from_world_rolls(rho_parent: np.ndarray, rho_child: np.ndarray, p
     g solves tan rho_child = tan g / cos phi on the continuous branch; the joint roll is g - rho_parent.
     Arguments rad, broadcast. Returns rad.
     """
-    rho_child = np.asarray(rho_child, dtype=float)
-    phi = np.asarray(phi, dtype=float)
-    # tan g = cos(phi) tan(rho); same continuous-branch construction with cos(phi) -> 1/cos(phi)
-    c = np.cos(phi)
-    g = rho_child + np.arctan2((c - 1.0) * np.sin(rho_child) * np.cos(rho_child),
-                               np.cos(rho_child) ** 2 + c * np.sin(rho_child) ** 2)
-    return g - np.asarray(rho_parent, dtype=float)
+    return _joint_roll(np.asarray(rho_parent, dtype=float), np.asarray(rho_child, dtype=float),
+                       np.asarray(phi, dtype=float))
+
+
+@njit(cache=True)
+def world_rolls_from_joint_rolls_kernel(gamma_joint: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Compiled :func:`world_rolls_from_joint_rolls`: gamma_joint, phi (n,) float64 rad -> rho (n,) rad."""
+    rho = np.empty_like(gamma_joint)
+    parent = 0.0
+    for i in range(gamma_joint.size):
+        parent = child_world_roll_scalar(parent + gamma_joint[i], phi[i])
+        rho[i] = parent
+    return rho
 
 
 def world_rolls_from_joint_rolls(gamma_joint: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -189,14 +315,7 @@ def world_rolls_from_joint_rolls(gamma_joint: np.ndarray, phi: np.ndarray) -> np
 
     The head has no roll (rho_{-1} = 0). gamma_joint, phi: (n,) rad. Returns rho: (n,) rad. O(n) recursion.
     """
-    gamma_joint = np.asarray(gamma_joint, dtype=float)
-    phi = np.asarray(phi, dtype=float)
-    rho = np.empty_like(gamma_joint)
-    parent = 0.0
-    for i in range(gamma_joint.size):
-        parent = float(child_world_roll(parent + gamma_joint[i], phi[i]))
-        rho[i] = parent
-    return rho
+    return world_rolls_from_joint_rolls_kernel(_as_float(gamma_joint), _as_float(phi))
 
 
 def joint_rolls_from_world_rolls(rho: np.ndarray, phi: np.ndarray) -> np.ndarray:
