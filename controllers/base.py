@@ -7,6 +7,11 @@ Interface: a controller is a callable ``u = controller(t, omega, phi, gamma)`` w
 evaluated at every stage of an integrator); discrete decisions (the group switching of section 5) happen only in
 :meth:`Controller.advance`, which a backend calls once per control step. After each call ``controller.info``
 describes the solve that produced u (damping, singular values, motion group) and holds the A, B it used.
+
+The per-call math of every law is one numba kernel in the law's module (``<law>_law``), called with the packed
+``common`` parameters of :func:`common_parameters`; the classes are thin wrappers that validate options, hold the
+discrete state and fill ``info``. The compiled ideal rollout calls the same kernels through
+:mod:`controllers.compiled`.
 """
 
 from __future__ import annotations
@@ -16,9 +21,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from snake.core.kinematics import constraint_matrices
-from snake.core.linalg import damped_pinv
+from numba import njit
 
 __all__ = [
     "Geometry",
@@ -27,8 +30,21 @@ __all__ = [
     "ControlInfo",
     "Controller",
     "tracking_command",
+    "tracking_command_kernel",
+    "common_parameters",
     "require_positive",
+    "COMMON_SIZE",
+    "C_HALF_LENGTH",
+    "C_ROLL_RADIUS",
+    "C_SIGMA_THRESHOLD",
+    "C_LAMBDA_MAX",
 ]
+
+# Layout of the packed ``common`` float64 array every law kernel receives (see common_parameters).
+C_START, C_VELOCITY, C_GAIN = 0, 3, 6  # omega_d(0) [m, m, rad], omegadot_d [m/s, m/s, rad/s], diag K [1/s]
+C_HALF_LENGTH, C_ROLL_RADIUS = 9, 10  # l [m], R [m]
+C_SIGMA_THRESHOLD, C_LAMBDA_MAX = 11, 12  # damped solve settings [m]
+COMMON_SIZE = 13
 
 
 def require_positive(name: str, value: float, unit: str) -> None:
@@ -75,15 +91,29 @@ class LinearTarget:
         return np.asarray(self.velocity, dtype=float)
 
 
+@njit(cache=True)
+def tracking_command_kernel(common: np.ndarray, t: float, omega: np.ndarray) -> np.ndarray:
+    """Compiled :func:`tracking_command`; the target and gain are read from ``common`` (COMMON_SIZE,)."""
+    v = np.empty(3)
+    for k in range(3):
+        error = omega[k] - (common[C_START + k] + t * common[C_VELOCITY + k])
+        if k == 2:
+            error = (error + math.pi) % (2.0 * math.pi) - math.pi
+        v[k] = common[C_VELOCITY + k] - common[C_GAIN + k] * error
+    return v
+
+
 def tracking_command(target: LinearTarget, gain: np.ndarray, t: float, omega: np.ndarray) -> np.ndarray:
     """The head-velocity command of eq. (8), (11), (13) and (15): v = omegadot_d - K (omega - omega_d).
 
     The heading error is wrapped to [-pi, pi) so a snake that turned a full circle is not driven back.
     gain: (3,) diagonal of K [1/s]; omega: (3,) [m, m, rad]. Returns v: (3,) [m/s, m/s, rad/s].
     """
-    error = np.asarray(omega, dtype=float) - target.pose(t)
-    error[2] = (error[2] + math.pi) % (2.0 * math.pi) - math.pi
-    return target.rate(t) - gain * error
+    common = np.zeros(COMMON_SIZE)  # only the target and gain entries are read
+    common[C_START:C_START + 3] = target.start
+    common[C_VELOCITY:C_VELOCITY + 3] = target.velocity
+    common[C_GAIN:C_GAIN + 3] = gain
+    return tracking_command_kernel(common, float(t), np.asarray(omega, dtype=np.float64))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -96,6 +126,21 @@ class SolveSettings:
     def __post_init__(self) -> None:
         require_positive("sigma_threshold", self.sigma_threshold, "m")
         require_positive("lambda_max", self.lambda_max, "m")
+
+
+def common_parameters(geometry: Geometry, target: LinearTarget, gain: np.ndarray,
+                      solve: SolveSettings) -> np.ndarray:
+    """Pack what every law kernel needs into one float64 array (COMMON_SIZE,): omega_d(0), omegadot_d, diag K,
+    l, R, sigma_threshold, lambda_max (indices C_*)."""
+    common = np.empty(COMMON_SIZE)
+    common[C_START:C_START + 3] = target.start
+    common[C_VELOCITY:C_VELOCITY + 3] = target.velocity
+    common[C_GAIN:C_GAIN + 3] = gain
+    common[C_HALF_LENGTH] = geometry.half_length
+    common[C_ROLL_RADIUS] = geometry.roll_radius
+    common[C_SIGMA_THRESHOLD] = solve.sigma_threshold
+    common[C_LAMBDA_MAX] = solve.lambda_max
+    return common
 
 
 @dataclass
@@ -140,29 +185,31 @@ class Controller(ABC):
     def advance(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> None:  # noqa: B027
         """Discrete update at the start of a control step (no-op unless the law has discrete state)."""
 
+    def common(self) -> np.ndarray:
+        """This controller's packed target, gain, geometry and solve settings (see common_parameters)."""
+        return common_parameters(self.geometry, self.target, self.gain, self.solve)
+
     def __call__(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> np.ndarray:
         """u = [thetadot; gammadot]: (2n,) rad/s for the state at time t (s)."""
-        phi = np.asarray(phi, dtype=float)
+        phi = np.ascontiguousarray(phi, dtype=np.float64)
         if phi.shape != (self.n_units,):
             raise ValueError(f"phi must have shape ({self.n_units},), got {phi.shape}")
-        self.info = ControlInfo()
-        v = tracking_command(self.target, self.gain, t, omega)
-        A, B = constraint_matrices(omega, phi, self.geometry.half_length)
-        self.info.A, self.info.B = A, B
-        u = self.compute(omega, phi, v, A, B)
+        omega = np.ascontiguousarray(omega, dtype=np.float64)
+        u, damped, sigma_min, det_motion, A, B = self.evaluate(float(t), omega, phi)
+        self.info = ControlInfo(damped=bool(damped), sigma_min=float(sigma_min),
+                                motion_group=self.info_motion_group(), det_ATA_motion=float(det_motion), A=A, B=B)
         if not np.all(np.isfinite(u)):
             raise FloatingPointError(f"{type(self).__name__} produced a non-finite u at t = {t:.6g} s")
         return u
 
-    @abstractmethod
-    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
-                B: np.ndarray) -> np.ndarray:
-        """The control law proper: u (2n,) from v (3,) and eq. (6)'s A (n, 3), B (n, n)."""
+    def info_motion_group(self) -> int:
+        """The motion group reported in info (grouped alternation overrides it), else -1."""
+        return -1
 
-    def pinv(self, M: np.ndarray) -> np.ndarray:
-        """Damped pseudo-inverse of M with this controller's settings; records the event in self.info."""
-        result = damped_pinv(M, self.solve.sigma_threshold, self.solve.lambda_max)
-        self.info.damped = self.info.damped or result.damped
-        self.info.sigma_min = min(self.info.sigma_min, result.sigma_min) if math.isfinite(
-            self.info.sigma_min) else result.sigma_min
-        return result.pinv
+    @abstractmethod
+    def evaluate(self, t: float, omega: np.ndarray, phi: np.ndarray) -> tuple:
+        """Call the law's compiled kernel: (u (2n,), damped, sigma_min, det_ATA_motion, A (n, 3), B (n, n))."""
+
+    @abstractmethod
+    def compiled_law(self) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+        """(law code, float options (k,), index array a, index array b) for controllers.compiled.law_command."""

@@ -20,11 +20,23 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from controllers.base import Controller
-from controllers.manipulability import PotentialWeights, potential_gradient
+from controllers.base import (
+    C_HALF_LENGTH,
+    C_LAMBDA_MAX,
+    C_ROLL_RADIUS,
+    C_SIGMA_THRESHOLD,
+    Controller,
+    tracking_command_kernel,
+)
+from controllers.manipulability import PotentialWeights, potential_gradient_kernel
+from snake.core.kinematics import constraint_matrices_kernel
+from snake.core.linalg import damped_pinv_kernel
 
-__all__ = ["CompositeController", "split_rows"]
+__all__ = ["CompositeController", "split_rows", "composite_law", "LAW_CODE"]
+
+LAW_CODE = 2  # controllers.compiled.law_command
 
 SPLITS = ("complementary", "literal", "normalised")
 
@@ -41,12 +53,46 @@ def split_rows(n_units: int, configuration_rows: tuple[int, ...]) -> tuple[np.nd
         raise ValueError(f"configuration_rows must be paper rows in 1..{n_units}, got {rows!r} (bad: {bad})")
     if len(set(rows)) != len(rows):
         raise ValueError(f"configuration_rows has duplicates: {rows!r}")
-    s = np.array(sorted(r - 1 for r in rows), dtype=int)
-    m = np.setdiff1d(np.arange(n_units), s)
+    s = np.array(sorted(r - 1 for r in rows), dtype=np.int64)
+    m = np.setdiff1d(np.arange(n_units, dtype=np.int64), s)
     if m.size < 3:
         raise ValueError(
             f"configuration_rows {rows!r} leave {m.size} motion rows out of n = {n_units}; at least 3 are needed")
     return s, m
+
+
+@njit(cache=True)
+def composite_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, rows_s: np.ndarray,
+                  rows_m: np.ndarray, eps: float, joint_share: float, roll_share: float, a: float, b: float):
+    """Eq. (11)-(14) compiled for configuration rows rows_s and motion rows rows_m (0-based, sorted).
+
+    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters; eps: rad/s per
+    unit of eta; (joint_share, roll_share): the shares of v (CompositeController.shares); a, b: weights of V.
+    Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], nan, A (n, 3), B (n, n)).
+    """
+    v = tracking_command_kernel(common, t, omega)
+    l = common[C_HALF_LENGTH]
+    R = common[C_ROLL_RADIUS]
+    A, B = constraint_matrices_kernel(omega[2], phi, l)
+    n = phi.size
+    Am = A[rows_m]
+    Bm = B[rows_m]
+    Bm_pinv, sigma_min, damped = damped_pinv_kernel(Bm, common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
+    u1 = Bm_pinv @ (joint_share * (Am @ v))  # eq. (11), range part
+    if eps != 0.0:
+        eta = potential_gradient_kernel(omega[2], phi, l, A, B, np.arange(n), rows_m, a, b)
+        null = eta - Bm_pinv @ (Bm @ eta)  # (I - B_m^+ B_m) eta
+        u1 = u1 + eps * null
+    u = np.empty(2 * n)
+    u[:n] = u1
+    omegadot = (joint_share + roll_share) * v  # what the motion rows make the head do
+    u2s = (A[rows_s] @ omegadot - B[rows_s] @ u1) / R  # eq. (12)
+    u2m = roll_share * (Am @ v) / R  # eq. (13)
+    for k in range(rows_s.size):
+        u[n + rows_s[k]] = u2s[k]
+    for k in range(rows_m.size):
+        u[n + rows_m[k]] = u2m[k]
+    return u, damped, sigma_min, np.nan, A, B  # eq. (14)
 
 
 @dataclass
@@ -71,7 +117,6 @@ class CompositeController(Controller):
             raise ValueError(f"xi must be > -1 with split='normalised' (shares divide by 1 + xi), got {self.xi!r}")
         if self.weights is None:
             self.weights = PotentialWeights.paper(self.geometry.half_length)
-        self.all_rows = np.arange(self.n_units)
 
     def shares(self) -> tuple[float, float]:
         """(joint share, roll share) of v on the motion rows for the chosen reading of eq. (11) + (13)."""
@@ -81,19 +126,12 @@ class CompositeController(Controller):
             return 1.0, self.xi
         return 1.0 / (1.0 + self.xi), self.xi / (1.0 + self.xi)
 
-    def compute(self, omega, phi, v, A, B):
-        s, m = self.rows_s, self.rows_m
-        Bm_pinv = self.pinv(B[m])
+    def evaluate(self, t, omega, phi):
         joint_share, roll_share = self.shares()
-        u1 = Bm_pinv @ (joint_share * (A[m] @ v))  # eq. (11), range part
-        if self.eps != 0.0:
-            eta = potential_gradient(omega, phi, self.geometry.half_length, A, B, self.all_rows, m,
-                                     self.weights)
-            null = eta - Bm_pinv @ (B[m] @ eta)  # (I - B_m^+ B_m) eta
-            u1 = u1 + self.eps * null
-        R = self.geometry.roll_radius
-        u2 = np.empty(self.n_units)
-        omegadot = (joint_share + roll_share) * v  # what the motion rows make the head do
-        u2[s] = (A[s] @ omegadot - B[s] @ u1) / R  # eq. (12)
-        u2[m] = roll_share * (A[m] @ v) / R  # eq. (13)
-        return np.concatenate([u1, u2])  # eq. (14)
+        return composite_law(t, omega, phi, self.common(), self.rows_s, self.rows_m, float(self.eps),
+                             float(joint_share), float(roll_share), float(self.weights.a), float(self.weights.b))
+
+    def compiled_law(self):
+        joint_share, roll_share = self.shares()
+        options = np.array([self.eps, joint_share, roll_share, self.weights.a, self.weights.b], dtype=float)
+        return LAW_CODE, options, self.rows_s, self.rows_m

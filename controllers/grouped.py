@@ -10,7 +10,9 @@ paper) it becomes a configuration group and another group takes over: the one wi
 only if that is larger than the current group's (``takeover="best"``, default; without the second condition the
 motion group chatters every step once all groups are below the threshold), or the next in order
 (``takeover="next"``); see docs/paper-notes.md.
-Switching is decided only in :meth:`advance`, once per control step.
+Switching is decided only in :meth:`advance`, once per control step (compiled: :func:`grouped_switch`, which the
+compiled ideal rollout calls too). Groups are passed to the kernels as ``group_of: (n,) int64``, the 0-based group
+of each unit.
 """
 
 from __future__ import annotations
@@ -19,13 +21,24 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from controllers.base import Controller
-from snake.core.kinematics import constraint_matrices
+from controllers.base import (
+    C_HALF_LENGTH,
+    C_LAMBDA_MAX,
+    C_ROLL_RADIUS,
+    C_SIGMA_THRESHOLD,
+    Controller,
+    tracking_command_kernel,
+)
+from snake.core.kinematics import constraint_matrices_kernel
+from snake.core.linalg import damped_pinv_kernel
 
-__all__ = ["GroupedAlternationController", "validate_groups"]
+__all__ = ["GroupedAlternationController", "validate_groups", "group_dets", "grouped_law", "grouped_switch",
+           "LAW_CODE"]
 
 TAKEOVERS = ("best", "next")
+LAW_CODE = 4  # controllers.compiled.law_command
 
 
 def validate_groups(n_units: int, groups: tuple[tuple[int, ...], ...]) -> list[np.ndarray]:
@@ -39,12 +52,57 @@ def validate_groups(n_units: int, groups: tuple[tuple[int, ...], ...]) -> list[n
     small = [g for g in groups if len(g) < 3]
     if small:
         raise ValueError(f"every group needs >= 3 units to be a motion group, got {small!r}")
-    return [np.array(sorted(u - 1 for u in g), dtype=int) for g in groups]
+    return [np.array(sorted(u - 1 for u in g), dtype=np.int64) for g in groups]
 
 
-def group_dets(A: np.ndarray, groups: list[np.ndarray]) -> np.ndarray:
-    """det(A_g^T A_g) [m^2] for every group g."""
-    return np.array([np.linalg.det(A[g].T @ A[g]) for g in groups])
+@njit(cache=True)
+def group_dets(A: np.ndarray, group_of: np.ndarray) -> np.ndarray:
+    """det(A_g^T A_g) [m^2] for every group g; A: (n, 3), group_of: (n,) int64 0-based group of each unit."""
+    n_groups = group_of.max() + 1
+    dets = np.empty(n_groups)
+    for g in range(n_groups):
+        Ag = A[np.where(group_of == g)[0]]
+        dets[g] = np.linalg.det(Ag.T @ Ag)
+    return dets
+
+
+@njit(cache=True)
+def grouped_switch(A: np.ndarray, group_of: np.ndarray, motion_group: int, threshold: float,
+                   takeover_next: bool) -> int:
+    """Section 5's switching rule at one control step: the motion group after it (== motion_group if kept).
+
+    A: (n, 3) of eq. (6) at the step's state; threshold: m^2; takeover_next: ``takeover="next"``.
+    """
+    dets = group_dets(A, group_of)
+    if dets[motion_group] >= threshold:
+        return motion_group
+    if takeover_next:
+        return (motion_group + 1) % dets.size
+    return np.argmax(dets)  # == motion_group where every other group is even closer to singular
+
+
+@njit(cache=True)
+def grouped_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, group_of: np.ndarray,
+                motion_group: int):
+    """Section 5 compiled: u1 = B_m^+ A_m v, u2m = 0, R u2s = A_s v - B_s u1 for motion group motion_group.
+
+    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters.
+    Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], det(A_m^T A_m) [m^2], A (n, 3), B (n, n)).
+    """
+    v = tracking_command_kernel(common, t, omega)
+    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
+    n = phi.size
+    m = np.where(group_of == motion_group)[0]
+    s = np.where(group_of != motion_group)[0]
+    Am = A[m]
+    P, sigma_min, damped = damped_pinv_kernel(B[m], common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
+    u1 = P @ (Am @ v)
+    u = np.zeros(2 * n)
+    u[:n] = u1
+    u2s = (A[s] @ v - B[s] @ u1) / common[C_ROLL_RADIUS]
+    for k in range(s.size):
+        u[n + s[k]] = u2s[k]
+    return u, damped, sigma_min, np.linalg.det(Am.T @ Am), A, B
 
 
 @dataclass
@@ -58,6 +116,9 @@ class GroupedAlternationController(Controller):
     def __post_init__(self) -> None:
         super().__post_init__()
         self.index_groups = validate_groups(self.n_units, self.groups)
+        self.group_of = np.empty(self.n_units, dtype=np.int64)
+        for g, units in enumerate(self.index_groups):
+            self.group_of[units] = g
         if not (math.isfinite(self.threshold) and self.threshold > 0):
             raise ValueError(f"threshold must be finite and > 0 m^2, got {self.threshold!r}")
         if self.takeover not in TAKEOVERS:
@@ -65,34 +126,29 @@ class GroupedAlternationController(Controller):
         self.motion_group = 0
         self.switch_times: list[float] = []
 
+    def _A(self, omega, phi) -> np.ndarray:
+        return constraint_matrices_kernel(float(np.asarray(omega, dtype=float)[2]),
+                                          np.ascontiguousarray(phi, dtype=np.float64), self.geometry.half_length)[0]
+
     def reset(self, t, omega, phi, gamma):
         super().reset(t, omega, phi, gamma)
-        A, _ = constraint_matrices(omega, phi, self.geometry.half_length)
-        self.motion_group = int(np.argmax(group_dets(A, self.index_groups)))
+        self.motion_group = int(np.argmax(group_dets(self._A(omega, phi), self.group_of)))
         self.switch_times = []
 
     def advance(self, t, omega, phi, gamma):
-        A, _ = constraint_matrices(omega, phi, self.geometry.half_length)
-        dets = group_dets(A, self.index_groups)
-        if dets[self.motion_group] >= self.threshold:
-            return
-        if self.takeover == "next":
-            self.motion_group = (self.motion_group + 1) % len(self.index_groups)
-        else:
-            best = int(np.argmax(dets))
-            if best == self.motion_group:  # every other group is even closer to singular: keep this one
-                return
-            self.motion_group = best
-        self.switch_times.append(float(t))
+        new = int(grouped_switch(self._A(omega, phi), self.group_of, self.motion_group, float(self.threshold),
+                                 self.takeover == "next"))
+        if new != self.motion_group:
+            self.motion_group = new
+            self.switch_times.append(float(t))
 
-    def compute(self, omega, phi, v, A, B):
-        m = self.index_groups[self.motion_group]
-        s = np.setdiff1d(np.arange(self.n_units), m)
-        u1 = self.pinv(B[m]) @ (A[m] @ v)
-        u2 = np.zeros(self.n_units)
-        u2[s] = (A[s] @ v - B[s] @ u1) / self.geometry.roll_radius
-        self.info.motion_group = self.motion_group
-        self.info.det_ATA_motion = float(np.linalg.det(A[m].T @ A[m]))
-        return np.concatenate([u1, u2])
+    def info_motion_group(self) -> int:
+        return self.motion_group
 
+    def evaluate(self, t, omega, phi):
+        return grouped_law(t, omega, phi, self.common(), self.group_of, self.motion_group)
 
+    def compiled_law(self):
+        empty = np.zeros(0, dtype=np.int64)
+        options = np.array([self.threshold, 1.0 if self.takeover == "next" else 0.0])
+        return LAW_CODE, options, self.group_of, empty

@@ -15,10 +15,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from snake.core.kinematics import constraint_matrix_derivatives
+from snake.core.kinematics import constraint_matrix_derivatives_kernel
 
-__all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient"]
+__all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -39,14 +40,17 @@ class PotentialWeights:
                 raise ValueError(f"potential weight {name} must be finite and >= 0, got {value!r}")
 
 
+@njit(cache=True)
 def adjugate3(M: np.ndarray) -> np.ndarray:
     """Adjugate of a 3 x 3 matrix, adj(M) M = det(M) I: row k is the cross product of columns k+1 and k+2."""
-    a, b, c = M[:, 0], M[:, 1], M[:, 2]
-    return np.array([
-        [b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0]],
-        [c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0]],
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]],
-    ])
+    a0, a1, a2 = M[0, 0], M[1, 0], M[2, 0]
+    b0, b1, b2 = M[0, 1], M[1, 1], M[2, 1]
+    c0, c1, c2 = M[0, 2], M[1, 2], M[2, 2]
+    out = np.empty((3, 3))
+    out[0, 0], out[0, 1], out[0, 2] = b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0
+    out[1, 0], out[1, 1], out[1, 2] = c1 * a2 - c2 * a1, c2 * a0 - c0 * a2, c0 * a1 - c1 * a0
+    out[2, 0], out[2, 1], out[2, 2] = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    return out
 
 
 def potential(A: np.ndarray, B: np.ndarray, rows_A: np.ndarray, rows_B: np.ndarray,
@@ -56,20 +60,41 @@ def potential(A: np.ndarray, B: np.ndarray, rows_A: np.ndarray, rows_B: np.ndarr
     return float(weights.a * np.linalg.det(Ar.T @ Ar) + weights.b * np.linalg.det(Br @ Br.T))
 
 
+@njit(cache=True)
+def potential_gradient_kernel(theta_h: float, phi: np.ndarray, half_length: float, A: np.ndarray, B: np.ndarray,
+                              rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Compiled :func:`potential_gradient`: theta_h rad, phi (n,) rad, l m, A (n, 3), B (n, n), rows int64
+    0-based, weights a [1/m^2] and b [1/m^(2m)]. Returns eta: (n,) [1/rad]."""
+    dA, dB = constraint_matrix_derivatives_kernel(theta_h, phi, half_length)
+    n = phi.size
+    Ar = A[rows_A]
+    G = Ar @ adjugate3(Ar.T @ Ar)  # (r, 3)
+    acc = np.zeros(n)
+    for i in range(rows_A.size):
+        for k in range(3):
+            acc += G[i, k] * dA[rows_A[i], k]
+    eta = 2.0 * a * acc
+    if b > 0.0:
+        Br = B[rows_B]
+        N = Br @ Br.T
+        X = np.linalg.solve(N, Br)  # N^-1 B_r, (r, n)
+        acc = np.zeros(n)
+        for i in range(rows_B.size):
+            for k in range(n):
+                acc += X[i, k] * dB[rows_B[i], k]
+        eta = eta + 2.0 * b * np.linalg.det(N) * acc
+    return eta
+
+
 def potential_gradient(omega: np.ndarray, phi: np.ndarray, half_length: float, A: np.ndarray, B: np.ndarray,
                        rows_A: np.ndarray, rows_B: np.ndarray, weights: PotentialWeights) -> np.ndarray:
     """eta = dV/dphi: (n,) [1/rad], omega held fixed, by Jacobi's formula with analytic dA/dphi, dB/dphi.
 
     d det(A_r^T A_r)/dphi_p = 2 sum_ik (A_r adj(A_r^T A_r))_ik dA_r[i, k, p];
     d det(B_r B_r^T)/dphi_p = 2 det(N) sum_ik (N^-1 B_r)_ik dB_r[i, k, p], N = B_r B_r^T.
+    Compiled: :func:`potential_gradient_kernel`.
     """
-    dA, dB = constraint_matrix_derivatives(omega, phi, half_length)
-    Ar = A[rows_A]
-    G = Ar @ adjugate3(Ar.T @ Ar)  # (r, 3)
-    eta = 2.0 * weights.a * np.einsum("ik,ikp->p", G, dA[rows_A])
-    if weights.b > 0.0:
-        Br = B[rows_B]
-        N = Br @ Br.T
-        X = np.linalg.solve(N, Br)  # N^-1 B_r, (r, n)
-        eta += 2.0 * weights.b * np.linalg.det(N) * np.einsum("ik,ikp->p", X, dB[rows_B])
-    return eta
+    return potential_gradient_kernel(
+        float(np.asarray(omega, dtype=float)[2]), np.ascontiguousarray(phi, dtype=np.float64), float(half_length),
+        np.ascontiguousarray(A, dtype=np.float64), np.ascontiguousarray(B, dtype=np.float64),
+        np.asarray(rows_A, dtype=np.int64), np.asarray(rows_B, dtype=np.int64), float(weights.a), float(weights.b))

@@ -10,12 +10,46 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from controllers.base import Controller
-from controllers.manipulability import PotentialWeights, potential_gradient
-from snake.core.kinematics import drive_matrix
+from controllers.base import (
+    C_HALF_LENGTH,
+    C_LAMBDA_MAX,
+    C_ROLL_RADIUS,
+    C_SIGMA_THRESHOLD,
+    Controller,
+    tracking_command_kernel,
+)
+from controllers.manipulability import PotentialWeights, potential_gradient_kernel
+from snake.core.kinematics import constraint_matrices_kernel, drive_matrix_kernel
+from snake.core.linalg import damped_pinv_kernel
 
-__all__ = ["NullSpaceController"]
+__all__ = ["NullSpaceController", "null_space_law", "LAW_CODE"]
+
+LAW_CODE = 3  # controllers.compiled.law_command
+
+
+@njit(cache=True)
+def null_space_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, eps: float, a: float,
+                   b: float):
+    """Eq. (15) compiled: u = D^+ A v + eps (I - D^+ D) [eta; 0], eta over all rows.
+
+    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters; eps: rad/s per
+    unit of eta; a, b: weights of V. Returns (u (2n,) rad/s, damped, sigma_min of D [m], nan, A, B).
+    """
+    v = tracking_command_kernel(common, t, omega)
+    l = common[C_HALF_LENGTH]
+    A, B = constraint_matrices_kernel(omega[2], phi, l)
+    n = phi.size
+    D = drive_matrix_kernel(B, common[C_ROLL_RADIUS])
+    D_pinv, sigma_min, damped = damped_pinv_kernel(D, common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
+    u = D_pinv @ (A @ v)
+    if eps != 0.0:
+        rows = np.arange(n)
+        eta1 = np.zeros(2 * n)
+        eta1[:n] = potential_gradient_kernel(omega[2], phi, l, A, B, rows, rows, a, b)
+        u = u + eps * (eta1 - D_pinv @ (D @ eta1))
+    return u, damped, sigma_min, np.nan, A, B
 
 
 @dataclass
@@ -31,15 +65,11 @@ class NullSpaceController(Controller):
             raise ValueError(f"eps must be finite, got {self.eps!r}")
         if self.weights is None:
             self.weights = PotentialWeights.paper(self.geometry.half_length)
-        self.all_rows = np.arange(self.n_units)
 
-    def compute(self, omega, phi, v, A, B):
-        D = drive_matrix(B, self.geometry.roll_radius)
-        D_pinv = self.pinv(D)
-        u = D_pinv @ (A @ v)
-        if self.eps != 0.0:
-            eta = potential_gradient(omega, phi, self.geometry.half_length, A, B, self.all_rows,
-                                     self.all_rows, self.weights)
-            eta1 = np.concatenate([eta, np.zeros(self.n_units)])
-            u = u + self.eps * (eta1 - D_pinv @ (D @ eta1))
-        return u
+    def evaluate(self, t, omega, phi):
+        return null_space_law(t, omega, phi, self.common(), float(self.eps), float(self.weights.a),
+                              float(self.weights.b))
+
+    def compiled_law(self):
+        empty = np.zeros(0, dtype=np.int64)
+        return LAW_CODE, np.array([self.eps, self.weights.a, self.weights.b], dtype=float), empty, empty

@@ -10,10 +10,29 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from controllers.base import Controller
+from controllers.base import C_HALF_LENGTH, C_ROLL_RADIUS, Controller, tracking_command_kernel
+from snake.core.kinematics import constraint_matrices_kernel
 
-__all__ = ["RollOnlyController"]
+__all__ = ["RollOnlyController", "roll_only_law", "LAW_CODE"]
+
+LAW_CODE = 1  # controllers.compiled.law_command
+
+
+@njit(cache=True)
+def roll_only_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, xi: float):
+    """Eq. (13) with u1 = 0, compiled: u2 = xi A v / R.
+
+    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters; xi: 1.
+    Returns (u (2n,) rad/s, False, nan, nan, A (n, 3), B (n, n)): no matrix is inverted.
+    """
+    v = tracking_command_kernel(common, t, omega)
+    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
+    n = phi.size
+    u = np.zeros(2 * n)
+    u[n:] = xi * (A @ v) / common[C_ROLL_RADIUS]
+    return u, False, np.nan, np.nan, A, B
 
 
 @dataclass
@@ -27,5 +46,9 @@ class RollOnlyController(Controller):
         if not math.isfinite(self.xi):
             raise ValueError(f"xi must be finite, got {self.xi!r}")
 
-    def compute(self, omega, phi, v, A, B):
-        return np.concatenate([np.zeros(self.n_units), self.xi * (A @ v) / self.geometry.roll_radius])
+    def evaluate(self, t, omega, phi):
+        return roll_only_law(t, omega, phi, self.common(), float(self.xi))
+
+    def compiled_law(self):
+        empty = np.zeros(0, dtype=np.int64)
+        return LAW_CODE, np.array([float(self.xi)]), empty, empty
