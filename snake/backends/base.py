@@ -7,19 +7,21 @@ A backend holds the planar state (omega, phi, gamma) of one snake and advances i
     backend.step(controller, t, record.u)     # advance to t + control_dt
 
 ``observe`` returns a :class:`StepRecord`; its ``extra`` mapping carries backend-specific per-step fields
-(MuJoCo: slip, tilt, forces, ...), logged under their own names.
+(MuJoCo: slip, tilt, forces, ...), logged under their own names. A backend that can run the whole loop itself
+(the compiled ideal backend) also implements :meth:`Backend.rollout`, which simulate() then uses instead.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from controllers.base import Controller
 
-__all__ = ["Backend", "StepRecord", "PlanarState"]
+__all__ = ["Backend", "StepRecord", "PlanarState", "Rollout"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,15 @@ class StepRecord:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
 
 
+@dataclass
+class Rollout:
+    """A whole run done by :meth:`Backend.rollout`: the log (snake.run.simulate's fields except switch_times,
+    rows filled so far) and the error that stopped the run (None where it finished)."""
+
+    log: dict[str, np.ndarray]
+    failure: Exception | None
+
+
 class Backend(ABC):
     """Base class of the kinematic and MuJoCo backends."""
 
@@ -88,3 +99,10 @@ class Backend(ABC):
     @abstractmethod
     def step(self, controller: Controller, t: float, u: np.ndarray) -> None:
         """Advance the state from t to t + control_dt."""
+
+    def rollout(self, controller: Controller, n_samples: int,
+                on_progress: Callable[[int], None] | None = None) -> Rollout | None:
+        """Optionally run all n_samples control steps at once, exactly as snake.run.simulate's loop would
+        (advance, observe, step), calling on_progress(rows done) now and then. None: not supported, the caller
+        steps from Python."""
+        return None

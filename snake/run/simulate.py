@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from controllers.base import Controller
 from snake.backends.base import Backend, PlanarState
 from snake.io.progress import Progress
 from snake.scenarios import Scenario
@@ -62,44 +63,55 @@ def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
     controller = scenario.make_controller()
     controller.reset(0.0, omega0, phi0, gamma0)
     n_samples = scenario.n_steps + 1
-    dt = backend.control_dt
-    # Preallocated from the first row's shapes, so memory grows by the log's own size and nothing else.
-    buffers: dict[str, np.ndarray] = {}
-    filled = 0
-    failure: Exception | None = None
     with Progress(n_samples, label or f"{scenario.name} {backend.name}", enabled=progress) as bar:
-        for k in range(n_samples):
-            t = k * dt
-            try:
-                state = backend.state()
-                controller.advance(t, state.omega, state.phi, state.gamma)
-                record = backend.observe(controller, t)
-            except (RuntimeError, FloatingPointError) as exc:  # non-finite command, divergence
-                failure = exc
-                break
-            row = {
-                "t": t, "omega": state.omega, "omega_d": scenario.target.pose(t), "phi": state.phi,
-                "gamma": state.gamma, "u": record.u, "omegadot": record.omegadot, "det_ATA": record.det_ATA,
-                "residual": record.residual, "damped": record.damped,
-                "motion_group": controller.info.motion_group, "det_ATA_motion": controller.info.det_ATA_motion,
-                **record.extra,
-            }
-            if not buffers:
-                buffers = {key: np.empty((n_samples, *np.shape(value)), dtype=np.asarray(value).dtype)
-                           for key, value in row.items()}
-            for key, value in row.items():
-                buffers[key][k] = value
-            filled = k + 1
-            if k < n_samples - 1:
-                try:
-                    backend.step(controller, t, record.u)
-                except (RuntimeError, FloatingPointError) as exc:  # divergence detected by the backend
-                    failure = exc
-                    break
-            bar.update(k + 1)
-    log = {key: buf[:filled].copy() if filled < n_samples else buf for key, buf in buffers.items()}
+        fast = backend.rollout(controller, n_samples, bar.update)
+        if fast is not None:  # the backend ran the same loop itself (compiled)
+            log, failure = fast.log, fast.failure
+        else:
+            log, failure = _step_loop(scenario, backend, controller, n_samples, bar)
     log.setdefault("t", np.zeros(0))
     log["switch_times"] = np.asarray(getattr(controller, "switch_times", []), dtype=float)
     if failure is not None:
         raise RunAborted(f"{scenario.name} on {backend.name} stopped: {failure}", log) from failure
     return log
+
+
+def _step_loop(scenario: Scenario, backend: Backend, controller: Controller, n_samples: int,
+               bar: Progress) -> tuple[dict[str, np.ndarray], Exception | None]:
+    """The control loop in Python: per sample advance, observe, log the row, step. Returns (log, failure)."""
+    dt = backend.control_dt
+    # Preallocated from the first row's shapes, so memory grows by the log's own size and nothing else.
+    buffers: dict[str, np.ndarray] = {}
+    filled = 0
+    failure: Exception | None = None
+    for k in range(n_samples):
+        t = k * dt
+        try:
+            state = backend.state()
+            controller.advance(t, state.omega, state.phi, state.gamma)
+            record = backend.observe(controller, t)
+        except (RuntimeError, FloatingPointError) as exc:  # non-finite command, divergence
+            failure = exc
+            break
+        row = {
+            "t": t, "omega": state.omega, "omega_d": scenario.target.pose(t), "phi": state.phi,
+            "gamma": state.gamma, "u": record.u, "omegadot": record.omegadot, "det_ATA": record.det_ATA,
+            "residual": record.residual, "damped": record.damped,
+            "motion_group": controller.info.motion_group, "det_ATA_motion": controller.info.det_ATA_motion,
+            **record.extra,
+        }
+        if not buffers:
+            buffers = {key: np.empty((n_samples, *np.shape(value)), dtype=np.asarray(value).dtype)
+                       for key, value in row.items()}
+        for key, value in row.items():
+            buffers[key][k] = value
+        filled = k + 1
+        if k < n_samples - 1:
+            try:
+                backend.step(controller, t, record.u)
+            except (RuntimeError, FloatingPointError) as exc:  # divergence detected by the backend
+                failure = exc
+                break
+        bar.update(k + 1)
+    log = {key: buf[:filled].copy() if filled < n_samples else buf for key, buf in buffers.items()}
+    return log, failure
