@@ -21,7 +21,8 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
+
+from snake.core.jit import njit
 
 __all__ = [
     "Geometry",
@@ -91,7 +92,7 @@ class LinearTarget:
         return np.asarray(self.velocity, dtype=float)
 
 
-@njit(cache=True)
+@njit
 def tracking_command_kernel(common: np.ndarray, t: float, omega: np.ndarray) -> np.ndarray:
     """Compiled :func:`tracking_command`; the target and gain are read from ``common`` (COMMON_SIZE,)."""
     v = np.empty(3)

@@ -9,10 +9,10 @@ motion group is the only discrete state of the paper's laws (section 5), -1 for 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from controllers import composite, grouped, null_space, resolved_rate, roll_only
 from controllers.base import C_HALF_LENGTH
+from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 
 __all__ = ["law_command", "law_advance", "GROUPED"]
@@ -20,7 +20,7 @@ __all__ = ["law_command", "law_advance", "GROUPED"]
 GROUPED = grouped.LAW_CODE
 
 
-@njit(cache=True)
+@njit
 def law_command(code: int, common: np.ndarray, options: np.ndarray, index_a: np.ndarray, index_b: np.ndarray,
                 motion_group: int, t: float, omega: np.ndarray, phi: np.ndarray):
     """u of law ``code`` at (t, omega, phi): (u (2n,) rad/s, damped, sigma_min [m], det_ATA_motion [m^2],
@@ -37,7 +37,7 @@ def law_command(code: int, common: np.ndarray, options: np.ndarray, index_a: np.
     return grouped.grouped_law(t, omega, phi, common, index_a, motion_group)
 
 
-@njit(cache=True)
+@njit
 def law_advance(code: int, common: np.ndarray, options: np.ndarray, index_a: np.ndarray, motion_group: int,
                 omega: np.ndarray, phi: np.ndarray) -> int:
     """Discrete update at the start of a control step (Controller.advance): the motion group after it."""

@@ -20,7 +20,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from controllers.base import (
     C_HALF_LENGTH,
@@ -31,6 +30,7 @@ from controllers.base import (
     tracking_command_kernel,
 )
 from controllers.manipulability import PotentialWeights, potential_gradient_kernel
+from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import damped_pinv_kernel
 
@@ -61,7 +61,7 @@ def split_rows(n_units: int, configuration_rows: tuple[int, ...]) -> tuple[np.nd
     return s, m
 
 
-@njit(cache=True)
+@njit
 def composite_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, rows_s: np.ndarray,
                   rows_m: np.ndarray, eps: float, joint_share: float, roll_share: float, a: float, b: float):
     """Eq. (11)-(14) compiled for configuration rows rows_s and motion rows rows_m (0-based, sorted).

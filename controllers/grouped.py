@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from controllers.base import (
     C_HALF_LENGTH,
@@ -31,8 +30,9 @@ from controllers.base import (
     Controller,
     tracking_command_kernel,
 )
+from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import damped_pinv_kernel
+from snake.core.linalg import damped_pinv_kernel, gram_det3
 
 __all__ = ["GroupedAlternationController", "validate_groups", "group_dets", "grouped_law", "grouped_switch",
            "LAW_CODE"]
@@ -55,18 +55,18 @@ def validate_groups(n_units: int, groups: tuple[tuple[int, ...], ...]) -> list[n
     return [np.array(sorted(u - 1 for u in g), dtype=np.int64) for g in groups]
 
 
-@njit(cache=True)
+@njit
 def group_dets(A: np.ndarray, group_of: np.ndarray) -> np.ndarray:
     """det(A_g^T A_g) [m^2] for every group g; A: (n, 3), group_of: (n,) int64 0-based group of each unit."""
     n_groups = group_of.max() + 1
     dets = np.empty(n_groups)
     for g in range(n_groups):
         Ag = A[np.where(group_of == g)[0]]
-        dets[g] = np.linalg.det(Ag.T @ Ag)
+        dets[g] = gram_det3(Ag)
     return dets
 
 
-@njit(cache=True)
+@njit
 def grouped_switch(A: np.ndarray, group_of: np.ndarray, motion_group: int, threshold: float,
                    takeover_next: bool) -> int:
     """Section 5's switching rule at one control step: the motion group after it (== motion_group if kept).
@@ -81,7 +81,7 @@ def grouped_switch(A: np.ndarray, group_of: np.ndarray, motion_group: int, thres
     return np.argmax(dets)  # == motion_group where every other group is even closer to singular
 
 
-@njit(cache=True)
+@njit
 def grouped_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, group_of: np.ndarray,
                 motion_group: int):
     """Section 5 compiled: u1 = B_m^+ A_m v, u2m = 0, R u2s = A_s v - B_s u1 for motion group motion_group.
@@ -102,7 +102,7 @@ def grouped_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray
     u2s = (A[s] @ v - B[s] @ u1) / common[C_ROLL_RADIUS]
     for k in range(s.size):
         u[n + s[k]] = u2s[k]
-    return u, damped, sigma_min, np.linalg.det(Am.T @ Am), A, B
+    return u, damped, sigma_min, gram_det3(Am), A, B
 
 
 @dataclass

@@ -15,9 +15,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from snake.core.kinematics import constraint_matrix_derivatives_kernel
+from snake.core.jit import njit
+from snake.core.kinematics import absolute_angles_kernel, sine_prefix_kernel
+from snake.core.linalg import jacobi_rows
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel"]
 
@@ -40,7 +41,7 @@ class PotentialWeights:
                 raise ValueError(f"potential weight {name} must be finite and >= 0, got {value!r}")
 
 
-@njit(cache=True)
+@njit
 def adjugate3(M: np.ndarray) -> np.ndarray:
     """Adjugate of a 3 x 3 matrix, adj(M) M = det(M) I: row k is the cross product of columns k+1 and k+2."""
     a0, a1, a2 = M[0, 0], M[1, 0], M[2, 0]
@@ -60,29 +61,65 @@ def potential(A: np.ndarray, B: np.ndarray, rows_A: np.ndarray, rows_B: np.ndarr
     return float(weights.a * np.linalg.det(Ar.T @ Ar) + weights.b * np.linalg.det(Br @ Br.T))
 
 
-@njit(cache=True)
+@njit
 def potential_gradient_kernel(theta_h: float, phi: np.ndarray, half_length: float, A: np.ndarray, B: np.ndarray,
                               rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float) -> np.ndarray:
     """Compiled :func:`potential_gradient`: theta_h rad, phi (n,) rad, l m, A (n, 3), B (n, n), rows int64
-    0-based, weights a [1/m^2] and b [1/m^(2m)]. Returns eta: (n,) [1/rad]."""
-    dA, dB = constraint_matrix_derivatives_kernel(theta_h, phi, half_length)
+    0-based, weights a [1/m^2] and b [1/m^(2m)]. Returns eta: (n,) [1/rad].
+
+    The contractions with dA/dphi and dB/dphi use their structure (snake.core.kinematics.
+    constraint_matrix_derivatives) instead of the (n, 3, n) and (n, n, n) arrays: with P_i(q) of
+    sine_prefix_kernel, sum_k X_ik dB[r_i, k, p] = -2l [p <= r_i] (P_{r_i}(p) C1_i(p) - C2_i(p)), where
+    C1_i(p) = sum_{k<p} X_ik and C2_i(p) = sum_{k<p} X_ik P_{r_i}(k), so the cost is O(n^2), not O(n^3).
+    N^-1 B_r and det N come from the Jacobi SVD B_r = J W (N = J diag(s^2) J^T): N^-1 B_r = J diag(1/s^2) W.
+    """
     n = phi.size
-    Ar = A[rows_A]
-    G = Ar @ adjugate3(Ar.T @ Ar)  # (r, 3)
-    acc = np.zeros(n)
-    for i in range(rows_A.size):
-        for k in range(3):
-            acc += G[i, k] * dA[rows_A[i], k]
-    eta = 2.0 * a * acc
+    l = half_length
+    psi = absolute_angles_kernel(theta_h, phi)
+    P = sine_prefix_kernel(psi)
+    eta = np.zeros(n)
+    r = rows_A.size
+    Ar = np.empty((r, 3))
+    for i in range(r):
+        Ar[i] = A[rows_A[i]]
+    M = np.zeros((3, 3))  # A_r^T A_r
+    for i in range(r):
+        for x in range(3):
+            for y in range(3):
+                M[x, y] += Ar[i, x] * Ar[i, y]
+    adj = adjugate3(M)
+    for i in range(r):
+        ri = rows_A[i]
+        g0 = Ar[i, 0] * adj[0, 0] + Ar[i, 1] * adj[1, 0] + Ar[i, 2] * adj[2, 0]  # G = A_r adj(A_r^T A_r)
+        g1 = Ar[i, 0] * adj[0, 1] + Ar[i, 1] * adj[1, 1] + Ar[i, 2] * adj[2, 1]
+        g2 = Ar[i, 0] * adj[0, 2] + Ar[i, 1] * adj[1, 2] + Ar[i, 2] * adj[2, 2]
+        base = g0 * np.cos(psi[ri]) + g1 * np.sin(psi[ri]) - g2 * 2.0 * l * np.sin(theta_h - psi[ri])
+        for p in range(ri + 1):
+            eta[p] += 2.0 * a * (base + g2 * 2.0 * l * P[ri, p])
     if b > 0.0:
-        Br = B[rows_B]
-        N = Br @ Br.T
-        X = np.linalg.solve(N, Br)  # N^-1 B_r, (r, n)
-        acc = np.zeros(n)
-        for i in range(rows_B.size):
-            for k in range(n):
-                acc += X[i, k] * dB[rows_B[i], k]
-        eta = eta + 2.0 * b * np.linalg.det(N) * acc
+        rb = rows_B.size
+        Br = np.empty((rb, n))
+        for i in range(rb):
+            Br[i] = B[rows_B[i]]
+        W, J, s = jacobi_rows(Br)
+        det_N = 1.0
+        for i in range(rb):
+            det_N *= s[i] * s[i]
+        X = np.zeros((rb, n))  # N^-1 B_r = J diag(1 / s^2) W
+        for i in range(rb):
+            for k in range(rb):
+                w = J[i, k] / (s[k] * s[k])
+                for x in range(n):
+                    X[i, x] += w * W[k, x]
+        scale = 2.0 * b * det_N * (-2.0 * l)
+        for i in range(rb):
+            ri = rows_B[i]
+            c1 = 0.0
+            c2 = 0.0
+            for p in range(ri + 1):
+                eta[p] += scale * (P[ri, p] * c1 - c2)  # sums over k < p
+                c1 += X[i, p]
+                c2 += X[i, p] * P[ri, p]
     return eta
 
 

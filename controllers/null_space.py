@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from controllers.base import (
     C_HALF_LENGTH,
@@ -21,6 +20,7 @@ from controllers.base import (
     tracking_command_kernel,
 )
 from controllers.manipulability import PotentialWeights, potential_gradient_kernel
+from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel, drive_matrix_kernel
 from snake.core.linalg import damped_pinv_kernel
 
@@ -29,7 +29,7 @@ __all__ = ["NullSpaceController", "null_space_law", "LAW_CODE"]
 LAW_CODE = 3  # controllers.compiled.law_command
 
 
-@njit(cache=True)
+@njit
 def null_space_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, eps: float, a: float,
                    b: float):
     """Eq. (15) compiled: u = D^+ A v + eps (I - D^+ D) [eta; 0], eta over all rows.

@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from controllers.base import (
     C_HALF_LENGTH,
@@ -19,6 +18,7 @@ from controllers.base import (
     Controller,
     tracking_command_kernel,
 )
+from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel, drive_matrix_kernel
 from snake.core.linalg import damped_pinv_kernel
 
@@ -28,7 +28,7 @@ DRIVES = ("joints", "full")
 LAW_CODE = 0  # controllers.compiled.law_command
 
 
-@njit(cache=True)
+@njit
 def resolved_rate_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, full_drive: bool):
     """Eq. (8) compiled: u = D^+ A v with D = B (u2 = 0) or, with full_drive, D = [B, R E].
 

@@ -10,9 +10,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from controllers.base import C_HALF_LENGTH, C_ROLL_RADIUS, Controller, tracking_command_kernel
+from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 
 __all__ = ["RollOnlyController", "roll_only_law", "LAW_CODE"]
@@ -20,7 +20,7 @@ __all__ = ["RollOnlyController", "roll_only_law", "LAW_CODE"]
 LAW_CODE = 1  # controllers.compiled.law_command
 
 
-@njit(cache=True)
+@njit
 def roll_only_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, xi: float):
     """Eq. (13) with u1 = 0, compiled: u2 = xi A v / R.
 

@@ -24,13 +24,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from controllers.base import ControlInfo, Controller, SolveSettings
 from controllers.compiled import GROUPED, law_advance, law_command
 from snake.backends.base import Backend, PlanarState, Rollout, StepRecord
+from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import damped_pinv_kernel
+from snake.core.linalg import damped_pinv_kernel, gram_det3
 
 __all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "derivative_kernel", "rk4_step",
            "rollout_kernel", "CompiledLaw"]
@@ -40,7 +40,7 @@ OK, FAILED_OBSERVE, FAILED_STEP = 0, 1, 2
 CHUNK_STEPS = 500  # control steps per compiled call: ~10 progress updates per minute of a fig9 run at n = 6
 
 
-@njit(cache=True)
+@njit
 def head_velocity_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray, sigma_threshold: float,
                          lambda_max: float) -> tuple[np.ndarray, float, bool]:
     """Compiled :func:`head_velocity`: (omegadot (3,), residual m/s, damped)."""
@@ -84,7 +84,7 @@ class CompiledLaw:
                    index_a=np.asarray(index_a, dtype=np.int64), index_b=np.asarray(index_b, dtype=np.int64))
 
 
-@njit(cache=True)
+@njit
 def derivative_kernel(code, common, options, index_a, index_b, motion_group, t, q, n, l, R, sigma_threshold,
                       lambda_max, reuse):
     """One RK4 stage: qdot = [omegadot, u] (3 + 2n,) at time t [s] and state q (3 + 2n,).
@@ -99,17 +99,20 @@ def derivative_kernel(code, common, options, index_a, index_b, motion_group, t, 
     u, law_damped, _, det_motion, A, B = law_command(code, common, options, index_a, index_b, motion_group, t,
                                                      omega, phi)
     qdot = np.empty(3 + 2 * n)
-    if not np.all(np.isfinite(u)):
+    finite = True
+    for x in u:
+        finite = finite and np.isfinite(x)
+    if not finite:
         return qdot, u, np.nan, np.nan, law_damped, det_motion, False
     if not reuse:
         A, B = constraint_matrices_kernel(omega[2], phi, l)
     omegadot, residual, head_damped = head_velocity_kernel(A, B, R, u, sigma_threshold, lambda_max)
     qdot[:3] = omegadot
     qdot[3:] = u
-    return qdot, u, residual, np.linalg.det(A.T @ A), head_damped or law_damped, det_motion, True
+    return qdot, u, residual, gram_det3(A), head_damped or law_damped, det_motion, True
 
 
-@njit(cache=True)
+@njit
 def rk4_step(code, common, options, index_a, index_b, motion_group, t, q, k1, h, n, l, R, sigma_threshold,
              lambda_max, reuse):
     """Classical RK4 over [t, t + h] from q with the first stage k1 given (the observe() of the step).
@@ -131,7 +134,7 @@ def rk4_step(code, common, options, index_a, index_b, motion_group, t, q, k1, h,
     return q + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), True, t
 
 
-@njit(cache=True)
+@njit
 def rollout_kernel(code, common, options, index_a, index_b, motion_group, q, k_begin, k_end, n_samples, dt,
                    n, l, R, sigma_threshold, lambda_max, reuse, log_t, log_omega, log_omega_d, log_phi, log_gamma,
                    log_u, log_omegadot, log_det, log_residual, log_damped, log_group, log_det_motion,

@@ -14,7 +14,7 @@ One implementation per equation. Each is a numba ``@njit`` kernel (suffix ``_ker
 Python objects) that the compiled control laws and the compiled ideal rollout call directly; the public function
 of the same name converts its arguments with ``np.asarray`` and calls the kernel, so Python callers and the tests
 run the very code the compiled loops run. The elementwise roll relations are numba ufuncs (``@vectorize``) and
-broadcast like numpy. Compiled code is cached beside these sources (``__pycache__``, ``cache=True``).
+broadcast like numpy. Compiled code is cached (see snake.core.jit).
 
 Nothing here imports mujoco.
 """
@@ -22,7 +22,8 @@ Nothing here imports mujoco.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, vectorize
+
+from snake.core.jit import njit, vectorize
 
 __all__ = [
     "absolute_angles",
@@ -40,6 +41,7 @@ __all__ = [
     "absolute_angles_kernel",
     "constraint_matrices_kernel",
     "constraint_matrix_derivatives_kernel",
+    "sine_prefix_kernel",
     "drive_matrix_kernel",
     "decouple_alpha_scalar",
     "decouple_beta_scalar",
@@ -56,7 +58,7 @@ def _as_float(x) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=np.float64)
 
 
-@njit(cache=True)
+@njit
 def absolute_angles_kernel(theta_h: float, phi: np.ndarray) -> np.ndarray:
     """Absolute unit angles psi_i = theta_h + sum_{k<=i} phi_k (the cumulative sum first, then theta_h).
 
@@ -76,7 +78,7 @@ def absolute_angles(theta_h: float, phi: np.ndarray) -> np.ndarray:
     return absolute_angles_kernel(float(theta_h), _as_float(phi))
 
 
-@njit(cache=True)
+@njit
 def _joint_positions_kernel(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
     psi = absolute_angles_kernel(omega[2], phi)
     n = psi.size
@@ -114,7 +116,7 @@ def unit_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
     return 0.5 * (joints[:-1] + joints[1:])
 
 
-@njit(cache=True)
+@njit
 def constraint_matrices_kernel(theta_h: float, phi: np.ndarray, l: float) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (6) compiled: A (n, 3) [1, 1, m] and lower-triangular B (n, n) m at heading theta_h [rad] and joint
     angles phi (n,) float64 rad. See :func:`constraint_matrices`. Each row's sum over k runs from k = i - 1
@@ -147,7 +149,20 @@ def constraint_matrices(omega: np.ndarray, phi: np.ndarray, l: float) -> tuple[n
     return constraint_matrices_kernel(float(np.asarray(omega, dtype=float)[2]), _as_float(phi), float(l))
 
 
-@njit(cache=True)
+@njit
+def sine_prefix_kernel(psi: np.ndarray) -> np.ndarray:
+    """P_i(q) = sum_{k < min(q, i)} sin(psi_i - psi_k) for q = 0..n-1, the building block of dA/dphi and
+    dB/dphi (see :func:`constraint_matrix_derivatives`). psi: (n,) rad. Returns P: (n, n), dimensionless."""
+    n = psi.size
+    P = np.zeros((n, n))
+    for i in range(n):
+        for q in range(1, n):
+            s = np.sin(psi[i] - psi[q - 1]) if q - 1 < i else 0.0
+            P[i, q] = P[i, q - 1] + s
+    return P
+
+
+@njit
 def constraint_matrix_derivatives_kernel(theta_h: float, phi: np.ndarray,
                                          l: float) -> tuple[np.ndarray, np.ndarray]:
     """Derivatives of eq. (6)'s A and B with respect to phi, compiled; see :func:`constraint_matrix_derivatives`.
@@ -156,11 +171,7 @@ def constraint_matrix_derivatives_kernel(theta_h: float, phi: np.ndarray,
     """
     psi = absolute_angles_kernel(theta_h, phi)
     n = psi.size
-    prefix = np.zeros((n, n))  # P_i(q) = sum_{k < min(q, i)} sin(psi_i - psi_k)
-    for i in range(n):
-        for q in range(1, n):
-            s = np.sin(psi[i] - psi[q - 1]) if q - 1 < i else 0.0
-            prefix[i, q] = prefix[i, q - 1] + s
+    prefix = sine_prefix_kernel(psi)
     dA = np.zeros((n, 3, n))
     dB = np.zeros((n, n, n))
     for i in range(n):
@@ -193,7 +204,7 @@ def constraint_matrix_derivatives(
                                                 float(l))
 
 
-@njit(cache=True)
+@njit
 def drive_matrix_kernel(B: np.ndarray, R: float) -> np.ndarray:
     """Eq. (7) compiled: D = [B, R E]; B: (n, n) m, R: m. Returns (n, 2n) m."""
     n = B.shape[0]
@@ -212,24 +223,24 @@ def drive_matrix(B: np.ndarray, R: float) -> np.ndarray:
     return drive_matrix_kernel(_as_float(B), float(R))
 
 
-@njit(cache=True)
+@njit
 def decouple_alpha_scalar(gamma: float, phi: float) -> float:
     """Eq. (2): alpha = atan2(-sin gamma sin phi, cos phi) [rad] for one joint (gamma, phi in rad)."""
     return np.arctan2(-np.sin(gamma) * np.sin(phi), np.cos(phi))
 
 
-@njit(cache=True)
+@njit
 def decouple_beta_scalar(gamma: float, phi: float) -> float:
     """Eq. (3) regularised: beta = asin(sin phi cos gamma) [rad] for one joint (gamma, phi in rad)."""
     return np.arcsin(min(1.0, max(-1.0, np.sin(phi) * np.cos(gamma))))
 
 
-@vectorize(_F2, cache=True)
+@vectorize(_F2)
 def _decouple_alpha(gamma, phi):
     return decouple_alpha_scalar(gamma, phi)
 
 
-@vectorize(_F2, cache=True)
+@vectorize(_F2)
 def _decouple_beta(gamma, phi):
     return decouple_beta_scalar(gamma, phi)
 
@@ -249,7 +260,7 @@ def decouple(gamma: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return _decouple_alpha(gamma, phi), _decouple_beta(gamma, phi)
 
 
-@njit(cache=True)
+@njit
 def child_world_roll_scalar(g: float, phi: float) -> float:
     """World roll rho [rad] of a child whose joint sees total roll g [rad] at yaw phi [rad]; see
     :func:`child_world_roll`."""
@@ -258,7 +269,7 @@ def child_world_roll_scalar(g: float, phi: float) -> float:
     return g + np.arctan2((1.0 - np.cos(phi)) * s * c, c**2 * np.cos(phi) + s**2)
 
 
-@vectorize(_F2, cache=True)
+@vectorize(_F2)
 def _child_world_roll(g, phi):
     return child_world_roll_scalar(g, phi)
 
@@ -272,7 +283,7 @@ def child_world_roll(g: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return _child_world_roll(np.asarray(g, dtype=float), np.asarray(phi, dtype=float))
 
 
-@njit(cache=True)
+@njit
 def joint_roll_scalar(rho_parent: float, rho_child: float, phi: float) -> float:
     """Roll joint angle [rad] between a parent of world roll rho_parent and its child of world roll rho_child
     at yaw phi (all rad); see :func:`joint_roll_from_world_rolls`."""
@@ -284,7 +295,7 @@ def joint_roll_scalar(rho_parent: float, rho_child: float, phi: float) -> float:
     return g - rho_parent
 
 
-@vectorize(_F3, cache=True)
+@vectorize(_F3)
 def _joint_roll(rho_parent, rho_child, phi):
     return joint_roll_scalar(rho_parent, rho_child, phi)
 
@@ -299,7 +310,7 @@ def joint_roll_from_world_rolls(rho_parent: np.ndarray, rho_child: np.ndarray, p
                        np.asarray(phi, dtype=float))
 
 
-@njit(cache=True)
+@njit
 def world_rolls_from_joint_rolls_kernel(gamma_joint: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """Compiled :func:`world_rolls_from_joint_rolls`: gamma_joint, phi (n,) float64 rad -> rho (n,) rad."""
     rho = np.empty_like(gamma_joint)

@@ -14,9 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-__all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel"]
+from snake.core.jit import njit
+
+__all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "gram_det3"]
 
 
 @dataclass(frozen=True)
@@ -28,30 +29,106 @@ class DampedSolve:
     damped: bool  # True where lambda > 0
 
 
-@njit(cache=True)
+@njit
+def gram_det3(M: np.ndarray) -> float:
+    """det(M^T M) of a matrix with 3 columns, M: (r, 3) -> units of M^6; the 3 x 3 Gram matrix's determinant by
+    cofactor expansion (r = 0 gives 0)."""
+    g = np.zeros((3, 3))
+    for i in range(M.shape[0]):
+        for x in range(3):
+            for y in range(3):
+                g[x, y] += M[i, x] * M[i, y]
+    return (g[0, 0] * (g[1, 1] * g[2, 2] - g[1, 2] * g[2, 1])
+            - g[0, 1] * (g[1, 0] * g[2, 2] - g[1, 2] * g[2, 0])
+            + g[0, 2] * (g[1, 0] * g[2, 1] - g[1, 1] * g[2, 0]))
+
+
+_JACOBI_SWEEPS = 60  # one-sided Jacobi converges quadratically; small matrices need < 10 sweeps
+_JACOBI_TOL = 1e-15  # rotate a pair while |w_i . w_j| > tol |w_i| |w_j| (about machine epsilon)
+
+
+@njit
+def jacobi_rows(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One-sided Jacobi (Hestenes) orthogonalisation of the rows of M (k, L), k <= L.
+
+    Returns (W (k, L), J (k, k), s (k,)) with M = J W, J orthogonal and the rows of W mutually orthogonal, so
+    s_i = |W_i| are the singular values of M (unsorted) and M = J diag(s) (W / s)^T is its SVD. Jacobi keeps
+    the small singular values to high relative accuracy (Demmel & Veselic 1992). Cost O(k^2 L) per sweep.
+    """
+    k, L = M.shape
+    W = M.copy()
+    J = np.eye(k)
+    for _ in range(_JACOBI_SWEEPS):
+        rotated = False
+        for i in range(k - 1):
+            for j in range(i + 1, k):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for x in range(L):
+                    alpha += W[i, x] * W[i, x]
+                    beta += W[j, x] * W[j, x]
+                    gamma += W[i, x] * W[j, x]
+                if gamma == 0.0 or abs(gamma) <= _JACOBI_TOL * np.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / np.sqrt(1.0 + t * t)
+                sn = c * t
+                for x in range(L):
+                    wi = W[i, x]
+                    wj = W[j, x]
+                    W[i, x] = c * wi - sn * wj
+                    W[j, x] = sn * wi + c * wj
+                for x in range(k):  # M = J W stays true: J <- J R^T for W <- R W
+                    ji = J[x, i]
+                    jj = J[x, j]
+                    J[x, i] = c * ji - sn * jj
+                    J[x, j] = sn * ji + c * jj
+        if not rotated:
+            break
+    s = np.empty(k)
+    for i in range(k):
+        acc = 0.0
+        for x in range(L):
+            acc += W[i, x] * W[i, x]
+        s[i] = np.sqrt(acc)
+    return W, J, s
+
+
+@njit
 def damped_pinv_kernel(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> tuple[np.ndarray, float, bool]:
     """Compiled variable-damping pseudo-inverse: M (r, c) float64 -> (M^+ (c, r), sigma_min, damped).
 
     sigma_min is the smallest singular value of M (units of M; 0 for an empty M); damped is True where
-    lambda > 0. See :func:`damped_pinv`.
+    lambda > 0. With the SVD M = J diag(s) Q^T of :func:`jacobi_rows` (on M for a wide M, on M^T for a tall
+    one), W = diag(s) Q^T and M^+ = Q diag(s / (s^2 + lambda^2)) J^T = W^T diag(1 / (s^2 + lambda^2)) J^T.
+    See :func:`damped_pinv`.
     """
-    U, s, Vt = np.linalg.svd(M, full_matrices=False)
+    r, c = M.shape
+    tall = r > c
+    W, J, s = jacobi_rows(np.ascontiguousarray(M.T) if tall else M)
     k = s.size
-    sigma_min = s[k - 1] if k > 0 else 0.0
+    sigma_min = s.min() if k > 0 else 0.0
     if sigma_min >= sigma_threshold:
         lam2 = 0.0
     else:
         lam2 = lambda_max**2 * (1.0 - (sigma_min / sigma_threshold) ** 2)
-    gain = np.empty(k)
+    weight = np.empty(k)
     for i in range(k):
-        if lam2 > 0.0:
-            g = s[i] / (s[i] ** 2 + lam2) if s[i] > 0.0 else 0.0
-        else:
-            g = 1.0 / s[i] if s[i] != 0.0 else np.inf
+        d = s[i] * s[i] + lam2
         # exactly rank-deficient and undamped (threshold 0): drop those directions
-        gain[i] = g if np.isfinite(g) else 0.0
-    scaled = np.ascontiguousarray(Vt.T) * gain  # (c, k): column i of V times gain i
-    return scaled @ np.ascontiguousarray(U.T), sigma_min, lam2 > 0.0
+        weight[i] = 1.0 / d if d > 0.0 else 0.0
+    L = W.shape[1]
+    P = np.zeros((L, k))  # pinv of the Jacobi-decomposed matrix: W^T diag(weight) J^T
+    for x in range(L):
+        for y in range(k):
+            acc = 0.0
+            for i in range(k):
+                acc += W[i, x] * weight[i] * J[y, i]
+            P[x, y] = acc
+    return (np.ascontiguousarray(P.T) if tall else P), sigma_min, lam2 > 0.0
 
 
 def damped_pinv(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> DampedSolve:
