@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from snake.core.angles import wrap_angle
 from snake.core.kinematics import constraint_matrices
 from snake.core.linalg import damped_pinv
 
@@ -82,7 +83,7 @@ def tracking_command(target: LinearTarget, gain: np.ndarray, t: float, omega: np
     gain: (3,) diagonal of K [1/s]; omega: (3,) [m, m, rad]. Returns v: (3,) [m/s, m/s, rad/s].
     """
     error = np.asarray(omega, dtype=float) - target.pose(t)
-    error[2] = (error[2] + math.pi) % (2.0 * math.pi) - math.pi
+    error[2] = wrap_angle(error[2])
     return target.rate(t) - gain * error
 
 

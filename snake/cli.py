@@ -7,6 +7,7 @@ aliases of the subcommands."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
 import json
 import os
@@ -27,6 +28,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from snake.run.pipeline import PipelineSettings
     from snake.run.runner import BACKENDS, model_params_for, run_scenario, summarize
     from snake.scenarios import get_scenario
 
@@ -55,11 +57,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
             t_start=args.t_start,
             t_end=args.t_end,
         )
+    shaping = PipelineSettings.bare() if args.pipeline == "bare" else PipelineSettings()
+    for field in ("start_ramp", "motor_rate_budget", "joint_limit_margin"):
+        if getattr(args, field) is not None:
+            shaping = dataclasses.replace(shaping, **{field: getattr(args, field)})
     results = run_scenario(
         scenario,
         backends,
         out,
         model=model,
+        shaping=shaping,
         video=video,
         force=args.force,
         progress=not args.quiet,
@@ -182,6 +189,20 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's, 60 s)")
     run.add_argument("--control-dt", type=float, help="control step [s] (default: the scenario's)")
     run.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
+    run.add_argument(
+        "--pipeline",
+        choices=("default", "bare"),
+        default="default",
+        help="command shaping between the law and both backends: default (start ramp, joint range, motor "
+        "limit) or bare (the paper's model: none)",
+    )
+    run.add_argument("--start-ramp", type=float, help="start-ramp length [s] of the pipeline (default 0.5)")
+    run.add_argument(
+        "--motor-rate-budget", type=float, help="share of the motor limit the command may use (default 0.8)"
+    )
+    run.add_argument(
+        "--joint-limit-margin", type=float, help="joints stop this far [rad] inside +-pi/2 (default 0.35)"
+    )
     run.add_argument("--force", action="store_true", help="overwrite existing outputs")
     run.add_argument("--no-video", action="store_true", help="skip the MP4 videos")
     run.add_argument("--width", type=int, default=640, help="video width [px] (even)")

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from snake.backends.kinematic import KinematicBackend
+from snake.run.pipeline import PipelineSettings
 from snake.run.runner import make_backend
-from snake.run.simulate import simulate
+from snake.run.simulate import pipeline_for, simulate
 from snake.scenarios import SCENARIOS, get_scenario
 
 # Every law returns u with all n rows of eq. (7) consistent, so the least-squares head solve is exact and the
@@ -21,7 +22,8 @@ SINGULAR_DET = 1e-3
 
 def run(name, **changes):
     scenario = get_scenario(name).replace(**changes) if changes else get_scenario(name)
-    return scenario, simulate(scenario, make_backend("kinematic", scenario), progress=False)
+    bare = pipeline_for(scenario, PipelineSettings.bare())  # the paper's model: no command shaping
+    return scenario, simulate(scenario, make_backend("kinematic", scenario), pipeline=bare, progress=False)
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +125,10 @@ def test_literal_reading_of_eq13_moves_head_at_twice_v():
         controller=ControllerSpec(law="composite", options=tuple(options.items())), duration=30.0
     )
     log = simulate(
-        scenario, KinematicBackend(half_length=0.05, roll_radius=0.1, control_dt=0.01), progress=False
+        scenario,
+        KinematicBackend(half_length=0.05, roll_radius=0.1, control_dt=0.01),
+        pipeline=pipeline_for(scenario, PipelineSettings.bare()),
+        progress=False,
     )
     lead = log["omega"][-1, 0] - log["omega_d"][-1, 0]
     assert abs(lead - 0.05) < 1e-6  # e(30 s) - e_ss ~ e^-60 (the gain doubles to 2 K)

@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from snake.core.angles import wrap_angle
 from snake.io.atomic import atomic_path, write_json  # noqa: E402
 from snake.render.figures import snake_polyline  # noqa: E402
 
@@ -31,10 +32,6 @@ def load_log(path: str | os.PathLike) -> dict[str, np.ndarray]:
     """Read a log written by snake.run.runner (copies, the file is closed)."""
     with np.load(path) as data:
         return {key: data[key].copy() for key in data.files}
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _rms(x: np.ndarray, axis=None) -> np.ndarray:
@@ -68,12 +65,12 @@ def comparison_metrics(
     head_kin, head_mj = kin["omega"][:, :2], mj["omega"][:, :2]
     deviation = np.linalg.norm(head_mj - head_kin, axis=1)
     length = path_length(head_kin)
-    heading = np.abs(_wrap(mj["omega"][:, 2] - kin["omega"][:, 2]))
+    heading = np.abs(wrap_angle(mj["omega"][:, 2] - kin["omega"][:, 2]))
 
     def tracking(log):
         err = log["omega"] - log["omega_d"]
         pos = np.linalg.norm(err[:, :2], axis=1)
-        ang = np.abs(_wrap(err[:, 2]))
+        ang = np.abs(wrap_angle(err[:, 2]))
         return {
             "position_rms_m": float(_rms(pos)),
             "position_max_m": float(pos.max()),
@@ -122,7 +119,7 @@ def comparison_metrics(
     joint_dev = {}
     for j in joints:
         if j - 1 < kin["phi"].shape[1]:
-            d = np.abs(_wrap(mj["phi"][:, j - 1] - kin["phi"][:, j - 1]))
+            d = np.abs(wrap_angle(mj["phi"][:, j - 1] - kin["phi"][:, j - 1]))
             joint_dev[f"joint{j}"] = {"rms_rad": float(_rms(d)), "max_rad": float(d.max())}
     out["relative_angle_deviation"] = joint_dev
     return out

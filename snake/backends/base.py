@@ -50,8 +50,10 @@ class PlanarState:
 class StepRecord:
     """What a backend reports for one control step, at its start.
 
-    u: (2n,) rad/s, the command; omegadot: (3,) head velocity [m/s, m/s, rad/s] (ideal: implied by the
-    constraints; MuJoCo: measured); residual: |A omegadot - D u| [m/s], eq. (7); det_ATA: det(A^T A) [m^2];
+    u: (2n,) rad/s, the command the backend applies (the controller's output; with the command pipeline of
+    snake.run.pipeline in the controller, u_applied); omegadot: (3,) head velocity [m/s, m/s, rad/s] (ideal:
+    implied by the constraints; MuJoCo: measured); residual: |A omegadot - D u| [m/s], eq. (7);
+    det_ATA: det(A^T A) [m^2];
     damped: whether a damped solve was used anywhere in this step; extra: backend-specific arrays.
     """
 

@@ -6,18 +6,11 @@ Per control step (``control_dt``, several physics steps of ``params.timestep``):
    point of eq. (4), heading from its +y axis, unwrapped), relative angles phi between neighbouring link axes
    projected on the ground plane, and every unit's world roll gamma (the angle of its +z axis about its own
    axis from the vertical, unwrapped so it is continuous over many turns).
-2. The controller maps the measured state to u = [thetadot; gammadot] (the same code as the ideal backend).
-3. **Actuate** (:meth:`MujocoBackend.step`): u advances a desired planar state (phi_d, gamma_d) by one control
-   step; the chained decoupling of eq. (1)-(3) with the world-roll relation (snake.core.kinematics) turns the
-   desired planar state at both ends of the step into roll, pitch and yaw angles of every joint; their finite
-   difference over the step is the joint-rate feed-forward, and a position correction
-   ``position_gain * (q_joint_desired - q_joint_measured)`` keeps the drift between commanded and actual joint
-   angles bounded (the link axes stay in the ground plane because the desired joint angles always satisfy
-   eq. (1)-(3)). The coupled drive (snake.model.coupling) maps joint rates to motor (tendon) rates, the ctrl of
-   the velocity actuators.
-
-u is held over the control step (zero-order hold); ``start_ramp`` ramps it in smoothly over the first seconds
-(a step to the paper's initial roll rates would tip the head, which must react the roll torques).
+2. The controller maps the measured state to the command (the same code as the ideal backend; the command
+   pipeline of :mod:`snake.run.pipeline`, applied identically to both backends, is part of the controller it
+   is given).
+3. **Actuate** (:meth:`MujocoBackend.step`): the joint servo (:mod:`snake.backends.joint_servo`, the robot's
+   low-level actuation) turns the command, held over the control step, into motor ctrl.
 """
 
 from __future__ import annotations
@@ -30,18 +23,19 @@ import numpy as np
 
 from controllers.base import Controller
 from snake.backends.base import Backend, PlanarState, StepRecord
-from snake.core.kinematics import constraint_matrices, decouple, joint_rolls_from_world_rolls
+from snake.backends.joint_servo import JointServo
+from snake.core.angles import wrap_angle
+from snake.core.kinematics import constraint_matrices
 from snake.model import names
 from snake.model.builder import build_model
-from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
+from snake.model.query import actuator_ids
 
 __all__ = [
     "MujocoSettings",
     "MujocoBackend",
     "SimulationDiverged",
-    "joint_angles_for_planar_state",
     "check_rates",
 ]
 
@@ -66,8 +60,6 @@ MUJOCO_LOG_FIELDS = {
     "qpos": "(T, nq) MuJoCo qpos (for rendering)",
     "phi_desired": "(T, n) rad desired relative angles the joints are servoed to",
     "gamma_desired": "(T, n) rad desired world rolls",
-    "phi_at_limit": "(T, n) bool desired relative angle held at the yaw margin",
-    "command_scale": "(T,) factor applied to u so the motors can follow it (1 = as computed)",
 }
 
 _WARNING_INDEX = np.array([int(w) for w in _WARNINGS])
@@ -80,34 +72,24 @@ class SimulationDiverged(RuntimeError):
 
 @dataclass(frozen=True, kw_only=True)
 class MujocoSettings:
-    """Settings of the closed loop on top of the model parameters.
+    """Settings of the MuJoCo side on top of the model parameters (the command shaping is the pipeline's,
+    :class:`snake.run.pipeline.PipelineSettings`).
 
-    position_gain: 1/s, joint-angle correction; settle_time: s of physics before t = 0 with the joints held at
-    the initial shape; start_ramp: s, cosine ramp of u from 0 to 1 (0 = none); max_tilt: rad, a unit axis
-    further out of the ground plane stops the run; max_joint_speed: rad/s, runaway threshold;
-    joint_limit_margin: rad, the desired relative angles stay this far inside the yaw range and |phi| < pi/2.
-    Default 0.35 (|phi| <= 70 deg): the decoupling's pitch alpha = atan2(-sin g sin phi, cos phi) turns by
-    up to 1/cos(phi) rad per rad of roll, 2.9 at 70 deg but 57 at 89 deg, and such pitch rates tip the units
-    (docs/paper-notes.md, "Joint limits in MuJoCo"); motor_rate_budget: share of the motors' ctrl_limit the
-    feed-forward may use; a command whose feed-forward needs more is scaled down as a whole. Default 1: only
-    commands the motors cannot follow at all (fig10's 13 rad/s start: max tilt 6.3 -> 2.9 deg).
+    position_gain: 1/s, joint-angle correction of the joint servo; settle_time: s of physics before t = 0 with
+    the joints held at the initial shape; max_tilt: rad, a unit axis further out of the ground plane stops the
+    run; max_joint_speed: rad/s, runaway threshold.
     """
 
     position_gain: float = 20.0
     settle_time: float = 0.5
-    start_ramp: float = 0.5
     max_tilt: float = 0.5
     max_joint_speed: float = 100.0
-    joint_limit_margin: float = 0.35
-    motor_rate_budget: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("position_gain", "settle_time", "start_ramp", "joint_limit_margin"):
+        for name in ("position_gain", "settle_time"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-        if not 0.0 < self.motor_rate_budget <= 1.0:
-            raise ValueError(f"motor_rate_budget must be in (0, 1], got {self.motor_rate_budget!r}")
         for name in ("max_tilt", "max_joint_speed"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -125,21 +107,6 @@ def check_rates(control_dt: float, timestep: float) -> int:
             f"{timestep!r} s"
         )
     return int(round(ratio))
-
-
-def joint_angles_for_planar_state(phi: np.ndarray, rho: np.ndarray, layout: str) -> np.ndarray:
-    """Joint angles (n, 3) rad, columns (roll, pitch, yaw), that realise relative angles phi (n,) and world
-    rolls rho (n,): chained decoupling of eq. (1)-(3) (chain) or pitch 0, yaw phi, roll rho (shell)."""
-    if layout == "shell":
-        return np.stack([rho, np.zeros_like(phi), phi], axis=-1)
-    gamma_joint = joint_rolls_from_world_rolls(rho, phi)
-    g = np.concatenate([[0.0], rho[:-1]]) + gamma_joint
-    alpha, beta = decouple(g, phi)
-    return np.stack([gamma_joint, alpha, beta], axis=-1)
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
 
 
 @dataclass
@@ -187,10 +154,8 @@ class MujocoBackend(Backend):
         joints = [[m.joint(j) for j in names.unit_joints(i)] for i in range(n)]
         self._qpos_adr = np.array([[int(j.qposadr[0]) for j in row] for row in joints])  # (n, 3)
         self._dof_adr = np.array([[int(j.dofadr[0]) for j in row] for row in joints])
-        self._actuators = np.array(
-            [[m.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(n)]
-        )
-        self._coupling = coupling_matrix(params)
+        self._actuators = actuator_ids(m, n)
+        self.servo = JointServo(params, control_dt, self.settings.position_gain)
         # unit index of every roller geom (-1 for other geoms), to sum ground-contact forces per ring
         self._geom_unit = np.full(m.ngeom, -1)
         for i in range(n):
@@ -198,16 +163,10 @@ class MujocoBackend(Backend):
                 self._geom_unit[m.geom(names.roller_geom(i, j)).id] = i
         self._force6 = np.zeros(6)
         self._vel6 = np.zeros(6)
-        self._phi_d = np.zeros(n)
-        self._rho_d = np.zeros(n)
         self._heading = 0.0
         self._rolls = np.zeros(n)
         self._readout: PlanarReadout | None = None
         self._axes = np.zeros((n, 3))
-        self._command_scale = 1.0  # of the last step (1 = the command as computed)
-        margin = self.settings.joint_limit_margin
-        self._phi_lo = max(params.yaw_range[0], -math.pi / 2) + margin
-        self._phi_hi = min(params.yaw_range[1], math.pi / 2) - margin
 
     # ----------------------------------------------------------------------------------------- set-up
     def reset(self, state: PlanarState) -> None:
@@ -219,12 +178,10 @@ class MujocoBackend(Backend):
         mujoco.mj_forward(m, d)
         self._heading = float(state.omega[2])
         self._rolls = state.gamma.astype(float).copy()
-        self._phi_d = state.phi.astype(float).copy()
-        self._rho_d = state.gamma.astype(float).copy()
+        self.servo.reset(state.phi, state.gamma)
         self._readout = self._read()
-        target = joint_angles_for_planar_state(self._phi_d, self._rho_d, self.params.layout)
         for k in range(int(round(self.settings.settle_time / self.params.timestep))):
-            self._apply_joint_rates(self.settings.position_gain * (target - d.qpos[self._qpos_adr]))
+            d.ctrl[self._actuators] = self.servo.hold(d.qpos[self._qpos_adr])
             mujoco.mj_step(m, d)
             if k % self.substeps == 0:
                 self._track_angles()
@@ -238,10 +195,10 @@ class MujocoBackend(Backend):
         d = self.data
         head = d.xmat[self._head_body].reshape(3, 3)
         heading = math.atan2(head[1, 1], head[0, 1])
-        self._heading += float(_wrap(heading - self._heading))
+        self._heading += float(wrap_angle(heading - self._heading))
         frames = d.xmat[self._roll_bodies].reshape(-1, 3, 3)
         rolls = np.arctan2(-frames[:, 2, 0], frames[:, 2, 2])  # z-components of the body x and z axes
-        self._rolls = self._rolls + _wrap(rolls - self._rolls)
+        self._rolls = self._rolls + wrap_angle(rolls - self._rolls)
 
     def _read(self) -> PlanarReadout:
         d = self.data
@@ -251,7 +208,7 @@ class MujocoBackend(Backend):
         axes = links[:, :, 1]  # (n, 3) link axes (+y) in world
         psi_wrapped = np.arctan2(axes[:, 1], axes[:, 0])
         prev = np.concatenate([[math.atan2(head[1, 1], head[0, 1])], psi_wrapped[:-1]])
-        phi = _wrap(psi_wrapped - prev)
+        phi = wrap_angle(psi_wrapped - prev)
         psi = self._heading + np.cumsum(phi)
         tilt = np.arcsin(np.clip(axes[:, 2], -1.0, 1.0))
         unit_xy = d.site_xpos[self._centre_sites, :2].copy()
@@ -344,11 +301,9 @@ class MujocoBackend(Backend):
             "tilt": r.tilt,
             "actuator_force": self.data.actuator_force.copy(),
             "axial_force": self._axial_contact_force(self._axes),
-            "phi_desired": self._phi_d.copy(),
-            "gamma_desired": self._rho_d.copy(),
+            "phi_desired": self.servo.phi_desired.copy(),
+            "gamma_desired": self.servo.rho_desired.copy(),
             "qpos": self.data.qpos.copy(),
-            "phi_at_limit": (self._phi_d <= self._phi_lo) | (self._phi_d >= self._phi_hi),
-            "command_scale": self._command_scale,
         }
         return StepRecord(
             u=u,
@@ -360,43 +315,14 @@ class MujocoBackend(Backend):
         )
 
     # ---------------------------------------------------------------------------------------- actuating
-    def _apply_joint_rates(self, joint_rates: np.ndarray) -> None:
-        """joint_rates (n, 3) rad/s (roll, pitch, yaw) -> motor ctrl through the coupling matrix."""
-        self.data.ctrl[self._actuators] = actuator_targets_from_joint_rates(joint_rates, C=self._coupling)
-
-    def _ramp(self, t: float) -> float:
-        T = self.settings.start_ramp
-        if T <= 0.0 or t >= T:
-            return 1.0
-        return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
-
     def step(self, controller: Controller, t: float, u: np.ndarray) -> None:
-        n, h, layout = self.n, self.control_dt, self.params.layout
-        u = self._ramp(t) * np.asarray(u, dtype=float)
-        now = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
-        # The motors cannot turn faster than ctrl_limit: a desired state that runs ahead of them leaves the
-        # joints behind, the pitch/yaw targets stop matching the rolls and the units tip. So the whole command
-        # is scaled down (direction kept) until its feed-forward fits motor_rate_budget * ctrl_limit.
-        budget = self.settings.motor_rate_budget * self.params.ctrl_limit
-        scale = 1.0
-        for _ in range(3):
-            # The yaw joints stop inside their range: the decoupling needs |phi| < pi/2 (beyond it eq. (2)
-            # flips the pitch by pi and the unit turns over) and is ill-conditioned close to it.
-            phi_next = np.clip(self._phi_d + h * scale * u[:n], self._phi_lo, self._phi_hi)
-            rho_next = self._rho_d + h * scale * u[n:]
-            nxt = joint_angles_for_planar_state(phi_next, rho_next, layout)
-            feedforward = (nxt - now) / h
-            peak = float(np.abs(actuator_targets_from_joint_rates(feedforward, C=self._coupling)).max())
-            if peak <= budget:
-                break
-            scale *= budget / peak
-        self._command_scale = scale
-        self._phi_d, self._rho_d = phi_next, rho_next
+        """Hold the command u (2n,) rad/s over [t, t + control_dt): the joint servo's motor ctrl, then the
+        physics steps."""
         m, d = self.model, self.data
-        self._apply_joint_rates(feedforward + self.settings.position_gain * (now - d.qpos[self._qpos_adr]))
+        d.ctrl[self._actuators] = self.servo.step(u, d.qpos[self._qpos_adr])
         for _ in range(self.substeps):  # angles are unwrapped once per control step (_read): a unit turns by
             mujoco.mj_step(m, d)  # <= ctrl_limit * control_dt (0.05 rad by default) per step, far below pi
-        self._check(t + h)
+        self._check(t + self.control_dt)
         self._readout = self._read()
 
     def _check(self, t: float) -> None:

@@ -17,7 +17,21 @@ from snake.core import kinematics
 from snake.model import names
 from snake.model.params import ModelParams
 
-__all__ = ["qpos_for_planar_state", "unit_centres", "head_state"]
+__all__ = ["joint_angles_for_planar_state", "qpos_for_planar_state", "unit_centres", "head_state"]
+
+
+def joint_angles_for_planar_state(phi: np.ndarray, rho: np.ndarray, layout: str) -> np.ndarray:
+    """Eq. (1)-(3): joint angles (n, 3) rad, columns (roll, pitch, yaw), that realise the relative angles
+    phi (n,) rad and world rolls rho (n,) rad (module docstring: chained decoupling for the chain layout;
+    pitch 0, yaw phi, roll rho for the shell layout)."""
+    phi = np.asarray(phi, dtype=float)
+    rho = np.asarray(rho, dtype=float)
+    if layout == "shell":
+        return np.stack([rho, np.zeros_like(phi), phi], axis=-1)
+    gamma = kinematics.joint_rolls_from_world_rolls(rho, phi)
+    g = np.concatenate([[0.0], rho[:-1]]) + gamma
+    alpha, beta = kinematics.decouple(g, phi)
+    return np.stack([gamma, alpha, beta], axis=-1)
 
 
 def qpos_for_planar_state(
@@ -39,14 +53,9 @@ def qpos_for_planar_state(
     adr = int(model.joint(names.HEAD_JOINT).qposadr[0])
     half = 0.5 * (omega[2] - math.pi / 2)  # head orientation Rz(theta_h - pi/2)
     qpos[adr : adr + 7] = [omega[0], omega[1], params.roll_radius, math.cos(half), 0.0, 0.0, math.sin(half)]
-    if params.layout == "chain":
-        gamma = kinematics.joint_rolls_from_world_rolls(rho, phi)
-        g = np.concatenate([[0.0], rho[:-1]]) + gamma
-        alpha, beta = kinematics.decouple(g, phi)
-    else:
-        gamma, alpha, beta = rho, np.zeros(n), phi
+    angles = joint_angles_for_planar_state(phi, rho, params.layout)
     for i in range(n):
-        for joint, value in zip(names.unit_joints(i), (gamma[i], alpha[i], beta[i]), strict=True):
+        for joint, value in zip(names.unit_joints(i), angles[i], strict=True):
             qpos[int(model.joint(joint).qposadr[0])] = value
         for j in range(params.n_rollers):
             qpos[int(model.joint(names.roller_joint(i, j)).qposadr[0])] = 0.0

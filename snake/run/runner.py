@@ -22,11 +22,14 @@ from snake.analysis.compare import compare_dir
 from snake.backends.base import Backend
 from snake.backends.kinematic import KinematicBackend
 from snake.backends.mujoco_backend import MujocoBackend, MujocoSettings, check_rates
+from snake.core.angles import wrap_angle
 from snake.io.atomic import write_json, write_npz
 from snake.model.params import ModelParams
+from snake.model.query import unit_weight
 from snake.render.figures import plot_run
 from snake.render.scenario_video import render_run_video
 from snake.render.video import GLUnavailableError, VideoOptions, gl_unavailable_reason
+from snake.run.pipeline import CommandPipeline, PipelineSettings
 from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import SCENARIOS, Scenario, get_scenario
 
@@ -34,28 +37,22 @@ __all__ = [
     "BACKENDS",
     "make_backend",
     "model_params_for",
-    "unit_weight",
     "prepare_output_dir",
     "run_scenario",
     "output_files",
     "summarize",
     "load_config",
+    "pipeline_settings_of",
     "compare_existing",
 ]
 
 BACKENDS = ("kinematic", "mujoco")
-GRAVITY = 9.81  # m/s^2, for weights in % (the scene's gravity)
 
 
 def model_params_for(scenario: Scenario, **overrides: Any) -> ModelParams:
     """The MuJoCo model of ``scenario``'s geometry (n, l, R), other fields default unless overridden."""
     g = scenario.geometry
     return ModelParams(n_units=g.n_units, half_length=g.half_length, roll_radius=g.roll_radius, **overrides)
-
-
-def unit_weight(params: ModelParams) -> float:
-    """Weight of one unit with its ring of rollers, N."""
-    return (params.unit_mass + params.n_rollers * params.roller_mass) * GRAVITY
 
 
 def make_backend(
@@ -113,6 +110,7 @@ def run_scenario(
     *,
     model: ModelParams | None = None,
     settings: MujocoSettings | None = None,
+    shaping: PipelineSettings | None = None,
     video: VideoOptions | None = None,
     force: bool = False,
     progress: bool = True,
@@ -120,12 +118,15 @@ def run_scenario(
 ) -> dict[str, dict]:
     """Run ``scenario`` on each backend and write the outputs; with both backends also the comparison, with
     ``video`` an MP4 per backend. Returns {backend: log} (and "comparison": metrics when both ran).
-    Everything that can be checked (names, output directory, GL for video) is checked before anything runs."""
+    Every backend gets its command through the same pipeline (``shaping``, default PipelineSettings(), for the
+    robot ``model``). Everything that can be checked (names, output directory, GL for video) is checked before
+    anything runs."""
     for name in backends:
         if name not in BACKENDS:
             raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
     model = model or model_params_for(scenario)
     settings = settings or MujocoSettings()
+    shaping = shaping or PipelineSettings()
     if "mujoco" in backends:
         check_rates(scenario.control_dt, model.timestep)
         g = scenario.geometry
@@ -150,7 +151,8 @@ def run_scenario(
             },
             "scenario": scenario.to_dict(),
             "backends": list(backends),
-            "model": model.as_dict() if "mujoco" in backends else None,
+            "model": model.as_dict(),
+            "pipeline": dataclasses.asdict(shaping),
             "mujoco_settings": dataclasses.asdict(settings) if "mujoco" in backends else None,
             "video": dataclasses.asdict(video) if video is not None else None,
             "command": command,
@@ -167,6 +169,7 @@ def run_scenario(
             log = simulate(
                 scenario,
                 make_backend(name, scenario, model, settings),
+                pipeline=CommandPipeline(shaping, model, scenario.control_dt),
                 progress=progress,
                 label=f"{scenario.name} {name}",
             )
@@ -205,7 +208,8 @@ def run_scenario(
 
 
 def load_config(out_dir: str | os.PathLike) -> tuple[Scenario, ModelParams | None, MujocoSettings, dict]:
-    """Scenario, model and settings of the run in ``out_dir`` (from its config.json)."""
+    """Scenario, model and MuJoCo settings of the run in ``out_dir`` (from its config.json); the command
+    pipeline's settings are :func:`pipeline_settings_of` the returned config."""
     path = Path(out_dir) / "config.json"
     if not path.exists():
         raise ValueError(f"{path} not found: is {out_dir} the output directory of `python -m snake run`?")
@@ -217,6 +221,11 @@ def load_config(out_dir: str | os.PathLike) -> tuple[Scenario, ModelParams | Non
         model = ModelParams(**fields)
     settings = MujocoSettings(**(config.get("mujoco_settings") or {}))
     return scenario, model, settings, config
+
+
+def pipeline_settings_of(config: dict) -> PipelineSettings:
+    """The command-pipeline settings recorded in a run's config.json (its ``pipeline`` entry)."""
+    return PipelineSettings(**config["pipeline"])
 
 
 def compare_existing(out_dir: str | os.PathLike) -> dict:
@@ -234,7 +243,7 @@ def compare_existing(out_dir: str | os.PathLike) -> dict:
 def summarize(log: dict[str, np.ndarray], n_units: int) -> dict[str, float]:
     """Headline numbers of a run: final head error, min det(A^T A), joint 2/4 range, roll-rate range, switches."""
     err = log["omega"][-1] - log["omega_d"][-1]
-    err[2] = (err[2] + np.pi) % (2 * np.pi) - np.pi
+    err[2] = wrap_angle(err[2])
     return {
         "final_head_position_error_m": float(np.hypot(err[0], err[1])),
         "final_heading_error_rad": float(abs(err[2])),

@@ -1,7 +1,8 @@
 """Run a scenario's controller on a backend and collect the trajectory log.
 
-Sample k (k = 0..n_steps) holds the state at t_k = k * control_dt and the command u_k evaluated there; u_k is
-what the backend applies over [t_k, t_k+1) (the ideal backend re-evaluates the law inside its RK4 step).
+Sample k (k = 0..n_steps) holds the state at t_k = k * control_dt, the law's command u_k evaluated there and
+u_applied_k, the command after the command pipeline (snake.run.pipeline), which is what the backend applies over
+[t_k, t_k+1) (the ideal backend re-evaluates law and pipeline inside its RK4 step).
 """
 
 from __future__ import annotations
@@ -11,9 +12,11 @@ from threadpoolctl import threadpool_limits
 
 from snake.backends.base import Backend, PlanarState
 from snake.io.progress import Progress
+from snake.model.params import ModelParams
+from snake.run.pipeline import CommandPipeline, PipelineSettings, ShapedController
 from snake.scenarios import Scenario
 
-__all__ = ["simulate", "LOG_FIELDS", "RunAborted"]
+__all__ = ["simulate", "pipeline_for", "LOG_FIELDS", "RunAborted"]
 
 
 class RunAborted(RuntimeError):
@@ -29,7 +32,11 @@ LOG_FIELDS = {
     "omega_d": "(T, 3) [m, m, rad] desired head pose",
     "phi": "(T, n) rad relative joint angles",
     "gamma": "(T, n) rad world roll of each unit",
-    "u": "(T, 2n) rad/s commanded [thetadot; gammadot]",
+    "u": "(T, 2n) rad/s the control law's command [thetadot; gammadot]",
+    "u_applied": "(T, 2n) rad/s the command the backend received (after the command pipeline)",
+    "command_ramp": "(T,) start-ramp factor of the pipeline in [0, 1]",
+    "command_scale": "(T,) motor-limit factor of the pipeline in (0, 1] (1 = as computed)",
+    "phi_at_limit": "(T, n) bool joint rate cut at the pipeline's joint range",
     "omegadot": "(T, 3) [m/s, m/s, rad/s] head velocity",
     "det_ATA": "(T,) m^2 det(A^T A) of all rows",
     "residual": "(T,) m/s |A omegadot - D u|, eq. (7)",
@@ -39,19 +46,29 @@ LOG_FIELDS = {
 }
 
 
-def simulate(scenario: Scenario, backend: Backend, *, progress: bool = True,
-             label: str | None = None) -> dict[str, np.ndarray]:
-    """Run ``scenario`` on ``backend``; returns the log as a dict of arrays (see LOG_FIELDS, plus the
-    backend's extra fields). Deterministic: same inputs, bit-identical arrays.
+def pipeline_for(scenario: Scenario, settings: PipelineSettings | None = None) -> CommandPipeline:
+    """The command pipeline of ``settings`` (default PipelineSettings()) for ``scenario``'s geometry, the
+    model's other parameters at their defaults. ``pipeline_for(s, PipelineSettings.bare())`` is the paper's
+    bare model. (The runner builds one pipeline from the run's model and gives it to both backends.)"""
+    g = scenario.geometry
+    params = ModelParams(n_units=g.n_units, half_length=g.half_length, roll_radius=g.roll_radius)
+    return CommandPipeline(settings or PipelineSettings(), params, scenario.control_dt)
+
+
+def simulate(scenario: Scenario, backend: Backend, *, pipeline: CommandPipeline | None = None,
+             progress: bool = True, label: str | None = None) -> dict[str, np.ndarray]:
+    """Run ``scenario`` on ``backend`` with the command pipeline ``pipeline`` between the law and the backend
+    (None: :func:`pipeline_for` the scenario); returns the log as a dict of arrays (see LOG_FIELDS, plus the backend's
+    extra fields). Deterministic: same inputs, bit-identical arrays.
 
     BLAS runs single-threaded during the run (threadpoolctl): OpenBLAS threads matrices from ~48 x 48, and on two
     shared cores that made a 50 x 50 SVD 34 ms instead of 0.39 ms (docs/bench.md); the paper's n = 6, 9 never
     thread, so their results are unchanged to the bit."""
     with threadpool_limits(limits=1, user_api="blas"):
-        return _simulate(scenario, backend, progress=progress, label=label)
+        return _simulate(scenario, backend, pipeline or pipeline_for(scenario), progress=progress, label=label)
 
 
-def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
+def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *, progress: bool,
               label: str | None) -> dict[str, np.ndarray]:
     omega0, phi0, gamma0 = scenario.initial_state()
     try:
@@ -59,7 +76,7 @@ def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
     except RuntimeError as exc:  # diverged while settling: nothing to log yet
         raise RunAborted(f"{scenario.name} on {backend.name} stopped before t = 0: {exc}",
                          {"t": np.zeros(0)}) from exc
-    controller = scenario.make_controller()
+    controller = ShapedController(scenario.make_controller(), pipeline)
     controller.reset(0.0, omega0, phi0, gamma0)
     n_samples = scenario.n_steps + 1
     dt = backend.control_dt
@@ -74,12 +91,15 @@ def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
                 state = backend.state()
                 controller.advance(t, state.omega, state.phi, state.gamma)
                 record = backend.observe(controller, t)
+                shaped = controller.last  # the pipeline pass of the command in record.u
             except (RuntimeError, FloatingPointError) as exc:  # non-finite command, divergence
                 failure = exc
                 break
             row = {
                 "t": t, "omega": state.omega, "omega_d": scenario.target.pose(t), "phi": state.phi,
-                "gamma": state.gamma, "u": record.u, "omegadot": record.omegadot, "det_ATA": record.det_ATA,
+                "gamma": state.gamma, "u": shaped.u, "u_applied": record.u, "command_ramp": shaped.ramp,
+                "command_scale": shaped.scale, "phi_at_limit": shaped.at_limit, "omegadot": record.omegadot,
+                "det_ATA": record.det_ATA,
                 "residual": record.residual, "damped": record.damped,
                 "motion_group": controller.info.motion_group, "det_ATA_motion": controller.info.det_ATA_motion,
                 **record.extra,
@@ -99,7 +119,7 @@ def _simulate(scenario: Scenario, backend: Backend, *, progress: bool,
             bar.update(k + 1)
     log = {key: buf[:filled].copy() if filled < n_samples else buf for key, buf in buffers.items()}
     log.setdefault("t", np.zeros(0))
-    log["switch_times"] = np.asarray(getattr(controller, "switch_times", []), dtype=float)
+    log["switch_times"] = np.asarray(getattr(controller.law, "switch_times", []), dtype=float)
     if failure is not None:
         raise RunAborted(f"{scenario.name} on {backend.name} stopped: {failure}", log) from failure
     return log

@@ -60,6 +60,8 @@ from threadpoolctl import threadpool_limits
 
 from snake.core.kinematics import constraint_matrices, constraint_matrix_derivatives
 from snake.io.atomic import write_json
+from snake.io.memory import peak_rss_mb
+from snake.io.tables import markdown_table
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
@@ -68,7 +70,7 @@ from snake.run.simulate import simulate
 from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
 from snake.tools.measure import step_rate
 
-__all__ = ["Budget", "BUDGETS", "run_benchmark", "format_table", "TARGETS", "REQUIRED_KEYS", "main"]
+__all__ = ["Budget", "BUDGETS", "run_benchmark", "format_table", "TARGETS", "REQUIRED_KEYS", "add_arguments", "run"]
 
 DEFAULT_OUT = Path("renders/bench.json")
 REQUIRED_KEYS = (
@@ -153,12 +155,14 @@ def _fmt(x: float) -> str:
 
 def format_table(rows: Sequence[dict]) -> str:
     """The rows as a Markdown table (section, case, metric, median, unit, min .. max, spread, repeats)."""
-    lines = ["| section | case | metric | median | unit | min .. max | spread | n |",
-             "|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['section']} | {r['case']} | {r['metric']} | {_fmt(r['median'])} | {r['unit']} | "
-                     f"{_fmt(r['min'])} .. {_fmt(r['max'])} | {r['spread_pct']:.0f} % | {r['repeats']} |")
-    return "\n".join(lines)
+    return markdown_table(
+        ("section", "case", "metric", "median", "unit", "min .. max", "spread", "n"),
+        (
+            (r["section"], r["case"], r["metric"], _fmt(r["median"]), r["unit"],
+             f"{_fmt(r['min'])} .. {_fmt(r['max'])}", f"{r['spread_pct']:.0f} %", r["repeats"])
+            for r in rows
+        ),
+    )
 
 
 def _say(msg: str, verbose: bool) -> None:
@@ -481,16 +485,6 @@ def bench_rollouts(budget: Budget) -> tuple[list[dict], float]:
 
 
 # -------------------------------------------------------------------------------------------- memory
-def vm_hwm_mb(pid: int | str = "self") -> float:
-    """Peak resident set size [MB] of a process (``VmHWM`` of /proc/PID/status; unlike ``ru_maxrss`` it is not
-    inherited from the parent across fork + exec)."""
-    with open(f"/proc/{pid}/status") as fh:
-        for line in fh:
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) / 1024.0
-    raise RuntimeError(f"no VmHWM in /proc/{pid}/status")
-
-
 class _ChildPeakWatcher(threading.Thread):
     """Polls the peak RSS (VmHWM) of this process's children every ``period`` s (for the ffmpeg encoder)."""
 
@@ -506,7 +500,7 @@ class _ChildPeakWatcher(threading.Thread):
                 with contextlib.suppress(OSError):
                     for pid in (task / "children").read_text().split():
                         with contextlib.suppress(OSError, RuntimeError):
-                            self.peak_mb = max(self.peak_mb, vm_hwm_mb(pid))
+                            self.peak_mb = max(self.peak_mb, peak_rss_mb(pid))
             self._stop_event.wait(self.period)
 
     def stop(self) -> float:
@@ -517,11 +511,11 @@ class _ChildPeakWatcher(threading.Thread):
 
 def memory_child_closed_loop(duration: float, qpos_out: str) -> None:
     """Child process: fig9 on MuJoCo for ``duration`` s with logging; prints JSON with peak RSS [MB]."""
-    base = vm_hwm_mb()
+    base = peak_rss_mb()
     sc = get_scenario("fig9").replace(duration=duration)
     log = simulate(sc, make_backend("mujoco", sc), progress=False)
     log_mb = sum(np.asarray(v).nbytes for v in log.values()) / 2**20
-    peak = vm_hwm_mb()
+    peak = peak_rss_mb()
     np.savez(qpos_out, t=log["t"], qpos=log["qpos"])
     print(json.dumps({"peak_rss_mb": peak, "rss_after_imports_mb": base, "log_mb": log_mb}))
 
@@ -531,7 +525,7 @@ def memory_child_video(qpos_npz: str, seconds: float, out_mp4: str) -> None:
     RSS of this process and of the ffmpeg encoder (polled) [MB]."""
     from snake.render.video import VideoOptions, render_trajectory
 
-    base = vm_hwm_mb()
+    base = peak_rss_mb()
     data = np.load(qpos_npz)
     model, _ = build_model(model_params_for(get_scenario("fig9")))
     t_end = min(seconds, float(data["t"][-1]))
@@ -542,7 +536,7 @@ def memory_child_video(qpos_npz: str, seconds: float, out_mp4: str) -> None:
                                   VideoOptions(t_start=0.0, t_end=t_end), progress=False)
     finally:
         encoder_peak = watcher.stop()
-    print(json.dumps({"peak_rss_mb": vm_hwm_mb(), "encoder_peak_rss_mb": encoder_peak,
+    print(json.dumps({"peak_rss_mb": peak_rss_mb(), "encoder_peak_rss_mb": encoder_peak,
                       "rss_after_imports_mb": base, "frames": stats.frames, "fps": stats.fps}))
 
 

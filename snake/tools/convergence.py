@@ -15,7 +15,9 @@ import numpy as np
 
 from snake.analysis.compare import comparison_metrics, load_log
 from snake.io.atomic import write_json, write_npz
-from snake.run.runner import load_config, make_backend, model_params_for, unit_weight
+from snake.model.query import unit_weight
+from snake.run.pipeline import CommandPipeline
+from snake.run.runner import load_config, make_backend, model_params_for, pipeline_settings_of
 from snake.run.simulate import simulate
 
 __all__ = ["convergence_study", "flatten_scalars", "metric_changes"]
@@ -67,7 +69,7 @@ def metric_changes(coarse: dict, fine: dict) -> dict[str, dict[str, float]]:
 def convergence_study(out_dir: str | os.PathLike, *, progress: bool = True) -> dict:
     """Rerun MuJoCo at half the timestep of DIR's run; write DIR/convergence.json; return the report."""
     out = Path(out_dir)
-    scenario, model, settings, _ = load_config(out)
+    scenario, model, settings, config = load_config(out)
     model = model or model_params_for(scenario)
     fine_model = dataclasses.replace(
         model, timestep=model.timestep / 2, contact_timeconst=max(model.contact_timeconst, model.timestep)
@@ -76,6 +78,7 @@ def convergence_study(out_dir: str | os.PathLike, *, progress: bool = True) -> d
     fine_log = simulate(
         scenario,
         make_backend("mujoco", scenario, fine_model, settings),
+        pipeline=CommandPipeline(pipeline_settings_of(config), model, scenario.control_dt),
         progress=progress,
         label=f"{scenario.name} mujoco dt={fine_model.timestep:g}",
     )

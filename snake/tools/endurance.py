@@ -9,7 +9,6 @@ RSS grows no faster than the log. Writes ``renders/endurance.json``.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import threading
 import time
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from snake.io.atomic import write_json
+from snake.io.memory import rss_mb
 from snake.run.runner import make_backend
 from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import get_scenario
@@ -26,9 +26,8 @@ __all__ = ["endurance", "rss_bytes"]
 
 
 def rss_bytes() -> int:
-    """Current resident set size of this process, bytes (Linux /proc)."""
-    with open("/proc/self/statm") as fh:
-        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    """Current resident set size of this process, bytes."""
+    return int(rss_mb() * 1024 * 1024)
 
 
 def endurance(scenario_name: str = "fig12", duration: float = 600.0, progress: bool = True) -> dict:

@@ -11,11 +11,13 @@ import sys
 
 import numpy as np
 
+from snake.io.tables import markdown_row, markdown_table
+from snake.run.pipeline import PipelineSettings
 from snake.run.runner import make_backend, summarize
-from snake.run.simulate import simulate
+from snake.run.simulate import pipeline_for, simulate
 from snake.scenarios import ControllerSpec, get_scenario
 
-__all__ = ["variant", "main"]
+__all__ = ["variant", "add_arguments", "run"]
 
 
 def variant(name: str, **options) -> dict:
@@ -25,7 +27,8 @@ def variant(name: str, **options) -> dict:
     scenario = scenario.replace(
         controller=ControllerSpec(law=scenario.controller.law, options=tuple(merged.items()))
     )
-    log = simulate(scenario, make_backend("kinematic", scenario), progress=False)
+    bare = pipeline_for(scenario, PipelineSettings.bare())  # the paper's model, as the decisions are about it
+    log = simulate(scenario, make_backend("kinematic", scenario), pipeline=bare, progress=False)
     out = summarize(log, scenario.geometry.n_units)
     out["head_x_at_60s_m"] = float(log["omega"][-1, 0])
     late = log["t"] >= 30.0
@@ -36,12 +39,18 @@ def variant(name: str, **options) -> dict:
     return out
 
 
+HEADER = (
+    "variant", "final head error [m]", "min det(A^T A) [m^2]", "max abs phi [rad]", "phi p-p after 30 s [rad]",
+    "roll rate [rad/s]", "switches",
+)
+
+
 def _row(label: str, r: dict) -> str:
-    return (
-        f"| {label} | {r['final_head_position_error_m']:.3g} | {r['min_det_ATA_m2']:.3g} | "
-        f"{r['max_abs_phi_rad']:.2f} | {r['phi_late_ptp_rad']:.3f} | "
-        f"{r['roll_rate_range_rad_s'][0]:.2f} .. {r['roll_rate_range_rad_s'][1]:.2f} | {r['switches']} |"
-    )
+    return markdown_row([
+        label, f"{r['final_head_position_error_m']:.3g}", f"{r['min_det_ATA_m2']:.3g}",
+        f"{r['max_abs_phi_rad']:.2f}", f"{r['phi_late_ptp_rad']:.3f}",
+        f"{r['roll_rate_range_rad_s'][0]:.2f} .. {r['roll_rate_range_rad_s'][1]:.2f}", r["switches"],
+    ])
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,10 +59,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``python -m snake evidence``: the tables behind the decisions in docs/paper-notes.md."""
-    header = (
-        "| variant | final head error [m] | min det(A^T A) [m^2] | max abs phi [rad] | "
-        "phi p-p after 30 s [rad] | roll rate [rad/s] | switches |\n|---|---|---|---|---|---|---|"
-    )
+    header = markdown_table(HEADER, [])
     print("## Which D reproduces Fig. 7 (eq. 8)\n" + header)
     for drive in ("joints", "full"):
         print(_row(f"fig7 drive={drive}", variant("fig7", drive=drive)))

@@ -29,10 +29,9 @@ from snake.model.builder import build_model, build_rig_spec
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
+from snake.model.query import actuator_ids, unit_weight
 
-__all__ = ["rig_rolling", "rig_axial_drag", "ring_touch_yaw", "straight_roll_ctrl", "step_rate", "GRAVITY"]
-
-GRAVITY = 9.81  # m/s^2, MuJoCo's default |gravity|
+__all__ = ["rig_rolling", "rig_axial_drag", "ring_touch_yaw", "straight_roll_ctrl", "step_rate"]
 
 
 def _rig(params: ModelParams, roll0: float = 0.0) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -103,7 +102,7 @@ def rig_axial_drag(
         if k * dt >= 0.3:
             forces.append(float(axial.force[0]))
     f = np.abs(np.array(forces))
-    weight = (params.unit_mass + params.n_rollers * params.roller_mass) * GRAVITY
+    weight = unit_weight(params)
     return {
         "mean": float(f.mean()),
         "peak": float(f.max()),
@@ -157,20 +156,13 @@ def straight_roll_ctrl(params: ModelParams, world_roll_rate: float) -> np.ndarra
     return actuator_targets_from_joint_rates(qdot, C=coupling_matrix(params)).reshape(-1)
 
 
-def _ctrl_setter(model: mujoco.MjModel, params: ModelParams):
-    ids = np.array(
-        [[model.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(params.n_units)]
-    )
-    return ids.reshape(-1)
-
-
 def step_rate(params: ModelParams, *, n_steps: int = 2000, repeats: int = 5) -> dict:
     """Median mj_step rate [steps/s] over ``repeats`` runs of ``n_steps``, straight snake rolling sideways at
     1 rad/s (after a 0.5 s ramp that is not timed). Process CPU time (``time.process_time``, robust to other
     jobs on a shared machine; single thread) and, for reference, wall time."""
     model, _ = build_model(params)
     data = mujoco.MjData(model)
-    ids = _ctrl_setter(model, params)
+    ids = actuator_ids(model, params.n_units).reshape(-1)
     qpos = qpos_for_planar_state(
         model, params, [0.0, 0.0, math.pi], np.zeros(params.n_units), np.zeros(params.n_units)
     )

@@ -1,0 +1,69 @@
+"""The robot's low-level actuation on MuJoCo: applied planar rates -> joint-angle targets -> motor ctrl.
+
+The backend receives u_applied = [thetadot; gammadot] (2n,) rad/s from the command pipeline and holds it over
+a control step of h seconds (zero-order hold). The servo integrates it into a desired planar state
+(phi_d, rho_d) <- (phi_d, rho_d) + h u, turns the desired state at both ends of the step into roll, pitch and
+yaw angles of every joint by the chained decoupling of eq. (1)-(3)
+(:func:`snake.model.pose.joint_angles_for_planar_state`), and commands each joint
+
+    qdot_cmd = (q_d(t + h) - q_d(t)) / h + position_gain * (q_d(t) - q_measured)
+
+(feed-forward plus position correction, which keeps the drift between commanded and actual joint angles
+bounded; the link axes stay in the ground plane because q_d always satisfies eq. (1)-(3)). The coupled drive
+(:mod:`snake.model.coupling`) maps the joint rates to motor (tendon) rates, the ctrl of the velocity actuators.
+Pure numpy: reading and writing MjData is the backend's job.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
+from snake.model.params import ModelParams
+from snake.model.pose import joint_angles_for_planar_state
+
+__all__ = ["JointServo"]
+
+
+class JointServo:
+    """Joint servo of one snake. params: the robot; control_dt: h s; position_gain: 1/s, >= 0."""
+
+    def __init__(self, params: ModelParams, control_dt: float, position_gain: float) -> None:
+        if not (math.isfinite(position_gain) and position_gain >= 0):
+            raise ValueError(f"position_gain={position_gain!r} 1/s: need a finite value >= 0")
+        self.layout = params.layout
+        self.control_dt = float(control_dt)
+        self.position_gain = float(position_gain)
+        self._coupling = coupling_matrix(params)
+        self.phi_desired = np.zeros(params.n_units)
+        self.rho_desired = np.zeros(params.n_units)
+
+    def reset(self, phi: np.ndarray, rho: np.ndarray) -> None:
+        """Desired shape phi (n,) rad and world rolls rho (n,) rad to start from (copies are kept)."""
+        self.phi_desired = np.array(phi, dtype=float)
+        self.rho_desired = np.array(rho, dtype=float)
+
+    def joint_targets(self) -> np.ndarray:
+        """Desired joint angles (n, 3) rad (roll, pitch, yaw) of the current desired planar state."""
+        return joint_angles_for_planar_state(self.phi_desired, self.rho_desired, self.layout)
+
+    def hold(self, q_measured: np.ndarray) -> np.ndarray:
+        """Motor ctrl (n, 3) rad/s that holds the desired joint angles: position correction only.
+
+        q_measured: (n, 3) rad joint angles (roll, pitch, yaw)."""
+        rates = self.position_gain * (self.joint_targets() - q_measured)
+        return actuator_targets_from_joint_rates(rates, C=self._coupling)
+
+    def step(self, u: np.ndarray, q_measured: np.ndarray) -> np.ndarray:
+        """Advance the desired state by one control step of u (2n,) rad/s and return the motor ctrl (n, 3)
+        rad/s for that step (module docstring). q_measured: (n, 3) rad joint angles (roll, pitch, yaw)."""
+        n, h = self.phi_desired.size, self.control_dt
+        u = np.asarray(u, dtype=float)
+        now = self.joint_targets()
+        self.phi_desired = self.phi_desired + h * u[:n]
+        self.rho_desired = self.rho_desired + h * u[n:]
+        feedforward = (self.joint_targets() - now) / h
+        rates = feedforward + self.position_gain * (now - q_measured)
+        return actuator_targets_from_joint_rates(rates, C=self._coupling)
