@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from snake.core.angles import wrap_angle_scalar
 from snake.core.jit import njit
 
 __all__ = [
@@ -99,7 +100,7 @@ def tracking_command_kernel(common: np.ndarray, t: float, omega: np.ndarray) -> 
     for k in range(3):
         error = omega[k] - (common[C_START + k] + t * common[C_VELOCITY + k])
         if k == 2:
-            error = (error + math.pi) % (2.0 * math.pi) - math.pi
+            error = wrap_angle_scalar(error)
         v[k] = common[C_VELOCITY + k] - common[C_GAIN + k] * error
     return v
 

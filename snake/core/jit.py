@@ -25,6 +25,7 @@ __all__ = ["njit", "vectorize", "KERNEL_MODULES", "CACHE_DIR"]
 #: Modules (paths relative to the directory holding ``snake/`` and ``controllers/``) that define compiled kernels.
 KERNEL_MODULES = (
     "snake/core/jit.py",
+    "snake/core/angles.py",
     "snake/core/kinematics.py",
     "snake/core/linalg.py",
     "controllers/base.py",
@@ -35,7 +36,10 @@ KERNEL_MODULES = (
     "controllers/null_space.py",
     "controllers/grouped.py",
     "controllers/compiled.py",
+    "snake/model/coupling.py",
     "snake/backends/kinematic.py",
+    "snake/run/pipeline.py",
+    "snake/run/ideal_rollout.py",
 )
 
 _ROOT = Path(__file__).resolve().parents[2]

@@ -48,6 +48,7 @@ __all__ = [
     "child_world_roll_scalar",
     "joint_roll_scalar",
     "world_rolls_from_joint_rolls_kernel",
+    "joint_angles_kernel",
 ]
 
 _F2 = ["float64(float64, float64)"]
@@ -337,3 +338,30 @@ def joint_rolls_from_world_rolls(rho: np.ndarray, phi: np.ndarray) -> np.ndarray
     rho = np.asarray(rho, dtype=float)
     parent = np.concatenate([[0.0], rho[:-1]])
     return joint_roll_from_world_rolls(parent, rho, phi)
+
+
+@njit
+def joint_angles_kernel(phi: np.ndarray, rho: np.ndarray, shell: bool) -> np.ndarray:
+    """Eq. (1)-(3) for a whole snake: joint angles (n, 3) rad, columns (roll, pitch, yaw), that realise the
+    relative angles phi (n,) rad and world rolls rho (n,) rad.
+
+    Chain layout (shell False): the roll joint gamma_i = :func:`joint_roll_scalar` (rho_{i-1}, rho_i, phi_i)
+    (rho_{-1} = 0, the head), total roll g_i = rho_{i-1} + gamma_i, pitch and yaw from :func:`decouple` of
+    (g_i, phi_i). Shell layout: the spine is upright, so (rho_i, 0, phi_i).
+    """
+    n = phi.size
+    out = np.empty((n, 3))
+    parent = 0.0
+    for i in range(n):
+        if shell:
+            out[i, 0] = rho[i]
+            out[i, 1] = 0.0
+            out[i, 2] = phi[i]
+            continue
+        gamma = joint_roll_scalar(parent, rho[i], phi[i])
+        g = parent + gamma
+        out[i, 0] = gamma
+        out[i, 1] = decouple_alpha_scalar(g, phi[i])
+        out[i, 2] = decouple_beta_scalar(g, phi[i])
+        parent = rho[i]
+    return out

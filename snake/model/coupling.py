@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from snake.core.jit import njit
 from snake.model.params import ModelParams
 
 __all__ = [
     "COUPLED_MATRIX",
     "coupling_matrix",
     "actuator_targets_from_joint_rates",
+    "actuator_targets_kernel",
     "joint_rates_from_actuator_targets",
 ]
 
@@ -36,6 +38,19 @@ def coupling_matrix(params: ModelParams) -> np.ndarray:
     return COUPLED_MATRIX.copy() if params.drive == "coupled" else np.eye(3)
 
 
+@njit
+def actuator_targets_kernel(qdot_joint: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """Compiled u_i = C @ qdot_i: qdot_joint (m, 3) rad/s, C (3, 3) -> (m, 3) rad/s."""
+    out = np.empty_like(qdot_joint)
+    for i in range(qdot_joint.shape[0]):
+        for k in range(3):
+            acc = 0.0
+            for j in range(3):
+                acc += C[k, j] * qdot_joint[i, j]
+            out[i, k] = acc
+    return out
+
+
 def actuator_targets_from_joint_rates(
     qdot_joint: np.ndarray, params: ModelParams | None = None, C: np.ndarray | None = None
 ) -> np.ndarray:
@@ -45,8 +60,10 @@ def actuator_targets_from_joint_rates(
     given. Returns (..., n, 3) rad/s, column k = motor k of the unit. Also maps joint angles to tendon
     lengths.
     """
-    C = _matrix(params, C)
-    return np.einsum("kj,...ij->...ik", C, np.asarray(qdot_joint, dtype=float))
+    C = np.ascontiguousarray(_matrix(params, C), dtype=np.float64)
+    qdot = np.asarray(qdot_joint, dtype=np.float64)
+    flat = np.ascontiguousarray(qdot.reshape(-1, 3))
+    return actuator_targets_kernel(flat, C).reshape(qdot.shape)
 
 
 def joint_rates_from_actuator_targets(
