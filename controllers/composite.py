@@ -84,7 +84,8 @@ def composite_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarr
         null = eta - Bm_pinv @ (Bm @ eta)  # (I - B_m^+ B_m) eta
         u1 = u1 + eps * null
     u = np.empty(2 * n)
-    u[:n] = u1
+    for k in range(n):
+        u[k] = u1[k]
     omegadot = (joint_share + roll_share) * v  # what the motion rows make the head do
     u2s = (A[rows_s] @ omegadot - B[rows_s] @ u1) / R  # eq. (12)
     u2m = roll_share * (Am @ v) / R  # eq. (13)

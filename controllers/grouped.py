@@ -56,13 +56,27 @@ def validate_groups(n_units: int, groups: tuple[tuple[int, ...], ...]) -> list[n
 
 
 @njit
+def group_members(group_of: np.ndarray, group: int, inside: bool) -> np.ndarray:
+    """Sorted 0-based units in ``group`` (inside) or in every other group (not inside); group_of: (n,) int64."""
+    count = 0
+    for g in group_of:
+        count += (g == group) == inside
+    out = np.empty(count, dtype=np.int64)
+    k = 0
+    for i in range(group_of.size):
+        if (group_of[i] == group) == inside:
+            out[k] = i
+            k += 1
+    return out
+
+
+@njit
 def group_dets(A: np.ndarray, group_of: np.ndarray) -> np.ndarray:
     """det(A_g^T A_g) [m^2] for every group g; A: (n, 3), group_of: (n,) int64 0-based group of each unit."""
     n_groups = group_of.max() + 1
     dets = np.empty(n_groups)
     for g in range(n_groups):
-        Ag = A[np.where(group_of == g)[0]]
-        dets[g] = gram_det3(Ag)
+        dets[g] = gram_det3(A[group_members(group_of, g, True)])
     return dets
 
 
@@ -92,13 +106,14 @@ def grouped_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray
     v = tracking_command_kernel(common, t, omega)
     A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
     n = phi.size
-    m = np.where(group_of == motion_group)[0]
-    s = np.where(group_of != motion_group)[0]
+    m = group_members(group_of, motion_group, True)
+    s = group_members(group_of, motion_group, False)
     Am = A[m]
     P, sigma_min, damped = damped_pinv_kernel(B[m], common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
     u1 = P @ (Am @ v)
     u = np.zeros(2 * n)
-    u[:n] = u1
+    for k in range(n):
+        u[k] = u1[k]
     u2s = (A[s] @ v - B[s] @ u1) / common[C_ROLL_RADIUS]
     for k in range(s.size):
         u[n + s[k]] = u2s[k]

@@ -81,7 +81,8 @@ def potential_gradient_kernel(theta_h: float, phi: np.ndarray, half_length: floa
     r = rows_A.size
     Ar = np.empty((r, 3))
     for i in range(r):
-        Ar[i] = A[rows_A[i]]
+        for x in range(3):
+            Ar[i, x] = A[rows_A[i], x]
     M = np.zeros((3, 3))  # A_r^T A_r
     for i in range(r):
         for x in range(3):
@@ -100,7 +101,8 @@ def potential_gradient_kernel(theta_h: float, phi: np.ndarray, half_length: floa
         rb = rows_B.size
         Br = np.empty((rb, n))
         for i in range(rb):
-            Br[i] = B[rows_B[i]]
+            for x in range(n):
+                Br[i, x] = B[rows_B[i], x]
         W, J, s = jacobi_rows(Br)
         det_N = 1.0
         for i in range(rb):

@@ -47,7 +47,9 @@ def null_space_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndar
     if eps != 0.0:
         rows = np.arange(n)
         eta1 = np.zeros(2 * n)
-        eta1[:n] = potential_gradient_kernel(omega[2], phi, l, A, B, rows, rows, a, b)
+        eta = potential_gradient_kernel(omega[2], phi, l, A, B, rows, rows, a, b)
+        for k in range(n):
+            eta1[k] = eta[k]
         u = u + eps * (eta1 - D_pinv @ (D @ eta1))
     return u, damped, sigma_min, np.nan, A, B
 

@@ -39,14 +39,16 @@ def resolved_rate_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.n
     A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
     n = phi.size
     Av = A @ v
-    u = np.zeros(2 * n)
     if full_drive:
         D = drive_matrix_kernel(B, common[C_ROLL_RADIUS])
         P, sigma_min, damped = damped_pinv_kernel(D, common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
-        u[:] = P @ Av
+        u = P @ Av
     else:
         P, sigma_min, damped = damped_pinv_kernel(B, common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
-        u[:n] = P @ Av
+        u1 = P @ Av
+        u = np.zeros(2 * n)
+        for i in range(n):
+            u[i] = u1[i]
     return u, damped, sigma_min, np.nan, A, B
 
 

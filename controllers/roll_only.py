@@ -31,7 +31,9 @@ def roll_only_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarr
     A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
     n = phi.size
     u = np.zeros(2 * n)
-    u[n:] = xi * (A @ v) / common[C_ROLL_RADIUS]
+    u2 = xi * (A @ v) / common[C_ROLL_RADIUS]
+    for i in range(n):
+        u[n + i] = u2[i]
     return u, False, np.nan, np.nan, A, B
 
 

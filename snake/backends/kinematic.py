@@ -73,8 +73,10 @@ def model_derivative(q: np.ndarray, u: np.ndarray, A: np.ndarray, B: np.ndarray,
         A, B = constraint_matrices_kernel(q[2], q[3:3 + n], l)
     omegadot, residual, damped = head_velocity_kernel(A, B, R, u, sigma_threshold, lambda_max)
     qdot = np.empty(3 + 2 * n)
-    qdot[:3] = omegadot
-    qdot[3:] = u
+    for i in range(3):
+        qdot[i] = omegadot[i]
+    for i in range(2 * n):
+        qdot[3 + i] = u[i]
     return qdot, residual, gram_det3(A), damped
 
 

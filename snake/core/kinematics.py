@@ -210,8 +210,9 @@ def drive_matrix_kernel(B: np.ndarray, R: float) -> np.ndarray:
     """Eq. (7) compiled: D = [B, R E]; B: (n, n) m, R: m. Returns (n, 2n) m."""
     n = B.shape[0]
     D = np.zeros((n, 2 * n))
-    D[:, :n] = B
-    for i in range(n):
+    for i in range(n):  # element loops: numba's array-setitem shape checks cost seconds of compilation
+        for j in range(n):
+            D[i, j] = B[i, j]
         D[i, n + i] = R
     return D
 

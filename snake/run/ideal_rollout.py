@@ -83,18 +83,21 @@ def rollout_steps(code, common, options, index_a, index_b, motion_group, h, star
             l, R, sigma_threshold, lambda_max, t, q)
         if not ok:
             return FAILED_OBSERVE, k, q, motion_group, n_switches, t
+        # element loops: numba's array-setitem shape checks cost seconds of compilation
         log_t[k] = t
-        log_omega[k] = q[:3]
         for x in range(3):
+            log_omega[k, x] = q[x]
             log_omega_d[k, x] = common[x] + t * common[3 + x]  # omega_d(t) = start + t velocity
-        log_phi[k] = q[3:3 + n]
-        log_gamma[k] = q[3 + n:]
-        log_u[k] = u
-        log_u_applied[k] = u_applied
+            log_omegadot[k, x] = k1[x]
+        for x in range(n):
+            log_phi[k, x] = q[3 + x]
+            log_gamma[k, x] = q[3 + n + x]
+            log_at_limit[k, x] = at_limit[x]
+        for x in range(2 * n):
+            log_u[k, x] = u[x]
+            log_u_applied[k, x] = u_applied[x]
         log_ramp[k] = ramp
         log_scale[k] = scale
-        log_at_limit[k] = at_limit
-        log_omegadot[k] = k1[:3]
         log_det[k] = det
         log_residual[k] = residual
         log_damped[k] = damped
