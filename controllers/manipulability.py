@@ -18,7 +18,7 @@ import numpy as np
 
 from snake.core.jit import njit
 from snake.core.kinematics import absolute_angles_kernel, sine_prefix_kernel
-from snake.core.linalg import jacobi_rows
+from snake.core.linalg import row_svd
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel"]
 
@@ -71,7 +71,8 @@ def potential_gradient_kernel(theta_h: float, phi: np.ndarray, half_length: floa
     constraint_matrix_derivatives) instead of the (n, 3, n) and (n, n, n) arrays: with P_i(q) of
     sine_prefix_kernel, sum_k X_ik dB[r_i, k, p] = -2l [p <= r_i] (P_{r_i}(p) C1_i(p) - C2_i(p)), where
     C1_i(p) = sum_{k<p} X_ik and C2_i(p) = sum_{k<p} X_ik P_{r_i}(k), so the cost is O(n^2), not O(n^3).
-    N^-1 B_r and det N come from the Jacobi SVD B_r = J W (N = J diag(s^2) J^T): N^-1 B_r = J diag(1/s^2) W.
+    N^-1 B_r and det N come from the SVD B_r = J W (snake.core.linalg.row_svd): N = J diag(s^2) J^T, so
+    N^-1 B_r = J diag(1/s^2) W.
     """
     n = phi.size
     l = half_length
@@ -103,7 +104,7 @@ def potential_gradient_kernel(theta_h: float, phi: np.ndarray, half_length: floa
         for i in range(rb):
             for x in range(n):
                 Br[i, x] = B[rows_B[i], x]
-        W, J, s = jacobi_rows(Br)
+        W, J, s = row_svd(Br)
         det_N = 1.0
         for i in range(rb):
             det_N *= s[i] * s[i]

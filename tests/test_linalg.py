@@ -10,7 +10,7 @@ from snake.core.linalg import damped_pinv, gram_det3, jacobi_rows
 EPS = np.finfo(float).eps
 # Both computations are backward stable: each is exact for a matrix within ~n eps |M| of M. The damped inverse
 # changes by at most |dM| / (sigma_min^2 + lambda^2) per unit |dM| (its derivative bound), so the two may differ
-# by ~n eps s_0 / (sigma_min^2 + lambda^2); 100 covers n <= 9 with margin.
+# by ~n eps s_0 / (sigma_min^2 + lambda^2); 100 covers n <= 15 with margin.
 PINV_FACTOR = 100.0
 THRESHOLD, LAMBDA_MAX = 1e-3, 1e-2
 
@@ -27,7 +27,7 @@ def reference(M):
 def test_damped_pinv_matches_svd_formula(seed):
     rng = np.random.default_rng(seed)
     for trial in range(200):
-        r, c = rng.integers(1, 10, 2)
+        r, c = rng.integers(1, 16, 2)  # both branches of row_svd (Jacobi up to 8 rows, LAPACK above)
         M = rng.normal(size=(r, c)) * 10 ** rng.uniform(-3, 1)
         if trial % 3 == 0 and min(r, c) > 1:
             M[-1] = M[0] * (1 + 1e-9)  # nearly rank deficient: the damped branch

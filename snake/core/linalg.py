@@ -17,7 +17,7 @@ import numpy as np
 
 from snake.core.jit import njit
 
-__all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "gram_det3"]
+__all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS"]
 
 
 @dataclass(frozen=True)
@@ -97,18 +97,37 @@ def jacobi_rows(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return W, J, s
 
 
+JACOBI_MAX_ROWS = 8  # row_svd: Jacobi up to this many rows (no LAPACK call overhead), LAPACK gesdd above
+
+
+@njit
+def row_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """SVD of M (k, L), k <= L, in the form of :func:`jacobi_rows`: (W (k, L), J (k, k), s (k,)) with M = J W,
+    J orthogonal, the rows of W orthogonal with norms s. Jacobi for k <= JACOBI_MAX_ROWS (a few hundred flops,
+    no library call), LAPACK's divide and conquer (np.linalg.svd, O(k^2 L) with a small constant) above, where
+    Jacobi's sweeps cost several times more (n = 50: ~4 ms against ~0.4 ms per call here)."""
+    if M.shape[0] <= JACOBI_MAX_ROWS:
+        return jacobi_rows(M)
+    U, s, Vt = np.linalg.svd(M, full_matrices=False)
+    W = np.empty_like(Vt)
+    for i in range(s.size):
+        for x in range(Vt.shape[1]):
+            W[i, x] = s[i] * Vt[i, x]
+    return W, U, s
+
+
 @njit
 def damped_pinv_kernel(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> tuple[np.ndarray, float, bool]:
     """Compiled variable-damping pseudo-inverse: M (r, c) float64 -> (M^+ (c, r), sigma_min, damped).
 
     sigma_min is the smallest singular value of M (units of M; 0 for an empty M); damped is True where
-    lambda > 0. With the SVD M = J diag(s) Q^T of :func:`jacobi_rows` (on M for a wide M, on M^T for a tall
+    lambda > 0. With the SVD M = J diag(s) Q^T of :func:`row_svd` (on M for a wide M, on M^T for a tall
     one), W = diag(s) Q^T and M^+ = Q diag(s / (s^2 + lambda^2)) J^T = W^T diag(1 / (s^2 + lambda^2)) J^T.
     See :func:`damped_pinv`.
     """
     r, c = M.shape
     tall = r > c
-    W, J, s = jacobi_rows(np.ascontiguousarray(M.T) if tall else M)
+    W, J, s = row_svd(np.ascontiguousarray(M.T) if tall else M)
     k = s.size
     sigma_min = s.min() if k > 0 else 0.0
     if sigma_min >= sigma_threshold:
