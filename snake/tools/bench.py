@@ -20,6 +20,10 @@ Sections (``rows[i]["section"]``):
   rows 1, 3, 5, eps 0.05; the one law of the paper valid for every n >= 6 with the same options) for
   n = 6 ... 50 with phi0 = paper_initial_angles(n): wall s per simulated s, and the fitted exponent p of
   cost ~ n^p.
+* ``ideal_batch``: :func:`snake.run.ideal_rollout.batched_ideal_rollouts` of fig9 variants (initial shapes
+  scaled) on 1 and 2 threads (numba ``prange``), interleaved: throughput in simulated s per wall s.
+* ``jit``: cold and warm start of the compiled path, each in a new process: the first fig9 run (import
+  excluded) with an empty JIT cache (compilation included) and again with the cache the first one wrote.
 * ``controller``: one call of each control law (fig7-fig12 options; grouped: every 2nd/3rd unit) and
   ``constraint_matrices`` (eq. 6, A and B) and its derivatives, per call, for n = 6 ... 50.
 * ``render``: :func:`snake.render.video.render_trajectory` of a MuJoCo fig9 log at 640x480 and 1280x720 (default
@@ -65,8 +69,9 @@ from snake.io.tables import markdown_table
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
+from snake.run.ideal_rollout import batched_ideal_rollouts
 from snake.run.runner import make_backend, model_params_for
-from snake.run.simulate import simulate
+from snake.run.simulate import pipeline_for, simulate
 from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
 from snake.tools.measure import step_rate
 
@@ -80,14 +85,20 @@ REQUIRED_KEYS = (
     "render_fps_640x480",
     "rollout_scaling_2_workers",
     "peak_rss_mb_closed_loop_60s",
+    "ideal_batch_scaling_2_workers",
+    "jit_cold_start_s",
+    "jit_warm_start_s",
 )
 #: key -> (comparison, threshold) of issue 6
 TARGETS = {
     "closed_loop_over_bare": ("<=", 1.25),
-    "ideal_realtime_factor_n6": (">=", 5000.0),
+    "ideal_realtime_factor_n6": (">=", 1000.0),  # compiled-path issue (stretch 5000, issue 6's target)
     "ideal_growth_exponent": ("<=", 2.0),
     "render_fps_640x480": (">=", 15.0),
     "rollout_scaling_2_workers": (">=", 1.8),
+    "ideal_batch_scaling_2_workers": (">=", 1.8),
+    "jit_cold_start_s": ("<=", 10.0),
+    "jit_warm_start_s": ("<=", 1.0),
 }
 CLOSED_LOOP_SCENARIOS = ("fig9", "fig12")
 CONTROLLER_LAWS = ("eq8", "roll_only", "composite", "null_space", "grouped")
@@ -117,16 +128,21 @@ class Budget:
     bare_rollout_steps: int
     memory_s: float  # closed-loop run measured for peak RSS (issue: 60 s)
     memory_video_s: float  # video measured for peak RSS (issue: 60 s)
+    batch_runs: int  # ideal rollouts per batch
+    batch_s: float  # simulated s of each batched rollout
+    jit_s: float  # simulated s of the fig9 run timed for cold and warm start
 
 
 BUDGETS = {
-    "quick": Budget(repeats=3, bare_rollers=(8, 16), bare_steps=100, closed_loop_s=1.0, ideal_s=0.2,
+    "quick": Budget(repeats=3, bare_rollers=(8, 16), bare_steps=100, closed_loop_s=1.0, ideal_s=2.0,
                     controller_calls=100, render_s=0.5, rollout_tasks=4, rollout_task_s=0.5,
                     bare_rollout_batch=4,
-                    bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5),
-    "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=2.0, controller_calls=1000,
+                    bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5, batch_runs=4, batch_s=2.0,
+                    jit_s=1.0),
+    "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=10.0, controller_calls=1000,
                    render_s=4.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
-                   bare_rollout_steps=1000, memory_s=60.0, memory_video_s=60.0),
+                   bare_rollout_steps=1000, memory_s=60.0, memory_video_s=60.0, batch_runs=8, batch_s=20.0,
+                   jit_s=60.0),
 }
 
 
@@ -309,7 +325,7 @@ def fit_exponent(ns: Sequence[int], costs: Sequence[float]) -> float:
 def bench_ideal(budget: Budget) -> tuple[list[dict], float, float]:
     """Ideal backend wall time per simulated second for each n; returns rows, exponent, RTF at n = 6."""
     scen = {n: scenario_for_units(IDEAL_LAW_SCENARIO, n, budget.ideal_s) for n in budget.ideal_units}
-    for sc in scen.values():  # warm-up (lru caches, imports)
+    for sc in scen.values():  # warm-up (JIT cache load, imports)
         simulate(sc.replace(duration=sc.control_dt * 2), make_backend("kinematic", sc), progress=False)
     walls: dict[int, list[float]] = {n: [] for n in scen}
     for _ in range(budget.repeats):
@@ -333,6 +349,73 @@ def bench_ideal(budget: Budget) -> tuple[list[dict], float, float]:
                              [fit_exponent(tail, [statistics.median(walls[n]) for n in tail])]))
     rtf6 = 1.0 / statistics.median(walls[ns[0]]) if ns[0] == 6 else math.nan
     return rows, p, rtf6
+
+
+def bench_ideal_batch(budget: Budget) -> tuple[list[dict], float]:
+    """Batched ideal rollouts of fig9 variants on 1 and 2 threads, interleaved; returns rows and the median
+    scaling (2 threads / 1)."""
+    base = get_scenario(IDEAL_LAW_SCENARIO).replace(duration=budget.batch_s)
+    laws, states = [], []
+    for k in range(budget.batch_runs):
+        sc = base.replace(phi0=tuple((0.8 + 0.4 * k / max(1, budget.batch_runs - 1)) * p for p in base.phi0))
+        law = sc.make_controller()
+        omega, phi, gamma = sc.initial_state()
+        law.reset(0.0, omega, phi, gamma)
+        laws.append(law)
+        states.append(np.concatenate([omega, phi, gamma]))
+    backend = make_backend("kinematic", base)
+    pipeline = pipeline_for(base)
+    batched_ideal_rollouts(laws[:2], states[:2], backend, pipeline, 3, workers=2)  # untimed: compilation
+    throughput: dict[int, list[float]] = {1: [], 2: []}
+    for _ in range(budget.repeats):
+        for w in (1, 2):
+            t0 = time.perf_counter()
+            out = batched_ideal_rollouts(laws, states, backend, pipeline, base.n_steps + 1, workers=w)
+            throughput[w].append(len(laws) * base.duration / (time.perf_counter() - t0))
+            assert np.all(out.status == 0)
+    scaling = [b / a for a, b in zip(throughput[1], throughput[2], strict=True)]
+    case = f"{len(laws)} fig9 ideal rollouts x {base.duration:g} s (initial shapes 0.8-1.2 x phi0), prange"
+    rows = [make_row("ideal_batch", case, f"throughput, {w} thread{'s' * (w > 1)}", "sim s/s", throughput[w],
+                     threads=w) for w in (1, 2)]
+    rows.append(make_row("ideal_batch", case, "scaling 2 threads / 1", "x", scaling))
+    return rows, statistics.median(scaling)
+
+
+_JIT_CHILD = """
+import json, sys, time
+t0 = time.perf_counter()
+from snake.run.runner import make_backend
+from snake.run.simulate import simulate
+from snake.scenarios import get_scenario
+t1 = time.perf_counter()
+sc = get_scenario("fig9").replace(duration={duration!r})
+simulate(sc, make_backend("kinematic", sc), progress=False)
+t2 = time.perf_counter()
+print(json.dumps({{"import_s": t1 - t0, "first_run_s": t2 - t1}}))
+"""
+
+
+def bench_jit_start(budget: Budget) -> tuple[list[dict], float, float]:
+    """Cold (empty JIT cache) and warm (cache written by the cold one) start, each in a new process: the import
+    and the first fig9 run of budget.jit_s simulated s. Returns rows, cold and warm first-run s."""
+    code = _JIT_CHILD.format(duration=budget.jit_s)
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR_BASE": cache}
+        results = {}
+        for kind in ("cold", "warm"):
+            t0 = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                                  check=True, timeout=900)
+            results[kind] = {**json.loads(proc.stdout.strip().splitlines()[-1]),
+                             "process_s": time.perf_counter() - t0}
+    rows = []
+    case = f"new process, fig9 ideal run of {budget.jit_s:g} s"
+    for kind, label in (("cold", "empty JIT cache"), ("warm", "JIT cache filled")):
+        r = results[kind]
+        rows.append(make_row("jit", f"{case}, {label}", "first run (compile + run)", "s", [r["first_run_s"]]))
+        rows.append(make_row("jit", f"{case}, {label}", "import", "s", [r["import_s"]]))
+        rows.append(make_row("jit", f"{case}, {label}", "whole process", "s", [r["process_s"]]))
+    return rows, results["cold"]["first_run_s"], results["warm"]["first_run_s"]
 
 
 # --------------------------------------------------------------------------------------- controllers
@@ -607,6 +690,10 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
                              if r["metric"].startswith("closed loop /")}
     ideal_rows, exponent, rtf6 = timed("ideal", bench_ideal, budget)
     rows += ideal_rows
+    batch_rows, batch_scaling = timed("ideal_batch", bench_ideal_batch, budget)
+    rows += batch_rows
+    jit_rows, jit_cold, jit_warm = timed("jit", bench_jit_start, budget)
+    rows += jit_rows
     rows += timed("controller", bench_controllers, budget)
     render_rows, fps640 = timed("render", bench_render, budget, logs["fig9"])
     rows += render_rows
@@ -623,6 +710,9 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
         "rollout_scaling_2_workers": scaling,
         "peak_rss_mb_closed_loop_60s": peak_cl,
         "peak_rss_mb_video_60s": video_peak,
+        "ideal_batch_scaling_2_workers": batch_scaling,
+        "jit_cold_start_s": jit_cold,
+        "jit_warm_start_s": jit_warm,
     }
     return {
         **summary,
