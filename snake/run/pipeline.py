@@ -40,7 +40,7 @@ from snake.model.coupling import actuator_targets_kernel, coupling_matrix
 from snake.model.params import ModelParams
 
 __all__ = ["PipelineSettings", "ShapedCommand", "CommandPipeline", "ShapedController", "SCALE_ITERATIONS",
-           "shape_kernel", "motor_rates_kernel", "start_ramp_factor"]
+           "shape_kernel", "motor_rates_kernel", "motor_rates_from", "start_ramp_factor"]
 
 SCALE_ITERATIONS = 3
 """Fixed-point steps of the motor-limit scale. The motor rates are nearly linear in the scale over one control
@@ -91,14 +91,21 @@ def start_ramp_factor(t: float, start_ramp: float) -> float:
 
 
 @njit
+def motor_rates_from(now: np.ndarray, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: float, shell: bool,
+                     C: np.ndarray) -> np.ndarray:
+    """:func:`motor_rates_kernel` with the joint angles now = joint_angles_kernel(phi, gamma) (n, 3) rad given
+    (the motor limit's fixed-point steps share them)."""
+    n = phi.size
+    nxt = joint_angles_kernel(phi + h * u[:n], gamma + h * u[n:], shell)
+    return actuator_targets_kernel((nxt - now) / h, C)
+
+
+@njit
 def motor_rates_kernel(phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: float, shell: bool,
                        C: np.ndarray) -> np.ndarray:
     """Motor rates (n, 3) rad/s that follow u (2n,) rad/s over one control step h s from the planar shape
     phi (n,) rad, world rolls gamma (n,) rad: eq. (1)-(3) at both ends, differenced, then the coupled drive C."""
-    n = phi.size
-    now = joint_angles_kernel(phi, gamma, shell)
-    nxt = joint_angles_kernel(phi + h * u[:n], gamma + h * u[n:], shell)
-    return actuator_targets_kernel((nxt - now) / h, C)
+    return motor_rates_from(joint_angles_kernel(phi, gamma, shell), phi, gamma, u, h, shell, C)
 
 
 @njit
@@ -126,8 +133,9 @@ def shape_kernel(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h:
     for x in shaped:
         moving = moving or x != 0.0
     if math.isfinite(limit) and moving:
+        now = joint_angles_kernel(phi, gamma, shell)
         for _ in range(SCALE_ITERATIONS):
-            peak = np.abs(motor_rates_kernel(phi, gamma, scale * shaped, h, shell, C)).max()
+            peak = np.abs(motor_rates_from(now, phi, gamma, scale * shaped, h, shell, C)).max()
             if peak <= limit:
                 break
             scale *= limit / peak

@@ -23,7 +23,8 @@ Sections (``rows[i]["section"]``):
 * ``ideal_batch``: :func:`snake.run.ideal_rollout.batched_ideal_rollouts` of fig9 variants (initial shapes
   scaled) on 1 and 2 threads (numba ``prange``), interleaved: throughput in simulated s per wall s.
 * ``jit``: cold and warm start of the compiled path, each in a new process: the first fig9 run (import
-  excluded) with an empty JIT cache (compilation included) and again with the cache the first one wrote.
+  excluded) with an empty JIT cache (compilation included) and again with the cache the first one wrote; wall
+  time (the keys) and the process's CPU time (what a quiet machine would take, roughly, on a shared one).
 * ``controller``: one call of each control law (fig7-fig12 options; grouped: every 2nd/3rd unit) and
   ``constraint_matrices`` (eq. 6, A and B) and its derivatives, per call, for n = 6 ... 50.
 * ``render``: :func:`snake.render.video.render_trajectory` of a MuJoCo fig9 log at 640x480 and 1280x720 (default
@@ -387,11 +388,11 @@ t0 = time.perf_counter()
 from snake.run.runner import make_backend
 from snake.run.simulate import simulate
 from snake.scenarios import get_scenario
-t1 = time.perf_counter()
+t1, c1 = time.perf_counter(), time.process_time()
 sc = get_scenario("fig9").replace(duration={duration!r})
 simulate(sc, make_backend("kinematic", sc), progress=False)
-t2 = time.perf_counter()
-print(json.dumps({{"import_s": t1 - t0, "first_run_s": t2 - t1}}))
+t2, c2 = time.perf_counter(), time.process_time()
+print(json.dumps({{"import_s": t1 - t0, "first_run_s": t2 - t1, "first_run_cpu_s": c2 - c1}}))
 """
 
 
@@ -413,6 +414,8 @@ def bench_jit_start(budget: Budget) -> tuple[list[dict], float, float]:
     for kind, label in (("cold", "empty JIT cache"), ("warm", "JIT cache filled")):
         r = results[kind]
         rows.append(make_row("jit", f"{case}, {label}", "first run (compile + run)", "s", [r["first_run_s"]]))
+        rows.append(make_row("jit", f"{case}, {label}", "first run, process CPU time", "s",
+                             [r["first_run_cpu_s"]]))
         rows.append(make_row("jit", f"{case}, {label}", "import", "s", [r["import_s"]]))
         rows.append(make_row("jit", f"{case}, {label}", "whole process", "s", [r["process_s"]]))
     return rows, results["cold"]["first_run_s"], results["warm"]["first_run_s"]
