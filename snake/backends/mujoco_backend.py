@@ -320,8 +320,9 @@ class MujocoBackend(Backend):
         physics steps."""
         m, d = self.model, self.data
         d.ctrl[self._actuators] = self.servo.step(u, d.qpos[self._qpos_adr])
-        for _ in range(self.substeps):  # angles are unwrapped once per control step (_read): a unit turns by
-            mujoco.mj_step(m, d)  # <= ctrl_limit * control_dt (0.05 rad by default) per step, far below pi
+        # one call for the control step's physics steps (nothing reads the substeps); angles are unwrapped once
+        # per control step (_read): a unit turns by <= ctrl_limit * control_dt (0.05 rad by default), far below pi
+        mujoco.mj_step(m, d, nstep=self.substeps)
         self._check(t + self.control_dt)
         self._readout = self._read()
 
