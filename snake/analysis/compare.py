@@ -13,12 +13,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from snake.core.angles import wrap_angle
-from snake.io.atomic import atomic_path, write_json  # noqa: E402
-from snake.render.figures import snake_polyline  # noqa: E402
+from snake.io.atomic import write_json  # noqa: E402
+from snake.render.figures import plot_comparison  # noqa: E402
 
 __all__ = ["comparison_metrics", "compare_dir", "plot_comparison", "load_log", "path_length"]
 
@@ -123,71 +122,6 @@ def comparison_metrics(
             joint_dev[f"joint{j}"] = {"rms_rad": float(_rms(d)), "max_rad": float(d.max())}
     out["relative_angle_deviation"] = joint_dev
     return out
-
-
-def plot_comparison(
-    kin: dict[str, np.ndarray],
-    mj: dict[str, np.ndarray],
-    *,
-    half_length: float,
-    title: str,
-    path: str | os.PathLike,
-    n_snapshots: int = 6,
-    joints: tuple[int, int] = (2, 4),
-) -> Path:
-    """Overlay of both backends: head paths and snakes at the same instants, joint traces, slip per unit."""
-    T = min(kin["t"].size, mj["t"].size)
-    t = kin["t"][:T]
-    fig = plt.figure(figsize=(13, 8), layout="constrained")
-    grid = fig.add_gridspec(2, 3, height_ratios=(1.1, 1))
-    ax = fig.add_subplot(grid[0, :])
-    picks = np.linspace(0, T - 1, n_snapshots).round().astype(int)
-    for idx, k in enumerate(picks):
-        a = snake_polyline(kin["omega"][k], kin["phi"][k], half_length)
-        b = snake_polyline(mj["omega"][k], mj["phi"][k], half_length)
-        ax.plot(
-            a[:, 0], a[:, 1], "-", color="tab:blue", lw=2, alpha=0.6, label="kinematic" if idx == 0 else None
-        )
-        ax.plot(b[:, 0], b[:, 1], "-", color="tab:orange", lw=1.2, label="mujoco" if idx == 0 else None)
-        ax.annotate(f"{t[k]:.0f} s", a[0], fontsize=7, xytext=(0, 6), textcoords="offset points")
-    ax.plot(kin["omega_d"][:T, 0], kin["omega_d"][:T, 1], "r--", lw=0.8, label="desired head path")
-    ax.plot(kin["omega"][:T, 0], kin["omega"][:T, 1], color="tab:blue", lw=0.8)
-    ax.plot(mj["omega"][:T, 0], mj["omega"][:T, 1], color="tab:orange", lw=0.8)
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title("(a) both snakes at the same instants, head paths")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    axj = fig.add_subplot(grid[1, 0])
-    for j, colour in zip(joints, ("tab:green", "tab:purple"), strict=False):
-        axj.plot(t, kin["phi"][:T, j - 1], color=colour, lw=2, alpha=0.5, label=f"joint {j} kinematic")
-        axj.plot(t, mj["phi"][:T, j - 1], "--", color=colour, lw=1, label=f"joint {j} mujoco")
-    axj.set_xlabel("t [s]")
-    axj.set_ylabel("phi [rad]")
-    axj.set_title("(b) joint angles")
-    axj.legend(fontsize=7)
-    axj.grid(alpha=0.3)
-    axd = fig.add_subplot(grid[1, 1])
-    axd.plot(t, 1000 * np.linalg.norm(mj["omega"][:T, :2] - kin["omega"][:T, :2], axis=1))
-    axd.set_xlabel("t [s]")
-    axd.set_ylabel("head deviation [mm]")
-    axd.set_title("(c) head path deviation")
-    axd.grid(alpha=0.3)
-    axs = fig.add_subplot(grid[1, 2])
-    if "slip" in mj:
-        for i in range(mj["slip"].shape[1]):
-            axs.plot(t, 1000 * mj["slip"][:T, i], lw=0.7, label=f"unit {i + 1}")
-        axs.legend(fontsize=6, ncol=2)
-    axs.set_xlabel("t [s]")
-    axs.set_ylabel("lateral slip [mm/s]")
-    axs.set_title("(d) slip per unit (lateral velocity - R gammadot)")
-    axs.grid(alpha=0.3)
-    fig.suptitle(title)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
-    return Path(path)
 
 
 def compare_dir(out_dir: str | os.PathLike, *, half_length: float, unit_weight: float, title: str) -> dict:

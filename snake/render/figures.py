@@ -15,7 +15,12 @@ import numpy as np  # noqa: E402
 from snake.core.kinematics import joint_positions  # noqa: E402
 from snake.io.atomic import atomic_path  # noqa: E402
 
-__all__ = ["plot_run", "snake_polyline"]
+__all__ = ["plot_run", "plot_comparison", "snake_polyline"]
+
+KINEMATIC_STYLE = {"color": "tab:blue", "lw": 3.5, "alpha": 0.35, "solid_capstyle": "round"}
+"""The ideal snake: wide, light and solid, so the MuJoCo line drawn over it stays visible where they agree."""
+MUJOCO_STYLE = {"color": "tab:red", "lw": 1.1, "ls": "--"}
+"""The MuJoCo snake: thin, dark and dashed."""
 
 
 def snake_polyline(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
@@ -32,13 +37,17 @@ def plot_run(
     n_snapshots: int = 12,
     joints: tuple[int, int] = (2, 4),
 ) -> Path:
-    """Write the figure of one run to ``path`` (PNG, atomically). joints: paper joint numbers (1-based)."""
+    """Write the figure of one run to ``path`` (PNG, atomically). joints: paper joint numbers (1-based).
+
+    (a) the snake every duration / (n_snapshots - 1) s, coloured by time (colour bar), with the head path and the
+    desired one; (b) joints; (c) det(A^T A) of eq. (6); (d) the roll rates of every unit (u2 of the law)."""
     t = log["t"]
     fig = plt.figure(figsize=(13, 7.5), layout="constrained")
     grid = fig.add_gridspec(2, 3, height_ratios=(1.1, 1))
     ax_xy = fig.add_subplot(grid[0, :])
     picks = np.linspace(0, t.size - 1, n_snapshots).round().astype(int)
-    colours = plt.cm.viridis(np.linspace(0, 1, picks.size))
+    norm = matplotlib.colors.Normalize(vmin=float(t[0]), vmax=float(t[-1]) if t[-1] > t[0] else float(t[0]) + 1)
+    colours = plt.cm.viridis(norm(t[picks]))
     for k, colour in zip(picks, colours, strict=True):
         line = snake_polyline(log["omega"][k], log["phi"][k], half_length)
         ax_xy.plot(line[:, 0], line[:, 1], "-", color=colour, lw=1.5)
@@ -55,11 +64,12 @@ def plot_run(
     )
     ax_xy.legend(loc="best", fontsize=8)
     ax_xy.grid(alpha=0.3)
+    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax_xy, label="t [s]", pad=0.01, aspect=30)
 
     ax_phi = fig.add_subplot(grid[1, 0])
     for j in joints:
-        ax_phi.plot(t, log["phi"][:, j - 1], label=f"joint {j}")
-    ax_phi.set_ylabel("phi [rad]")
+        ax_phi.plot(t, log["phi"][:, j - 1], label=rf"$\phi_{j}$")
+    ax_phi.set_ylabel(r"$\phi_j$ [rad]")
     ax_phi.set_xlabel("t [s]")
     ax_phi.set_title("(b) relative joint angles")
     ax_phi.legend(fontsize=8)
@@ -69,7 +79,7 @@ def plot_run(
     ax_det.semilogy(t, np.maximum(log["det_ATA"], 1e-18), label="all rows")
     if "det_ATA_motion" in log and np.any(np.isfinite(log["det_ATA_motion"])):
         ax_det.semilogy(t, np.maximum(log["det_ATA_motion"], 1e-18), lw=0.8, label="motion group")
-    ax_det.set_ylabel("det(A^T A) [m^2]")
+    ax_det.set_ylabel(r"$\det(A^{\mathsf{T}}A)$ [m$^2$]")
     ax_det.set_xlabel("t [s]")
     ax_det.set_title("(c) singularity measure")
     ax_det.legend(fontsize=8)
@@ -77,10 +87,12 @@ def plot_run(
 
     ax_roll = fig.add_subplot(grid[1, 2], sharex=ax_phi)
     n = log["phi"].shape[1]
-    ax_roll.plot(t, log["u"][:, n:], lw=0.8)
-    ax_roll.set_ylabel("roll rate [rad/s]")
+    for i in range(n):
+        ax_roll.plot(t, log["u"][:, n + i], lw=0.8, label=f"unit {i + 1}")
+    ax_roll.legend(fontsize=6, ncol=min(n, 5), loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
+    ax_roll.set_ylabel(r"roll rate $\dot\gamma_i$ [rad/s]")
     ax_roll.set_title(
-        "(d) roll rates (black: motion group)"
+        "(d) roll rates (grey: motion group)"
         if "motion_group" in log and np.any(log["motion_group"] >= 0)
         else "(d) roll rates"
     )
@@ -88,10 +100,75 @@ def plot_run(
     ax_roll.grid(alpha=0.3)
     if "motion_group" in log and np.any(log["motion_group"] >= 0):
         ax_grp = ax_roll.twinx()
-        ax_grp.step(t, log["motion_group"] + 1, "k-", lw=0.6, where="post")
+        groups = int(log["motion_group"].max()) + 1
+        ax_grp.step(t, log["motion_group"] + 1, "k-", lw=0.5, alpha=0.5, where="post")
+        ax_grp.set_yticks(range(1, groups + 1))
         ax_grp.set_ylabel("motion group")
     fig.suptitle(title)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_comparison(
+    kin: dict[str, np.ndarray],
+    mj: dict[str, np.ndarray],
+    *,
+    half_length: float,
+    title: str,
+    path: str | os.PathLike,
+    n_snapshots: int = 6,
+    joints: tuple[int, int] = (2, 4),
+) -> Path:
+    """Overlay of both backends: head paths and snakes at the same instants, joint traces, slip per unit."""
+    T = min(kin["t"].size, mj["t"].size)
+    t = kin["t"][:T]
+    fig = plt.figure(figsize=(13, 8), layout="constrained")
+    grid = fig.add_gridspec(2, 3, height_ratios=(1.1, 1))
+    ax = fig.add_subplot(grid[0, :])
+    picks = np.linspace(0, T - 1, n_snapshots).round().astype(int)
+    for idx, k in enumerate(picks):
+        a = snake_polyline(kin["omega"][k], kin["phi"][k], half_length)
+        b = snake_polyline(mj["omega"][k], mj["phi"][k], half_length)
+        ax.plot(*a.T, "-", **KINEMATIC_STYLE, label="kinematic (ideal)" if idx == 0 else None)
+        ax.plot(*b.T, **MUJOCO_STYLE, label="MuJoCo" if idx == 0 else None)
+        ax.annotate(f"{t[k]:.0f} s", a[0], fontsize=7, xytext=(0, 6), textcoords="offset points")
+    ax.plot(kin["omega_d"][:T, 0], kin["omega_d"][:T, 1], ":", color="0.25", lw=1.0, label="desired head path")
+    ax.plot(kin["omega"][:T, 0], kin["omega"][:T, 1], "-", color=KINEMATIC_STYLE["color"], lw=0.8)
+    ax.plot(mj["omega"][:T, 0], mj["omega"][:T, 1], ":", color=MUJOCO_STYLE["color"], lw=0.8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("(a) both snakes at the same instants (wide: ideal, dashed: MuJoCo) and their head paths")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    axj = fig.add_subplot(grid[1, 0])
+    for j, colour in zip(joints, ("tab:green", "tab:purple"), strict=False):
+        axj.plot(t, kin["phi"][:T, j - 1], "-", color=colour, lw=3, alpha=0.35, label=f"joint {j} ideal")
+        axj.plot(t, mj["phi"][:T, j - 1], "--", color=colour, lw=1, label=f"joint {j} MuJoCo")
+    axj.set_xlabel("t [s]")
+    axj.set_ylabel(r"$\phi_j$ [rad]")
+    axj.set_title("(b) relative joint angles")
+    axj.legend(fontsize=7)
+    axj.grid(alpha=0.3)
+    axd = fig.add_subplot(grid[1, 1])
+    axd.plot(t, 1000 * np.linalg.norm(mj["omega"][:T, :2] - kin["omega"][:T, :2], axis=1))
+    axd.set_xlabel("t [s]")
+    axd.set_ylabel("head deviation [mm]")
+    axd.set_title("(c) head path deviation")
+    axd.grid(alpha=0.3)
+    axs = fig.add_subplot(grid[1, 2])
+    if "slip" in mj:
+        for i in range(mj["slip"].shape[1]):
+            axs.plot(t, 1000 * mj["slip"][:T, i], lw=0.7, label=f"unit {i + 1}")
+        axs.legend(fontsize=6, ncol=2)
+    axs.set_xlabel("t [s]")
+    axs.set_ylabel(r"slip $v_\perp - R\,\dot\gamma$ [mm/s]")
+    axs.set_title("(d) lateral slip per unit")
+    axs.grid(alpha=0.3)
+    fig.suptitle(title)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
     plt.close(fig)
     return Path(path)
