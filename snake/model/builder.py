@@ -42,16 +42,64 @@ from snake.model.coupling import coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.ring import RingGeometry, ring_geometry
 
-__all__ = ["build_spec", "build_model", "build_rig_spec", "ROLLER_CONTYPE", "ROLLER_CONAFFINITY"]
+__all__ = [
+    "build_spec",
+    "build_model",
+    "build_rig_spec",
+    "collision_bits",
+    "unit_collision_bit",
+    "ROLLER_CONTYPE",
+    "ROLLER_CONAFFINITY",
+    "WORLD_BIT",
+    "HEAD_BIT",
+]
 
 _HINGE = mujoco.mjtJoint.mjJNT_HINGE
 _SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
 
-#: Collision bits: rollers and head supports are contype 2 / conaffinity 1; the floor is contype 1 /
-#: conaffinity 1. (2 & 1) == 0 both ways, so rollers never touch rollers, rings never touch rings; every
-#: other geom is visual (contype 0, conaffinity 0). One bitmask instead of N^2 per-joint body excludes.
+#: Collision bits without self-collision (``params.self_collision=False``, the earlier model): rollers and
+#: head supports are contype 2 / conaffinity 1, the floor 1 / 1; (2 & 1) == 0 both ways, so rollers touch only
+#: the ground and every other geom is visual (contype 0, conaffinity 0).
 ROLLER_CONTYPE = 2
 ROLLER_CONAFFINITY = 1
+
+#: Collision bits with self-collision (the default). Bit 0 is the world (floor, later terrain: contype 1 /
+#: conaffinity 1), bit 1 the head, bit 2 + (i mod 29) unit i (its body cylinder, ring of rollers, shell hub).
+#: A robot geom has contype = its own bit and conaffinity = world | every robot bit but its own, so MuJoCo's
+#: test (contype1 & conaffinity2) || (contype2 & conaffinity1) passes for geoms of different links and for
+#: robot-world pairs, and fails inside one link: the N overlapping rollers of one ring never touch each
+#: other (they are sibling bodies, which MuJoCo's parent-child filter would not exclude). Parent-child body
+#: pairs (head-unit 0 body, unit i body - unit i+1 body) are excluded by MuJoCo's own parent filter; they
+#: meet at the joint. Units 29 apart share a bit (no contact between them): only snakes of n > 29 units
+#: lose pairs. The broad phase discards the pairs whose bounding boxes do not overlap, so the pairs that
+#: reach the narrow phase are those that can really touch (docs/model.md, "Self-collision").
+WORLD_BIT = 1 << 0
+HEAD_BIT = 1 << 1
+_UNIT_BIT0 = 2
+_N_UNIT_BITS = 29  # bits 2..30; bit 31 is the sign bit of MuJoCo's int contype
+
+
+def unit_collision_bit(i: int) -> int:
+    """Collision bit of unit ``i`` (0-based) under self-collision."""
+    return 1 << (_UNIT_BIT0 + i % _N_UNIT_BITS)
+
+
+def collision_bits(params: ModelParams, owner: int | None, *, contact: bool = True) -> tuple[int, int]:
+    """(contype, conaffinity) of a geom of the head (``owner=None``) or of unit ``owner``.
+
+    ``contact=False``: a visual geom (0, 0). Without self-collision only rollers and head supports collide, with
+    the floor only (:data:`ROLLER_CONTYPE`); with it see :data:`WORLD_BIT`.
+    """
+    if not contact:
+        return 0, 0
+    if not params.self_collision:
+        return ROLLER_CONTYPE, ROLLER_CONAFFINITY
+    own = HEAD_BIT if owner is None else unit_collision_bit(owner)
+    robot = HEAD_BIT
+    for i in range(min(params.n_units, _N_UNIT_BITS)):
+        robot |= unit_collision_bit(i)
+    return own, WORLD_BIT | (robot & ~own)
+
 
 #: Shell layout: share of unit_mass carried by the ring's hub (the rest by the spine); the chain's unit is one
 #: rigid body. A massless hub would leave the shell's own body without inertia, which MuJoCo rejects.
@@ -132,6 +180,19 @@ def build_rig_spec(params: ModelParams) -> mujoco.MjSpec:
 # ----------------------------------------------------------------------------------------------------
 
 
+def _contact_kw(params: ModelParams, owner: int | None, *, contact: bool = True) -> dict:
+    """contype/conaffinity of a geom of the head (``owner=None``) or unit ``owner`` and, under
+    self-collision, the robot-robot contact parameters: friction ``params.self_friction`` (rubber on rubber;
+    equal priorities, so MuJoCo takes the larger of two equal values) and the floor's solref. Floor contacts
+    take the floor's parameters regardless (its priority is higher)."""
+    contype, conaffinity = collision_bits(params, owner, contact=contact)
+    kw: dict = {"contype": contype, "conaffinity": conaffinity}
+    if contact and params.self_collision:
+        kw["friction"] = list(params.self_friction)
+        kw["solref"] = scene_mod.contact_solref(params)
+    return kw
+
+
 def _set_compiler(spec: mujoco.MjSpec) -> None:
     spec.compiler.degree = False  # radians everywhere (MjSpec reads ranges in degrees by default)
     spec.compiler.autolimits = True
@@ -153,9 +214,8 @@ def _add_head(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjsBody:
         fromto=[0.0, 0.0, 0.0, 0.0, 2 * hl, 0.0],
         size=[params.unit_radius, 0.0, 0.0],
         mass=params.head_mass,
-        contype=0,
-        conaffinity=0,
         rgba=_HEAD_RGBA,
+        **_contact_kw(params, None, contact=params.self_collision),
     )
     head.add_site(name=names.HEAD_POINT_SITE, pos=[0.0, 0.0, 0.0], size=[0.005, 0.005, 0.005])
     head.add_site(name=names.HEAD_TIP_SITE, pos=[0.0, 2 * hl, 0.0], size=[0.005, 0.005, 0.005])
@@ -179,8 +239,8 @@ def _add_head(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjsBody:
             pos=[x, y, z],
             size=[rs, 0.0, 0.0],
             mass=0.0,
-            contype=ROLLER_CONTYPE,
-            conaffinity=ROLLER_CONAFFINITY,
+            contype=collision_bits(params, None)[0],
+            conaffinity=collision_bits(params, None)[1],
             condim=1,
             priority=2,
             solref=solref,
@@ -214,9 +274,8 @@ def _add_unit(parent: mujoco.MjsBody, params: ModelParams, ring: RingGeometry, i
         fromto=[0.0, 0.1 * hl, 0.0, 0.0, 1.9 * hl, 0.0],
         size=[params.unit_radius, 0.0, 0.0],
         mass=params.unit_mass - hub_mass,
-        contype=0,
-        conaffinity=0,
         rgba=_UNIT_RGBA,
+        **_contact_kw(params, i, contact=params.self_collision),
     )
     body.add_site(name=names.unit_centre_site(i), pos=[0.0, hl, 0.0], size=[0.005, 0.005, 0.005])
     if params.layout == "chain":
@@ -230,9 +289,8 @@ def _add_unit(parent: mujoco.MjsBody, params: ModelParams, ring: RingGeometry, i
             fromto=[0.0, -0.3 * hl, 0.0, 0.0, 0.3 * hl, 0.0],
             size=[ring.c - ring.b, 0.0, 0.0],
             mass=hub_mass,
-            contype=0,
-            conaffinity=0,
             rgba=_HUB_RGBA,
+            **_contact_kw(params, i, contact=params.self_collision),
         )
         _add_ring(shell, params, ring, i, [0.0, 0.0, 0.0])
     return body
@@ -258,10 +316,9 @@ def _add_ring(
             type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
             size=[ring.a, ring.b, ring.b],
             mass=params.roller_mass,
-            contype=ROLLER_CONTYPE,
-            conaffinity=ROLLER_CONAFFINITY,
             condim=3,
             rgba=_ROLLER_RGBA[j % 2],
+            **_contact_kw(params, i),
         )
 
 

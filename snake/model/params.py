@@ -12,13 +12,49 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ModelParams", "LAYOUTS", "DRIVES", "ACTUATORS", "INTEGRATORS", "CONES", "FIELD_DOCS"]
+__all__ = [
+    "ModelParams",
+    "LAYOUTS",
+    "DRIVES",
+    "ACTUATORS",
+    "INTEGRATORS",
+    "CONES",
+    "FIELD_DOCS",
+    "GEOMETRIES",
+    "CUSTOM_GEOMETRY",
+]
 
 LAYOUTS = ("chain", "shell")
 DRIVES = ("coupled", "direct")
 ACTUATORS = ("velocity", "intvelocity")
 INTEGRATORS = ("implicitfast", "implicit", "RK4")
 CONES = ("elliptic", "pyramidal")
+
+#: Named geometry presets: the fields each one fixes (every other field keeps its own value).
+#:
+#: * ``paper``: section 4's l = 0.05 m, R = 0.1 m with b = 0.2 R rollers. Neighbouring rings touch from
+#:   about 40 deg of bend (docs/model.md, "Collision-free bend range").
+#: * ``clear``: the same l with a ring that lets the paper's +-90 deg yaw through: R = 0.045 m, b = 0.01 m
+#:   (still 0.2 R), a thinner body cylinder (0.02 m < R - 2b) and the roller bearing damping scaled with b^2 so
+#:   the axial drag d v / b^2 stays that of the paper geometry.
+GEOMETRIES: dict[str, dict[str, float | None]] = {
+    "paper": {
+        "roll_radius": 0.1,
+        "roller_radius": 0.02,
+        "roller_half_length": None,
+        "unit_radius": 0.035,
+        "roller_damping": 1e-5,
+    },
+    "clear": {
+        "roll_radius": 0.045,
+        "roller_radius": 0.01,
+        "roller_half_length": None,
+        "unit_radius": 0.02,
+        "roller_damping": 1e-5 * (0.01 / 0.02) ** 2,
+    },
+}
+#: :attr:`ModelParams.geometry` of parameters that match no preset.
+CUSTOM_GEOMETRY = "custom"
 
 #: field -> (unit, description); used for error messages and the parameter table of docs/model.md.
 FIELD_DOCS: dict[str, tuple[str, str]] = {
@@ -57,6 +93,8 @@ FIELD_DOCS: dict[str, tuple[str, str]] = {
     "contact_timeconst": ("s", "contact solref time constant (>= 2 timestep)"),
     "contact_dampratio": ("-", "contact solref damping ratio"),
     "friction": ("-, m, m", "floor friction (sliding, torsional, rolling) for roller contacts"),
+    "self_collision": ("-", "True: rings, links and head collide with each other and the floor"),
+    "self_friction": ("-, m, m", "friction of robot-robot contacts (rubber rollers on rubber rollers)"),
 }
 
 
@@ -104,6 +142,9 @@ class ModelParams:
     contact_timeconst: float = 0.005
     contact_dampratio: float = 1.0
     friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+    # self-collision (snake.model.builder: collision bits; docs/model.md: which pairs, friction, cost)
+    self_collision: bool = True
+    self_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
 
     def __post_init__(self) -> None:
         _int_at_least("n_units", self.n_units, 3)
@@ -165,9 +206,12 @@ class ModelParams:
             lo, hi = _pair(name, getattr(self, name), 2)
             if not (-math.pi <= lo < 0.0 < hi <= math.pi):
                 _fail(name, getattr(self, name), "lo < 0 < hi within [-pi, pi]")
-        fr = _pair("friction", self.friction, 3)
-        if not all(f >= 0.0 for f in fr) or fr[0] <= 0.0:
-            _fail("friction", self.friction, "sliding > 0, torsional >= 0, rolling >= 0")
+        for name in ("friction", "self_friction"):
+            fr = _pair(name, getattr(self, name), 3)
+            if not all(f >= 0.0 for f in fr) or fr[0] <= 0.0:
+                _fail(name, getattr(self, name), "sliding > 0, torsional >= 0, rolling >= 0")
+        if not isinstance(self.self_collision, bool):
+            _fail("self_collision", self.self_collision, "True or False")
         if self.contact_timeconst < 2 * self.timestep:
             _fail(
                 "contact_timeconst",
@@ -184,6 +228,23 @@ class ModelParams:
     def n_links(self) -> int:
         """Links including the head: n + 1 (the paper's "seven links" for n = 6)."""
         return self.n_units + 1
+
+    @property
+    def geometry(self) -> str:
+        """Name of the :data:`GEOMETRIES` preset whose every field these parameters match, else
+        :data:`CUSTOM_GEOMETRY` (derived, so it can never disagree with the fields)."""
+        for name, fields in GEOMETRIES.items():
+            if all(getattr(self, f) == v for f, v in fields.items()):
+                return name
+        return CUSTOM_GEOMETRY
+
+    def with_geometry(self, name: str) -> ModelParams:
+        """These parameters with the fields of preset ``name`` (``"paper"`` or ``"clear"``)."""
+        if name not in GEOMETRIES:
+            raise ValueError(
+                f"ModelParams geometry {name!r} is unknown: allowed " + ", ".join(repr(g) for g in GEOMETRIES)
+            )
+        return dataclasses.replace(self, **GEOMETRIES[name])
 
     def as_dict(self) -> dict[str, Any]:
         """Plain dict of every field (tuples kept), for saving beside outputs."""
