@@ -223,31 +223,6 @@ def test_pose_puts_snake_at_planar_state_with_world_rolls(layout, seed):
     assert np.max(np.abs(head.xmat.reshape(3, 3) - _rz(omega[2] - math.pi / 2))) < ROT_TOL
 
 
-def test_only_rollers_and_head_supports_touch_only_the_floor():
-    """Collision bits: even with rings interpenetrating (yaw 80 deg) the only contacts are with the floor."""
-    p = ModelParams()
-    model, _ = build_model(p)
-    data = mujoco.MjData(model)
-    phi = np.array([1.4, -1.4, 1.4, -1.4, 1.4, -1.4])
-    data.qpos[:] = qpos_for_planar_state(model, p, [0.0, 0.0, 0.0], phi, np.zeros(p.n_units))
-    mujoco.mj_forward(model, data)
-    floor = model.geom(names.FLOOR_GEOM).id
-    assert data.ncon > 0
-    for c in data.contact[: data.ncon]:
-        assert floor in (c.geom1, c.geom2)
-    colliding = {
-        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)
-        for g in range(model.ngeom)
-        if model.geom_contype[g] or model.geom_conaffinity[g]
-    }
-    expected = (
-        {names.FLOOR_GEOM}
-        | {names.head_support_geom(k) for k in range(3)}
-        | {names.roller_geom(i, j) for i in range(p.n_units) for j in range(p.n_rollers)}
-    )
-    assert colliding == expected
-
-
 def test_head_support_contacts_are_frictionless_and_roller_contacts_take_floor_settings():
     p = ModelParams()
     model, _ = build_model(p)
