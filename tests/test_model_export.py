@@ -15,6 +15,7 @@ import pytest
 from snake.model import names
 from snake.model.builder import build_model
 from snake.tools.export import (
+    EXPORTED_MODELS,
     PAPER_MODELS,
     docs_tables,
     export_models,
@@ -33,16 +34,16 @@ DOCS = ROOT / "docs" / "model.md"
 # relative error.
 XML_RTOL = 1e-5
 XML_ATOL = 1e-5
-_PARAM_IDS = [f"n{p.n_units}" for p in PAPER_MODELS]
+_PARAM_IDS = [f"n{p.n_units}-{p.geometry}" for p in EXPORTED_MODELS]
 
 
-@pytest.mark.parametrize("params", PAPER_MODELS, ids=_PARAM_IDS)
+@pytest.mark.parametrize("params", EXPORTED_MODELS, ids=_PARAM_IDS)
 def test_committed_model_files_equal_builder_output(params):
     assert (MODELS / robot_filename(params)).read_text() == robot_xml(params)
     assert (MODELS / scene_filename(params)).read_text() == scene_xml(params)
 
 
-@pytest.mark.parametrize("params", PAPER_MODELS, ids=_PARAM_IDS)
+@pytest.mark.parametrize("params", EXPORTED_MODELS, ids=_PARAM_IDS)
 def test_scene_file_includes_robot_and_compiles_to_the_builders_model(params):
     text = (MODELS / scene_filename(params)).read_text()
     assert f'<include file="{robot_filename(params)}"/>' in text
@@ -72,8 +73,9 @@ def test_export_is_deterministic_and_writes_the_documented_files(tmp_path):
     assert {p: p.read_bytes() for p in second} == content
     assert sorted(p.name for p in first) == sorted(
         ["omnisnake7.xml", "scene7.xml", "omnisnake10.xml", "scene10.xml", "model.md"]
+        + ["omnisnake7_clear.xml", "scene7_clear.xml", "omnisnake10_clear.xml", "scene10_clear.xml"]
     )
-    for p in PAPER_MODELS:
+    for p in EXPORTED_MODELS:
         assert (tmp_path / "models" / robot_filename(p)).read_text() == (
             MODELS / robot_filename(p)
         ).read_text()
@@ -130,5 +132,15 @@ def test_scene_renders_from_both_cameras(tmp_path):
     if res.returncode == 3:
         pytest.skip(f"no OpenGL context: {res.stdout.strip()}")
     assert res.returncode == 0 and "OK" in res.stdout, res.stdout + res.stderr
-    png = MODELS / "scene7.png"
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for name in ("scene7.png", "scene7_clear.png"):
+        assert (MODELS / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("params", EXPORTED_MODELS, ids=_PARAM_IDS)
+def test_committed_files_store_the_collision_free_range_of_their_geometry(params):
+    from snake.model.bend_range import collision_free_range, stored_range
+
+    stored = stored_range(mujoco.MjModel.from_xml_path(str(MODELS / scene_filename(params))))
+    expected = collision_free_range(params)
+    for field, value in expected.as_dict().items():
+        assert getattr(stored, field) == pytest.approx(value, rel=XML_RTOL), field

@@ -44,7 +44,6 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from snake.model import names
-from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.ring import ring_geometry
 
@@ -55,7 +54,12 @@ __all__ = [
     "ring_touch_angle_by_search",
     "range_by_search",
     "SEARCH_TOL",
+    "BEND_RANGE_FIELDS",
+    "stored_range",
 ]
+
+#: Order of the values in the robot file's ``<numeric name="collision_free_bend_range">``.
+BEND_RANGE_FIELDS = ("yaw_lo", "yaw_hi", "pitch_lo", "pitch_hi", "touch")
 
 #: Bisection tolerance of the search [rad] (0.003 deg).
 SEARCH_TOL = 5e-5
@@ -102,6 +106,13 @@ def collision_free_range(params: ModelParams) -> BendRange:
     )
 
 
+def stored_range(model: mujoco.MjModel) -> BendRange:
+    """The :class:`BendRange` stored in a compiled model (built by snake.model.builder or read from a
+    models/ file, where MuJoCo's writer rounds it to 6 significant digits)."""
+    values = model.numeric(names.BEND_RANGE_NUMERIC).data
+    return BendRange(**{f: float(v) for f, v in zip(BEND_RANGE_FIELDS, values, strict=True)})
+
+
 def ring_touch_angle(params: ModelParams) -> float | None:
     """Bend angle theta* [rad] at which neighbouring rings first touch, worst phases (closed form, module
     docstring); None if they do not touch before theta = pi."""
@@ -140,6 +151,8 @@ def ring_touch_angle_by_search(params: ModelParams, axis: str, sign: int, *, pha
     neighbouring ring, over ``phases`` x ``phases`` ring phases; None if none up to pi (module docstring)."""
     if axis not in ("pitch", "yaw") or sign not in (1, -1):
         raise ValueError(f"axis must be 'pitch' or 'yaw' and sign +-1, got {axis!r}, {sign!r}")
+    from snake.model.builder import build_model  # the builder stores this module's range: import late
+
     p = dataclasses.replace(params, n_units=3, layout="shell")
     model, _ = build_model(p, scene=False)
     data = mujoco.MjData(model)

@@ -38,6 +38,7 @@ import numpy as np
 
 from snake.model import names
 from snake.model import scene as scene_mod
+from snake.model.bend_range import BEND_RANGE_FIELDS, collision_free_range
 from snake.model.coupling import coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.ring import RingGeometry, ring_geometry
@@ -122,6 +123,8 @@ def build_spec(params: ModelParams) -> mujoco.MjSpec:
     for i in range(params.n_units):
         parent = _add_unit(parent, params, ring, i)
     _add_drive(spec, params)
+    bend = collision_free_range(params)
+    spec.add_numeric(name=names.BEND_RANGE_NUMERIC, data=[getattr(bend, f) for f in BEND_RANGE_FIELDS])
     return spec
 
 

@@ -36,6 +36,7 @@ __all__ = [
     "drive_tendon",
     "actuator",
     "FLOOR_GEOM",
+    "BEND_RANGE_NUMERIC",
     "TOP_LIGHT",
     "FILL_LIGHT",
     "TRACK_CAMERA",
@@ -143,6 +144,11 @@ def actuator(i: int, k: int) -> str:
     """Motor ``k`` of unit ``i``, acting on :func:`drive_tendon` (coupled) or on joint k (direct)."""
     return f"unit{i}_motor{k}"
 
+
+# --- data stored with the robot ---
+#: ``<custom><numeric>`` of the robot file: the collision-free bend range of a joint between two units,
+#: (yaw_lo, yaw_hi, pitch_lo, pitch_hi, touch) [rad] (snake.model.bend_range.BendRange).
+BEND_RANGE_NUMERIC = "collision_free_bend_range"
 
 # --- scene ---
 FLOOR_GEOM = "floor"
