@@ -27,10 +27,10 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from snake.run.runner import BACKENDS, model_params_for, run_scenario, summarize
+    from snake.run.runner import BACKENDS, model_params_for, run_scenario, scenario_for_geometry, summarize
     from snake.scenarios import get_scenario
 
-    scenario = get_scenario(args.scenario)
+    scenario = scenario_for_geometry(get_scenario(args.scenario), args.geometry)
     changes = {}
     if args.duration is not None:
         changes["duration"] = args.duration
@@ -42,7 +42,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("renders") / scenario.name
     command = "python -m snake " + shlex.join(sys.argv[1:]) if sys.argv[1:] else None
     overrides = {"timestep": args.timestep} if args.timestep is not None else {}
-    model = model_params_for(scenario, **overrides)
+    model = model_params_for(scenario, geometry=args.geometry, **overrides)
     video = None
     if not args.no_video:
         from snake.render.video import VideoOptions
@@ -182,6 +182,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's, 60 s)")
     run.add_argument("--control-dt", type=float, help="control step [s] (default: the scenario's)")
     run.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
+    run.add_argument(
+        "--geometry",
+        default="paper",
+        help="geometry preset: paper (R = 0.1 m, rings touch at 40 deg) or clear (R = 0.045 m, clear to 90 deg)",
+    )
     run.add_argument("--force", action="store_true", help="overwrite existing outputs")
     run.add_argument("--no-video", action="store_true", help="skip the MP4 videos")
     run.add_argument("--width", type=int, default=640, help="video width [px] (even)")

@@ -35,7 +35,7 @@ CONES = ("elliptic", "pyramidal")
 #: * ``paper``: section 4's l = 0.05 m, R = 0.1 m with b = 0.2 R rollers. Neighbouring rings touch from
 #:   about 40 deg of bend (docs/model.md, "Collision-free bend range").
 #: * ``clear``: the same l with a ring that lets the paper's +-90 deg yaw through: R = 0.045 m, b = 0.01 m
-#:   (still 0.2 R), a thinner body cylinder (0.02 m < R - 2b) and the roller bearing damping scaled with b^2 so
+#:   (0.22 R), a thinner body cylinder (0.02 m < R - 2b) and the roller bearing damping scaled with b^2 so
 #:   the axial drag d v / b^2 stays that of the paper geometry.
 GEOMETRIES: dict[str, dict[str, float | None]] = {
     "paper": {

@@ -23,7 +23,7 @@ from snake.backends.base import Backend
 from snake.backends.kinematic import KinematicBackend
 from snake.backends.mujoco_backend import MujocoBackend, MujocoSettings, check_rates
 from snake.io.atomic import write_json, write_npz
-from snake.model.params import ModelParams
+from snake.model.params import GEOMETRIES, ModelParams
 from snake.render.figures import plot_run
 from snake.render.scenario_video import render_run_video
 from snake.render.video import GLUnavailableError, VideoOptions, gl_unavailable_reason
@@ -34,6 +34,7 @@ __all__ = [
     "BACKENDS",
     "make_backend",
     "model_params_for",
+    "scenario_for_geometry",
     "unit_weight",
     "prepare_output_dir",
     "run_scenario",
@@ -47,10 +48,32 @@ BACKENDS = ("kinematic", "mujoco")
 GRAVITY = 9.81  # m/s^2, for weights in % (the scene's gravity)
 
 
-def model_params_for(scenario: Scenario, **overrides: Any) -> ModelParams:
-    """The MuJoCo model of ``scenario``'s geometry (n, l, R), other fields default unless overridden."""
+def model_params_for(scenario: Scenario, *, geometry: str | None = None, **overrides: Any) -> ModelParams:
+    """The MuJoCo model of ``scenario``'s geometry (n, l, R), other fields default unless overridden; with
+    ``geometry`` (a preset of snake.model.params.GEOMETRIES) that preset's fields, whose R must then be the
+    scenario's (see :func:`scenario_for_geometry`)."""
     g = scenario.geometry
-    return ModelParams(n_units=g.n_units, half_length=g.half_length, roll_radius=g.roll_radius, **overrides)
+    if geometry is None:
+        return ModelParams(n_units=g.n_units, half_length=g.half_length, roll_radius=g.roll_radius, **overrides)
+    if geometry not in GEOMETRIES:
+        raise ValueError(f"geometry {geometry!r} is unknown; known: {', '.join(GEOMETRIES)}")
+    params = ModelParams(n_units=g.n_units, half_length=g.half_length, **{**GEOMETRIES[geometry], **overrides})
+    if params.roll_radius != g.roll_radius:
+        raise ValueError(
+            f"geometry {geometry!r} has roll_radius {params.roll_radius:g} m but the scenario's controller "
+            f"uses {g.roll_radius:g} m: pass scenario_for_geometry(scenario, {geometry!r})"
+        )
+    return params
+
+
+def scenario_for_geometry(scenario: Scenario, geometry: str) -> Scenario:
+    """``scenario`` with the roll radius R of geometry preset ``geometry``, so that the control law's eq. (5)-(7)
+    use the R of the robot it drives (l is the same in every preset)."""
+    if geometry not in GEOMETRIES:
+        raise ValueError(f"--geometry {geometry!r} is unknown; known: {', '.join(GEOMETRIES)}")
+    preset = GEOMETRIES[geometry]
+    g = dataclasses.replace(scenario.geometry, roll_radius=preset["roll_radius"])
+    return scenario if g == scenario.geometry else scenario.replace(geometry=g)
 
 
 def unit_weight(params: ModelParams) -> float:
@@ -149,6 +172,7 @@ def run_scenario(
                 if catalog is None or getattr(scenario, f) != getattr(catalog, f)
             },
             "scenario": scenario.to_dict(),
+            "geometry": model.geometry,
             "backends": list(backends),
             "model": model.as_dict() if "mujoco" in backends else None,
             "mujoco_settings": dataclasses.asdict(settings) if "mujoco" in backends else None,
@@ -211,6 +235,8 @@ def load_config(out_dir: str | os.PathLike) -> tuple[Scenario, ModelParams | Non
         raise ValueError(f"{path} not found: is {out_dir} the output directory of `python -m snake run`?")
     config = json.loads(path.read_text())
     scenario = get_scenario(config["scenario_name"]).replace(**config.get("scenario_overrides", {}))
+    if config.get("geometry") in GEOMETRIES:
+        scenario = scenario_for_geometry(scenario, config["geometry"])
     model = None
     if config.get("model"):
         fields = {k: tuple(v) if isinstance(v, list) else v for k, v in config["model"].items()}
