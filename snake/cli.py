@@ -54,6 +54,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             camera=args.camera,
             t_start=args.t_start,
             t_end=args.t_end,
+            show_contacts=args.show_contacts,
         )
     results = run_scenario(
         scenario,
@@ -195,6 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--camera", default="track", help="video camera: track (follows the snake) or top")
     run.add_argument("--t-start", type=float, help="start of the rendered window [s]")
     run.add_argument("--t-end", type=float, help="end of the rendered window [s]")
+    run.add_argument(
+        "--show-contacts",
+        action="store_true",
+        help="draw contacts between parts of the robot (rings, links, head) and their forces in the videos",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_cmd_run)
     compare = sub.add_parser("compare", help="compare DIR/kinematic.npz with DIR/mujoco.npz")

@@ -4,16 +4,21 @@
   decoupling, snake.model.pose), so both backends look alike; no physics is stepped.
 * ``DIR/mujoco.mp4``: the logged MuJoCo qpos, with the ideal snake of the same instant as a translucent ghost
   (when the kinematic log exists) and the desired head path as a line on the ground.
-Both carry a caption with scenario, backend and simulated time.
+Both carry a caption with scenario, backend and simulated time, and a note while the shape sits at the
+geometry's collision-free bend limit (snake.model.bend_range) or past it (the ideal backend has no rings).
+With ``VideoOptions(show_contacts=True)`` (CLI ``--show-contacts``) contacts between parts of the robot are
+drawn with their forces.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
 import numpy as np
 
+from snake.model.bend_range import collision_free_range
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
@@ -26,7 +31,23 @@ from snake.render.video import (
     save_preview_gif,
 )
 
-__all__ = ["planar_qpos", "render_run_video", "render_preview_gif"]
+__all__ = ["planar_qpos", "render_run_video", "render_preview_gif", "limit_note", "LIMIT_NOTE_TOL"]
+
+#: A joint counts as "at its limit" within this angle of the collision-free bend limit [rad] (1 deg: the soft
+#: ring-ring contact lets the MuJoCo shape sit a fraction of a degree past the touch angle).
+LIMIT_NOTE_TOL = math.radians(1.0)
+
+
+def limit_note(phi: np.ndarray, bend_limit: float) -> str:
+    """Caption note for the relative joint angles ``phi`` (n,) rad against ``bend_limit`` rad: '' when every
+    |phi_i| is below bend_limit - LIMIT_NOTE_TOL, else the paper's joint number (1-based) of the largest
+    |phi_i| with its angle, 'at' or 'past' the limit."""
+    k = int(np.argmax(np.abs(phi)))
+    a = abs(float(phi[k]))
+    if a < bend_limit - LIMIT_NOTE_TOL:
+        return ""
+    where = "at" if a <= bend_limit + LIMIT_NOTE_TOL else "past"
+    return f"joint {k + 1} {where} ring limit: {math.degrees(a):.0f} deg (limit {math.degrees(bend_limit):.0f})"
 
 
 def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices: np.ndarray) -> np.ndarray:
@@ -63,8 +84,14 @@ def _frame_inputs(
         kin = logs["kinematic"]
         ghost = planar_qpos(model, params, kin, np.minimum(idx, kin["t"].size - 1))
 
+    bend_limit = collision_free_range(params).bend_limit
+    phi = log["phi"][idx]
+    shown = times[idx]
+
     def caption(k: int, t: float) -> str:
-        return f"{scenario_name}  {backend}{'  (ghost: ideal)' if ghost is not None else ''}  t = {t:5.2f} s"
+        text = f"{scenario_name}  {backend}{'  (ghost: ideal)' if ghost is not None else ''}  t = {t:5.2f} s"
+        note = limit_note(phi[int(sample_indices(shown, np.array([t]))[0])], bend_limit)
+        return f"{text}  {note}" if note else text
 
     return model, times[idx], qpos, ghost, log["omega_d"][:, :2], caption
 

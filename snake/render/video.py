@@ -186,6 +186,12 @@ class VideoOptions:
     path_rgba: colour of the desired path, 4 values in [0, 1].
     path_width_px: px in [1, 20]; the path is a GL line (constant width on screen) at z = PATH_Z_M.
     caption_px: px in [6, 200], the caption's font size.
+    show_contacts: draw the contacts between parts of the robot (ring on ring, ring on link or head) with
+        MuJoCo's contact-point and contact-force visual flags; off by default. Contacts with the floor are
+        left out (every roller on the ground would be drawn in every frame): the render copy's world geoms do
+        not collide. The log holds qpos only, so the contacts are those of the logged pose and the forces
+        are re-solved at that pose with zero velocity, without the floor (mostly the penetration spring).
+    contact_force_m_per_n: m/N in (0, 1], length of a drawn contact force per newton.
 
     Defaults give >= 15 fps at 640x480 on llvmpipe (measured in docs/video.md).
     """
@@ -206,6 +212,8 @@ class VideoOptions:
     path_rgba: tuple[float, float, float, float] = (1.0, 0.35, 0.1, 1.0)
     path_width_px: float = 3.0
     caption_px: int = 16
+    show_contacts: bool = False
+    contact_force_m_per_n: float = 0.01
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
@@ -247,6 +255,11 @@ class VideoOptions:
             )
         if not isinstance(self.caption_px, int) or not 6 <= self.caption_px <= 200:
             raise ValueError(f"VideoOptions.caption_px={self.caption_px!r} px: need an integer in [6, 200]")
+        if not isinstance(self.show_contacts, bool):
+            raise ValueError(f"VideoOptions.show_contacts={self.show_contacts!r}: need True or False")
+        f = self.contact_force_m_per_n
+        if not (isinstance(f, (int, float)) and math.isfinite(f) and 0 < f <= 1):
+            raise ValueError(f"VideoOptions.contact_force_m_per_n={f!r} m/N: need a number in (0, 1]")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -449,13 +462,15 @@ def iter_frames(
     if options.numslices is not None:
         render_model.vis.quality.numslices = options.numslices
         render_model.vis.quality.numstacks = options.numslices // 2
+    scene_option = mujoco.MjvOption()
+    if options.show_contacts:
+        _show_self_contacts(render_model, scene_option, options.contact_force_m_per_n)
     data = mujoco.MjData(render_model)
     ghost_model = None if ghost_qpos is None else _ghost_model(render_model, options.ghost_rgba)
     ghost_data = None if ghost_model is None else mujoco.MjData(ghost_model)
     segments = np.zeros((0, 2, 3)) if path_xy is None else _path_segments(path_xy)
     path_rgba = np.asarray(options.path_rgba, dtype=np.float32)
     text = None if caption is None else _Caption(options.caption_px)
-    scene_option = mujoco.MjvOption()
     perturb = mujoco.MjvPerturb()
     max_geom = 2 * model.ngeom + len(segments) + 200  # main + ghost + path + decor margin
 
@@ -485,6 +500,26 @@ def iter_frames(
             if text is not None:
                 frame = text.draw(frame, caption(k, float(t)))
             yield k, float(t), frame
+
+
+_CONTACT_POINT_RGBA = (1.0, 0.1, 0.1, 1.0)  # red discs at the contact points
+_CONTACT_FORCE_RGBA = (1.0, 0.85, 0.0, 1.0)  # yellow force arrows
+
+
+def _show_self_contacts(render_model: mujoco.MjModel, scene_option: mujoco.MjvOption, m_per_n: float) -> None:
+    """Turn on MuJoCo's contact point and force flags and leave only robot-robot contacts to draw: the
+    render copy's world-body geoms (floor, terrain) stop colliding. Forces are drawn along the contact
+    normal, ``m_per_n`` m per N."""
+    scene_option.flags[mujoco.mjtVisFlag.mjVIS_CONTACTPOINT] = True
+    scene_option.flags[mujoco.mjtVisFlag.mjVIS_CONTACTFORCE] = True
+    world = render_model.geom_bodyid == 0
+    render_model.geom_contype[world] = 0
+    render_model.geom_conaffinity[world] = 0
+    # MuJoCo draws a force F as an arrow of length vis.map.force * F / stat.meanmass
+    render_model.vis.map.force = m_per_n * float(render_model.stat.meanmass)
+    render_model.vis.rgba.contactpoint = _CONTACT_POINT_RGBA
+    render_model.vis.rgba.contactforce = _CONTACT_FORCE_RGBA
+    render_model.vis.scale.forcewidth = 0.15  # x stat.meansize (0.05 m for the snake): 8 mm wide arrows
 
 
 def _children_cpu_s() -> float:
