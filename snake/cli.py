@@ -156,6 +156,7 @@ TOOL_COMMANDS = {
     "results": ("snake.analysis.results", "the README's MuJoCo-vs-ideal table from finished runs"),
     "endurance": ("snake.tools.endurance", "one long MuJoCo run: drift, memory, NaNs"),
     "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
+    "overlap": ("snake.tools.overlap", "deepest overlap of neighbouring rings in a run, posed on models/scene7.xml"),
 }
 
 

@@ -6,7 +6,8 @@
   rate, lateral-speed and axle-height ripple, and the axial drag (force to push the unit along its axis);
 * the yaw angle at which neighbouring rings first touch (``mj_geomDistance``), for the paper's R and an
   honest R;
-* ``mj_step`` rate of scene7 and scene10 (straight snake rolling sideways, single thread).
+* ``mj_step`` rate of scene7 and scene10 (straight snake rolling sideways, single thread);
+* the cost of self-collision per ``mj_step`` (``--self-collision``): n = 6, 9 and N = 8, 16, with and without.
 
 All functions return plain floats/dicts; nothing here is used by the simulator itself.
 """
@@ -30,7 +31,15 @@ from snake.model.coupling import actuator_targets_from_joint_rates, coupling_mat
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
 
-__all__ = ["rig_rolling", "rig_axial_drag", "ring_touch_yaw", "straight_roll_ctrl", "step_rate", "GRAVITY"]
+__all__ = [
+    "rig_rolling",
+    "rig_axial_drag",
+    "ring_touch_yaw",
+    "straight_roll_ctrl",
+    "step_rate",
+    "self_collision_cost",
+    "GRAVITY",
+]
 
 GRAVITY = 9.81  # m/s^2, MuJoCo's default |gravity|
 
@@ -199,15 +208,98 @@ def step_rate(params: ModelParams, *, n_steps: int = 2000, repeats: int = 5) -> 
     }
 
 
+def _timed_steps(model: mujoco.MjModel, data: mujoco.MjData, qpos0: np.ndarray, ctrl: np.ndarray,
+                 n_steps: int) -> tuple[float, float]:
+    """(process CPU seconds for ``n_steps`` mj_step after a 0.5 s untimed ramp, mean contacts per step)."""
+    mujoco.mj_resetData(model, data)
+    data.qpos[:] = qpos0
+    n_ramp = round(0.5 / model.opt.timestep)
+    for k in range(n_ramp):
+        data.ctrl[:] = ctrl * 0.5 * (1 - math.cos(math.pi * k / n_ramp))
+        mujoco.mj_step(model, data)
+    data.ctrl[:] = ctrl
+    ncon = 0
+    t0 = time.process_time()
+    for _ in range(n_steps):
+        mujoco.mj_step(model, data)
+        ncon += data.ncon
+    return time.process_time() - t0, ncon / n_steps
+
+
+def self_collision_cost(params: ModelParams, *, n_steps: int = 1000, repeats: int = 5) -> dict:
+    """us per mj_step with and without self-collision (``params.self_collision`` True / False), the two runs
+    alternating so that both see the same load; median of ``repeats``. Two motions: the straight snake rolling
+    sideways at 1 rad/s (no ring touches: the cost of the wider filter and broad phase) and the paper's
+    initial arc rolled the same way (phi = pi/10 .. pi/(n+9), all below the 40 deg touch angle).
+    Also the geom pairs the collision filter admits (contype/conaffinity test, parent-child excluded)."""
+    out: dict = {}
+    for shape in ("straight", "arc"):
+        phi = np.zeros(params.n_units) if shape == "straight" else math.pi / np.arange(10, 10 + params.n_units)
+        runs = {}
+        for on in (True, False):
+            p = dataclasses.replace(params, self_collision=on)
+            model, _ = build_model(p)
+            data = mujoco.MjData(model)
+            qpos = qpos_for_planar_state(model, p, [0.0, 0.0, math.pi], phi, np.zeros(p.n_units))
+            ctrl = np.zeros(model.nu)
+            ctrl[_ctrl_setter(model, p)] = straight_roll_ctrl(p, 1.0)
+            runs[on] = (model, data, qpos, ctrl)
+        times: dict[bool, list[float]] = {True: [], False: []}
+        ncon: dict[bool, float] = {}
+        for _ in range(repeats):
+            for on in (True, False):
+                dt, ncon[on] = _timed_steps(*runs[on], n_steps)
+                times[on].append(dt)
+        for on in (True, False):
+            out[f"{shape}_{'on' if on else 'off'}_us"] = statistics.median(times[on]) / n_steps * 1e6
+            out[f"{shape}_{'on' if on else 'off'}_ncon"] = ncon[on]
+    for on in (True, False):
+        model = runs[on][0]
+        out[f"pairs_{'on' if on else 'off'}"] = _admitted_pairs(model)
+    return out
+
+
+def _admitted_pairs(model: mujoco.MjModel) -> int:
+    """Geom pairs that pass MuJoCo's contype/conaffinity test and are not on the same body, parent and child
+    (MuJoCo's filterparent) or both on the world body."""
+    ct, ca, body, parent = model.geom_contype, model.geom_conaffinity, model.geom_bodyid, model.body_parentid
+    n = 0
+    for a in range(model.ngeom):
+        for b in range(a + 1, model.ngeom):
+            ba, bb = int(body[a]), int(body[b])
+            if ba == bb or not ((ct[a] & ca[b]) or (ct[b] & ca[a])):
+                continue
+            if (int(parent[ba]) == bb and bb != 0) or (int(parent[bb]) == ba and ba != 0):
+                continue
+            n += 1
+    return n
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``python -m snake measure``."""
     parser.add_argument("--skip-speed", action="store_true", help="skip the mj_step timing")
+    parser.add_argument(
+        "--self-collision",
+        action="store_true",
+        help="only the cost of self-collision per mj_step (n = 6, 9; N = 8, 16), nothing else",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """``python -m snake measure``: the numbers quoted in docs/model.md."""
     base = ModelParams()
     print(f"mujoco {mujoco.__version__}")
+    if args.self_collision:
+        for n, k in ((6, 8), (6, 16), (9, 8), (9, 16)):
+            c = self_collision_cost(dataclasses.replace(base, n_units=n, n_rollers=k))
+            print(
+                f"self-collision n={n} N={k}: straight rolling {c['straight_off_us']:.1f} -> "
+                f"{c['straight_on_us']:.1f} us/step (contacts {c['straight_off_ncon']:.1f} -> "
+                f"{c['straight_on_ncon']:.1f}); arc rolling {c['arc_off_us']:.1f} -> {c['arc_on_us']:.1f} us/step "
+                f"(contacts {c['arc_off_ncon']:.1f} -> {c['arc_on_ncon']:.1f}); admitted geom pairs "
+                f"{c['pairs_off']} -> {c['pairs_on']}; load average {os.getloadavg()[0]:.2f}"
+            )
+        return 0
     for n_rollers in (6, 8, 16):
         p = dataclasses.replace(base, n_rollers=n_rollers)
         r = rig_rolling(p)

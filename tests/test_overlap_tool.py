@@ -1,0 +1,59 @@
+"""The ring-overlap check of the issue (logged qpos posed on models/scene7.xml, mj_geomDistance between the
+rollers of neighbouring units): it sees the touch angle, and on a short fig10 run it separates the model with
+self-collision (at most 2 mm) from the earlier one whose rings pass through each other."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from snake.backends.mujoco_backend import MujocoBackend
+from snake.model.bend_range import ring_touch_angle
+from snake.model.params import ModelParams
+from snake.model.pose import qpos_for_planar_state
+from snake.run.runner import model_params_for
+from snake.run.simulate import simulate
+from snake.scenarios import get_scenario
+from snake.tools.overlap import ring_overlap
+
+SCENE7 = Path(__file__).resolve().parents[1] / "models" / "scene7.xml"
+# The issue's bound on the deepest overlap of neighbouring rings in a fig10 MuJoCo run at the paper geometry.
+OVERLAP_MAX = 2e-3
+SHORT_RUN = 1.0  # s of fig10: joints 3, 5 and 6 reach the 40 deg touch angle within 0.4 s
+
+
+def test_overlap_is_zero_below_the_touch_angle_and_positive_above():
+    """Joint 4 yawed 0.5 deg below and 2 deg above the closed-form touch angle; roll 0 puts a roller of each
+    ring in the bend plane (N = 8), the worst phase, so the touch angle is exact here."""
+    p = ModelParams()
+    model = mujoco.MjModel.from_xml_path(str(SCENE7))
+    touch = ring_touch_angle(p)
+    rows = []
+    for angle in (touch - math.radians(0.5), touch + math.radians(2.0), 0.0):
+        phi = np.zeros(p.n_units)
+        phi[3] = angle
+        rows.append(qpos_for_planar_state(model, p, [0.0, 0.0, 0.0], phi, np.zeros(p.n_units)))
+    r = ring_overlap(np.array(rows), SCENE7, every=1)
+    assert r.depth[0] == 0.0 and r.depth[2] == 0.0
+    assert r.depth[1] > 1e-4 and r.deepest_joint == 4
+
+
+def test_qpos_of_another_model_is_refused():
+    with pytest.raises(ValueError, match="needs"):
+        ring_overlap(np.zeros((3, 10)), SCENE7)
+
+
+@pytest.mark.parametrize("self_collision", [True, False])
+def test_short_fig10_run_keeps_rings_apart_only_with_self_collision(self_collision):
+    scenario = get_scenario("fig10").replace(duration=SHORT_RUN)
+    params = model_params_for(scenario, self_collision=self_collision)
+    log = simulate(scenario, MujocoBackend(params=params, control_dt=scenario.control_dt), progress=False)
+    r = ring_overlap(log["qpos"], SCENE7, every=5)
+    if self_collision:
+        assert r.deepest <= OVERLAP_MAX
+    else:
+        assert r.deepest > 5 * OVERLAP_MAX  # the rings interpenetrate: the check can fail
