@@ -11,6 +11,7 @@ import pytest
 from snake.model.bend_range import (
     BendRange,
     collision_free_range,
+    head_joint_range_by_search,
     range_by_search,
     ring_touch_angle,
 )
@@ -55,3 +56,29 @@ def test_paper_geometry_cannot_reach_the_papers_yaw_and_clear_geometry_can():
 def test_bend_range_validates():
     with pytest.raises(ValueError, match="yaw_lo"):
         BendRange(yaw_lo=0.1, yaw_hi=1.0, pitch_lo=-1.0, pitch_hi=1.0, touch=1.0)
+
+
+def _bottom_roller_meets_front_support(p: ModelParams) -> float | None:
+    """Pitch-down angle [rad] of joint 1 at which unit 1's bottom roller (phase 0: its cross-section in the
+    head's mid-plane is a circle of radius b at (l, -c) from the joint) touches the head's front support
+    sphere (radius r_s at (-0.3 l, -(R - r_s))); plain plane geometry, scanned at 0.01 deg."""
+    ring = ring_geometry(p)
+    l, rs = p.half_length, p.head_support_radius
+    sy, sz = -0.3 * l, -(p.roll_radius - rs)
+    for theta in np.radians(np.arange(0.0, 180.0, 0.01)):
+        cy = l * math.cos(theta) - ring.c * math.sin(theta)
+        cz = -l * math.sin(theta) - ring.c * math.cos(theta)
+        if math.hypot(cy - sy, cz - sz) <= ring.b + rs:
+            return float(theta)
+    return None
+
+
+def test_head_joint_pitch_down_limit_is_the_front_support_and_its_bend_limit_exceeds_the_rings():
+    p = ModelParams()
+    head = head_joint_range_by_search(p)
+    expected = _bottom_roller_meets_front_support(p)
+    assert expected is not None
+    assert abs(-head.pitch_lo - expected) < RANGE_TOL
+    for geometry in GEOMETRIES:
+        q = ModelParams().with_geometry(geometry)
+        assert head_joint_range_by_search(q).bend_limit > collision_free_range(q).bend_limit - RANGE_TOL

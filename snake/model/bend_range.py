@@ -29,12 +29,14 @@ Two independent computations of the angle theta* at which the rings first touch,
 :func:`collision_free_range` (what the command pipeline uses) is the closed form intersected with the
 joint box of ``params`` (pitch_range, yaw_range): ``tests/test_bend_range.py`` checks the two computations
 against each other to 0.5 deg for both geometry presets and N in {6, 8, 16}. It covers the ring-ring pair of
-neighbouring units; joint 1 (head - unit 1) has no ring on its proximal side (see docs/model.md).
+neighbouring units. Joint 1 (head - unit 1) has no ring on its proximal side: unit 1's ring meets the head's
+link and support spheres instead, later; :func:`head_joint_range_by_search` gives that range (search only).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -53,6 +55,7 @@ __all__ = [
     "ring_touch_angle",
     "ring_touch_angle_by_search",
     "range_by_search",
+    "head_joint_range_by_search",
     "SEARCH_TOL",
     "BEND_RANGE_FIELDS",
     "stored_range",
@@ -151,32 +154,63 @@ def ring_touch_angle_by_search(params: ModelParams, axis: str, sign: int, *, pha
     neighbouring ring, over ``phases`` x ``phases`` ring phases; None if none up to pi (module docstring)."""
     if axis not in ("pitch", "yaw") or sign not in (1, -1):
         raise ValueError(f"axis must be 'pitch' or 'yaw' and sign +-1, got {axis!r}, {sign!r}")
+    return _search(params, axis, sign, phases, head=False)
+
+
+def head_joint_range_by_search(params: ModelParams, *, phases: int = _PHASES) -> BendRange:
+    """Collision-free range of joint 1 (head - unit 1) [rad]: the bend at which unit 1's rollers first touch
+    the head's link capsule or support spheres (``mj_geomDistance``, unit 1's phase on a grid). ``touch`` is
+    the smaller yaw (horizontal) touch angle: a planar state bends joint 1 horizontally, since the head has no
+    roll; pitch down meets the front support sooner (about 23 deg at the paper geometry)."""
+    found = {}
+    for axis in ("pitch", "yaw"):
+        for sign in (1, -1):
+            t = _search(params, axis, sign, phases, head=True)
+            found[axis, sign] = math.pi if t is None else t
+    (p_lo, p_hi), (y_lo, y_hi) = params.pitch_range, params.yaw_range
+    return BendRange(
+        yaw_lo=max(y_lo, -found["yaw", -1]),
+        yaw_hi=min(y_hi, found["yaw", 1]),
+        pitch_lo=max(p_lo, -found["pitch", -1]),
+        pitch_hi=min(p_hi, found["pitch", 1]),
+        touch=min(found["yaw", 1], found["yaw", -1]),
+    )
+
+
+def _search(params: ModelParams, axis: str, sign: int, phases: int, *, head: bool) -> float | None:
+    """First |theta| of the named joint with a non-positive distance between the two sides: joint 2 between
+    the rings of units 0 and 1 (``head=False``), or joint 1 between the head's geoms and unit 0's ring."""
     from snake.model.builder import build_model  # the builder stores this module's range: import late
 
     p = dataclasses.replace(params, n_units=3, layout="shell")
     model, _ = build_model(p, scene=False)
     data = mujoco.MjData(model)
-    joint = data.joint(names.pitch_joint(1) if axis == "pitch" else names.yaw_joint(1))
-    rolls = (data.joint(names.roll_joint(0)), data.joint(names.roll_joint(1)))
-    ring0 = [model.geom(names.roller_geom(0, j)).id for j in range(p.n_rollers)]
-    ring1 = [model.geom(names.roller_geom(1, j)).id for j in range(p.n_rollers)]
-    reach = 2.0 * float(model.geom_rbound[ring0[0]])  # two bounding spheres
+    unit = 0 if head else 1
+    joint = data.joint(names.pitch_joint(unit) if axis == "pitch" else names.yaw_joint(unit))
+    ring1 = [model.geom(names.roller_geom(unit, j)).id for j in range(p.n_rollers)]
+    if head:
+        side0 = [model.geom(names.HEAD_GEOM).id] + [model.geom(names.head_support_geom(k)).id for k in range(3)]
+        rolls = (data.joint(names.roll_joint(0)),)
+    else:
+        side0 = [model.geom(names.roller_geom(0, j)).id for j in range(p.n_rollers)]
+        rolls = (data.joint(names.roll_joint(0)), data.joint(names.roll_joint(1)))
+    rbound = model.geom_rbound
+    reach = rbound[side0][:, None] + rbound[ring1][None, :]  # bounding spheres
     grid = 2.0 * math.pi / p.n_rollers * np.arange(phases) / phases
 
     def gap(theta: float) -> float:
         joint.qpos[0] = sign * theta
         worst = math.inf
-        for g0 in grid:
-            for g1 in grid:
-                rolls[0].qpos[0], rolls[1].qpos[0] = g0, g1
-                mujoco.mj_kinematics(model, data)
-                x0, x1 = data.geom_xpos[ring0], data.geom_xpos[ring1]
-                close = np.argwhere(np.linalg.norm(x0[:, None, :] - x1[None, :, :], axis=2) < reach)
-                for j0, j1 in close:
-                    dist = mujoco.mj_geomDistance(model, data, ring0[j0], ring1[j1], 1.0, None)
-                    worst = min(worst, dist)
-                    if worst <= 0.0:
-                        return worst
+        for phase in itertools.product(grid, repeat=len(rolls)):
+            for roll, g in zip(rolls, phase, strict=True):
+                roll.qpos[0] = g
+            mujoco.mj_kinematics(model, data)
+            x0, x1 = data.geom_xpos[side0], data.geom_xpos[ring1]
+            close = np.argwhere(np.linalg.norm(x0[:, None, :] - x1[None, :, :], axis=2) < reach)
+            for j0, j1 in close:
+                worst = min(worst, mujoco.mj_geomDistance(model, data, side0[j0], ring1[j1], 1.0, None))
+                if worst <= 0.0:
+                    return worst
         return worst
 
     prev = 0.0

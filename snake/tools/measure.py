@@ -28,7 +28,7 @@ import numpy as np
 from snake.model import names
 from snake.model.builder import build_model, build_rig_spec
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
-from snake.model.params import ModelParams
+from snake.model.params import GEOMETRIES, ModelParams
 from snake.model.pose import qpos_for_planar_state
 
 __all__ = [
@@ -42,6 +42,7 @@ __all__ = [
 ]
 
 GRAVITY = 9.81  # m/s^2, MuJoCo's default |gravity|
+RIG_SPEED = 0.2  # m/s: the rig rolls at this ground speed (2 rad/s at R = 0.1 m) whatever the geometry
 
 
 def _rig(params: ModelParams, roll0: float = 0.0) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -300,20 +301,21 @@ def run(args: argparse.Namespace) -> int:
                 f"{c['pairs_off']} -> {c['pairs_on']}; load average {os.getloadavg()[0]:.2f}"
             )
         return 0
-    for n_rollers in (6, 8, 16):
-        p = dataclasses.replace(base, n_rollers=n_rollers)
-        r = rig_rolling(p)
-        d0 = rig_axial_drag(p)
-        d1 = rig_axial_drag(p, roll0=math.pi / n_rollers)
-        print(
-            f"rig N={n_rollers}: slip {r['slip'] * 100:+.3f} % (vs measured axle height "
-            f"{r['slip_vs_height'] * 100:+.3f} %), speed ripple {r['speed_ripple'] * 100:.2f} %, "
-            f"height ripple {r['height_ripple'] * 1e3:.3f} mm, "
-            f"mean axle height {r['mean_height'] * 1e3:.3f} mm; axial drag at 0.1 m/s: roller at bottom "
-            f"{d0['mean'] * 1e3:.1f} mN ({d0['mean_fraction'] * 100:.2f} % W), hand-off "
-            f"{d1['mean'] * 1e3:.1f} mN ({d1['mean_fraction'] * 100:.2f} % W), peak "
-            f"{max(d0['peak_fraction'], d1['peak_fraction']) * 100:.2f} % W"
-        )
+    for geometry in GEOMETRIES:
+        for n_rollers in (6, 8, 16):
+            p = dataclasses.replace(base, n_rollers=n_rollers).with_geometry(geometry)
+            r = rig_rolling(p, rate=RIG_SPEED / p.roll_radius)
+            d0 = rig_axial_drag(p)
+            d1 = rig_axial_drag(p, roll0=math.pi / n_rollers)
+            print(
+                f"rig {geometry} N={n_rollers}: slip {r['slip'] * 100:+.3f} % (vs measured axle height "
+                f"{r['slip_vs_height'] * 100:+.3f} %), speed ripple {r['speed_ripple'] * 100:.2f} %, "
+                f"height ripple {r['height_ripple'] * 1e3:.3f} mm, "
+                f"mean axle height {r['mean_height'] * 1e3:.3f} mm; axial drag at 0.1 m/s: roller at bottom "
+                f"{d0['mean'] * 1e3:.1f} mN ({d0['mean_fraction'] * 100:.2f} % W), hand-off "
+                f"{d1['mean'] * 1e3:.1f} mN ({d1['mean_fraction'] * 100:.2f} % W), peak "
+                f"{max(d0['peak_fraction'], d1['peak_fraction']) * 100:.2f} % W"
+            )
     for label, p in (
         ("paper R=0.1 b=0.02 N=8", base),
         ("R=0.1 b=0.005 N=16", dataclasses.replace(base, roller_radius=0.005, n_rollers=16)),
