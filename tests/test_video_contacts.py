@@ -48,8 +48,8 @@ def test_contacts_between_rings_are_drawn_and_floor_contacts_are_not(gl):
 def test_limit_note_names_the_joint_at_or_past_the_limit():
     limit = collision_free_range(ModelParams()).bend_limit
     assert limit_note(np.array([0.1, -0.2, 0.3]), limit) == ""
-    assert limit_note(np.array([0.1, limit - LIMIT_NOTE_TOL / 2, 0.0]), limit).startswith("joint 2 at ring limit")
-    assert limit_note(np.array([0.0, 0.0, -math.radians(80)]), limit).startswith("joint 3 past ring limit: 80 deg")
+    assert limit_note(np.array([0.1, limit - LIMIT_NOTE_TOL / 2, 0.0]), limit).startswith("joint 2 at bend limit")
+    assert limit_note(np.array([0.0, 0.0, -math.radians(80)]), limit).startswith("joint 3 past bend limit: 80 deg")
 
 
 def test_show_contacts_must_be_a_bool():

@@ -47,7 +47,7 @@ def limit_note(phi: np.ndarray, bend_limit: float) -> str:
     if a < bend_limit - LIMIT_NOTE_TOL:
         return ""
     where = "at" if a <= bend_limit + LIMIT_NOTE_TOL else "past"
-    return f"joint {k + 1} {where} ring limit: {math.degrees(a):.0f} deg (limit {math.degrees(bend_limit):.0f})"
+    return f"joint {k + 1} {where} bend limit: {math.degrees(a):.0f} deg (limit {math.degrees(bend_limit):.0f})"
 
 
 def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices: np.ndarray) -> np.ndarray:
