@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from snake.run.runner import make_backend
+from snake.run.runner import make_backend, model_params_for, scenario_for_geometry
 from snake.run.simulate import simulate
 from snake.scenarios import get_scenario
 
@@ -34,9 +34,13 @@ def fig8_mujoco():
 
 @pytest.fixture(scope="module")
 def fig9_both():
-    scenario = get_scenario("fig9").replace(duration=20.0)
+    """fig9 at the clear geometry: its ideal joint 4 reaches 53 deg, past the 39.6 deg at which the paper
+    geometry's rings touch, so only the clear rings (touch at 91 deg) let the MuJoCo snake follow the ideal;
+    at the paper geometry the shape is held at the ring limit and the head ends 13 mm off (docs/model.md)."""
+    scenario = scenario_for_geometry(get_scenario("fig9").replace(duration=20.0), "clear")
+    model = model_params_for(scenario, geometry="clear")
     return scenario, {
-        name: simulate(scenario, make_backend(name, scenario), progress=False)
+        name: simulate(scenario, make_backend(name, scenario, model), progress=False)
         for name in ("kinematic", "mujoco")
     }
 

@@ -32,6 +32,7 @@ from controllers.base import Controller
 from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.core.kinematics import constraint_matrices, decouple, joint_rolls_from_world_rolls
 from snake.model import names
+from snake.model.bend_range import collision_free_range
 from snake.model.builder import build_model
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
@@ -206,8 +207,11 @@ class MujocoBackend(Backend):
         self._axes = np.zeros((n, 3))
         self._command_scale = 1.0  # of the last step (1 = the command as computed)
         margin = self.settings.joint_limit_margin
-        self._phi_lo = max(params.yaw_range[0], -math.pi / 2) + margin
-        self._phi_hi = min(params.yaw_range[1], math.pi / 2) - margin
+        # the desired shape also stays inside the geometry's collision-free bend range (neighbouring rings
+        # touch beyond it: snake.model.bend_range); with self_collision=False only the margin applies
+        bend = collision_free_range(params).bend_limit if params.self_collision else math.pi
+        self._phi_lo = max(max(params.yaw_range[0], -math.pi / 2) + margin, -bend)
+        self._phi_hi = min(min(params.yaw_range[1], math.pi / 2) - margin, bend)
 
     # ----------------------------------------------------------------------------------------- set-up
     def reset(self, state: PlanarState) -> None:
