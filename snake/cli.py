@@ -7,6 +7,7 @@ aliases of the subcommands."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
 import json
 import os
@@ -27,6 +28,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from snake.run.pipeline import PipelineSettings
     from snake.run.runner import BACKENDS, model_params_for, run_scenario, scenario_for_geometry, summarize
     from snake.scenarios import get_scenario
 
@@ -56,11 +58,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
             t_end=args.t_end,
             show_contacts=args.show_contacts,
         )
+    shaping = PipelineSettings.bare() if args.pipeline == "bare" else PipelineSettings()
+    for field in ("start_ramp", "motor_rate_budget", "joint_limit_margin"):
+        if getattr(args, field) is not None:
+            shaping = dataclasses.replace(shaping, **{field: getattr(args, field)})
     results = run_scenario(
         scenario,
         backends,
         out,
         model=model,
+        shaping=shaping,
         video=video,
         force=args.force,
         progress=not args.quiet,
@@ -188,6 +195,20 @@ def build_parser() -> argparse.ArgumentParser:
         "--geometry",
         default="paper",
         help="geometry preset: paper (R = 0.1 m, rings touch at 40 deg) or clear (R = 0.045 m, clear to 90 deg)",
+    )
+    run.add_argument(
+        "--pipeline",
+        choices=("default", "bare"),
+        default="default",
+        help="command shaping between the law and both backends: default (start ramp, joint range, motor "
+        "limit) or bare (the paper's model: none)",
+    )
+    run.add_argument("--start-ramp", type=float, help="start-ramp length [s] of the pipeline (default 0.5)")
+    run.add_argument(
+        "--motor-rate-budget", type=float, help="share of the motor limit the command may use (default 0.8)"
+    )
+    run.add_argument(
+        "--joint-limit-margin", type=float, help="joints stop this far [rad] inside +-pi/2 (default 0.35)"
     )
     run.add_argument("--force", action="store_true", help="overwrite existing outputs")
     run.add_argument("--no-video", action="store_true", help="skip the MP4 videos")

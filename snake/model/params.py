@@ -22,6 +22,7 @@ __all__ = [
     "FIELD_DOCS",
     "GEOMETRIES",
     "CUSTOM_GEOMETRY",
+    "geometry_for_roll_radius",
 ]
 
 LAYOUTS = ("chain", "shell")
@@ -55,6 +56,14 @@ GEOMETRIES: dict[str, dict[str, float | None]] = {
 }
 #: :attr:`ModelParams.geometry` of parameters that match no preset.
 CUSTOM_GEOMETRY = "custom"
+
+
+def geometry_for_roll_radius(roll_radius: float) -> str | None:
+    """The preset of :data:`GEOMETRIES` with this roll radius [m] (a control law knows only R), else None."""
+    for name, fields in GEOMETRIES.items():
+        if fields["roll_radius"] == roll_radius:
+            return name
+    return None
 
 #: field -> (unit, description); used for error messages and the parameter table of docs/model.md.
 FIELD_DOCS: dict[str, tuple[str, str]] = {

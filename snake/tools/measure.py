@@ -30,6 +30,7 @@ from snake.model.builder import build_model, build_rig_spec
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import GEOMETRIES, ModelParams
 from snake.model.pose import qpos_for_planar_state
+from snake.model.query import actuator_ids, unit_weight
 
 __all__ = [
     "rig_rolling",
@@ -38,10 +39,8 @@ __all__ = [
     "straight_roll_ctrl",
     "step_rate",
     "self_collision_cost",
-    "GRAVITY",
 ]
 
-GRAVITY = 9.81  # m/s^2, MuJoCo's default |gravity|
 RIG_SPEED = 0.2  # m/s: the rig rolls at this ground speed (2 rad/s at R = 0.1 m) whatever the geometry
 
 
@@ -113,7 +112,7 @@ def rig_axial_drag(
         if k * dt >= 0.3:
             forces.append(float(axial.force[0]))
     f = np.abs(np.array(forces))
-    weight = (params.unit_mass + params.n_rollers * params.roller_mass) * GRAVITY
+    weight = unit_weight(params)
     return {
         "mean": float(f.mean()),
         "peak": float(f.max()),
@@ -167,20 +166,13 @@ def straight_roll_ctrl(params: ModelParams, world_roll_rate: float) -> np.ndarra
     return actuator_targets_from_joint_rates(qdot, C=coupling_matrix(params)).reshape(-1)
 
 
-def _ctrl_setter(model: mujoco.MjModel, params: ModelParams):
-    ids = np.array(
-        [[model.actuator(names.actuator(i, k)).id for k in range(3)] for i in range(params.n_units)]
-    )
-    return ids.reshape(-1)
-
-
 def step_rate(params: ModelParams, *, n_steps: int = 2000, repeats: int = 5) -> dict:
     """Median mj_step rate [steps/s] over ``repeats`` runs of ``n_steps``, straight snake rolling sideways at
     1 rad/s (after a 0.5 s ramp that is not timed). Process CPU time (``time.process_time``, robust to other
     jobs on a shared machine; single thread) and, for reference, wall time."""
     model, _ = build_model(params)
     data = mujoco.MjData(model)
-    ids = _ctrl_setter(model, params)
+    ids = actuator_ids(model, params.n_units).reshape(-1)
     qpos = qpos_for_planar_state(
         model, params, [0.0, 0.0, math.pi], np.zeros(params.n_units), np.zeros(params.n_units)
     )
@@ -243,7 +235,7 @@ def self_collision_cost(params: ModelParams, *, n_steps: int = 1000, repeats: in
             data = mujoco.MjData(model)
             qpos = qpos_for_planar_state(model, p, [0.0, 0.0, math.pi], phi, np.zeros(p.n_units))
             ctrl = np.zeros(model.nu)
-            ctrl[_ctrl_setter(model, p)] = straight_roll_ctrl(p, 1.0)
+            ctrl[actuator_ids(model, p.n_units).reshape(-1)] = straight_roll_ctrl(p, 1.0)
             runs[on] = (model, data, qpos, ctrl)
         times: dict[bool, list[float]] = {True: [], False: []}
         ncon: dict[bool, float] = {}
