@@ -58,6 +58,9 @@ MUJOCO_LOG_FIELDS = {
     "actuator_force": "(T, 3n) N m motor forces",
     "axial_force": "(T, n) N ground-contact force on each ring along its unit axis",
     "qpos": "(T, nq) MuJoCo qpos (for rendering)",
+    "ring_contact_force": "(T, n) N normal force between the parts of links k - 1 and k (paper joint k; link 0 "
+    "is the head), summed over their contacts: neighbouring rings pressing on each other",
+    "other_self_contact_force": "(T,) N normal force of the robot-robot contacts between links further apart",
     "phi_desired": "(T, n) rad desired relative angles the joints are servoed to",
     "gamma_desired": "(T, n) rad desired world rolls",
 }
@@ -161,6 +164,12 @@ class MujocoBackend(Backend):
         for i in range(n):
             for j in range(params.n_rollers):
                 self._geom_unit[m.geom(names.roller_geom(i, j)).id] = i
+        # link of every geom: 0 head, i + 1 unit i (its shell and rollers included), -1 world
+        body_link = np.full(m.nbody, -1)
+        link_of = {m.body(names.HEAD_BODY).id: 0} | {m.body(names.unit_body(i)).id: i + 1 for i in range(n)}
+        for b in range(1, m.nbody):  # MuJoCo orders parents before children
+            body_link[b] = link_of.get(b, body_link[m.body_parentid[b]])
+        self._geom_link = body_link[m.geom_bodyid]
         self._force6 = np.zeros(6)
         self._vel6 = np.zeros(6)
         self._heading = 0.0
@@ -273,6 +282,23 @@ class MujocoBackend(Backend):
             force[unit[c]] += (1.0 if unit2[c] >= 0 else -1.0) * world @ axes[unit[c]]
         return force
 
+    def _self_contact_forces(self) -> tuple[np.ndarray, float]:
+        """Normal contact force [N] between neighbouring links (n,) (joint k: links k - 1 and k) and between
+        links further apart (scalar), from the current contacts (mj_contactForce: either friction cone)."""
+        d = self.data
+        neighbours, other = np.zeros(self.n), 0.0
+        if d.ncon == 0:
+            return neighbours, other
+        links = self._geom_link[d.contact.geom]  # (ncon, 2)
+        for c in np.flatnonzero((links >= 0).all(axis=1)):
+            mujoco.mj_contactForce(self.model, d, int(c), self._force6)
+            a, b = sorted(int(x) for x in links[c])
+            if b - a == 1:
+                neighbours[a] += self._force6[0]
+            else:
+                other += float(self._force6[0])
+        return neighbours, other
+
     def state(self) -> PlanarState:
         r = self._readout
         return PlanarState(r.omega.copy(), r.phi.copy(), r.gamma.copy())
@@ -292,6 +318,7 @@ class MujocoBackend(Backend):
         roll_velocity = R * r.roll_rate
         phi_rate = np.diff(np.concatenate([[r.head_velocity[2]], r.psi_rate]))
         residual = A @ r.head_velocity - B @ phi_rate - roll_velocity  # eq. (5)-(6) on the measured motion
+        ring_force, other_force = self._self_contact_forces()
         extra = {
             "unit_xy": r.unit_xy,
             "lateral_velocity": lateral,
@@ -304,6 +331,8 @@ class MujocoBackend(Backend):
             "phi_desired": self.servo.phi_desired.copy(),
             "gamma_desired": self.servo.rho_desired.copy(),
             "qpos": self.data.qpos.copy(),
+            "ring_contact_force": ring_force,
+            "other_self_contact_force": np.array(other_force),
         }
         return StepRecord(
             u=u,

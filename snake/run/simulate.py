@@ -49,7 +49,8 @@ LOG_FIELDS = {
 def pipeline_for(scenario: Scenario, settings: PipelineSettings | None = None) -> CommandPipeline:
     """The command pipeline of ``settings`` (default PipelineSettings()) for ``scenario``'s geometry, the
     model's other parameters at their defaults (the geometry preset with the scenario's R, if there is one).
-    ``pipeline_for(s, PipelineSettings.bare())`` is the paper's bare model. (The runner builds one pipeline from the run's model and gives it to both backends.)"""
+    ``pipeline_for(s, PipelineSettings.bare())`` is the paper's bare model. (The runner builds one pipeline from
+    the run's model and gives it to both backends.)"""
     g = scenario.geometry
     if (geometry := geometry_for_roll_radius(g.roll_radius)) is not None:  # the preset's rings and range
         params = ModelParams(n_units=g.n_units, half_length=g.half_length).with_geometry(geometry)
