@@ -4,6 +4,7 @@ self-collision (at most 2 mm) from the earlier one whose rings pass through each
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -15,8 +16,9 @@ from snake.backends.mujoco_backend import MujocoBackend
 from snake.model.bend_range import ring_touch_angle
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
+from snake.run.pipeline import CommandPipeline, PipelineSettings
 from snake.run.runner import model_params_for
-from snake.run.simulate import simulate
+from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import get_scenario
 from snake.tools.overlap import ring_overlap
 
@@ -47,13 +49,45 @@ def test_qpos_of_another_model_is_refused():
         ring_overlap(np.zeros((3, 10)), SCENE7)
 
 
-@pytest.mark.parametrize("self_collision", [True, False])
-def test_short_fig10_run_keeps_rings_apart_only_with_self_collision(self_collision):
+@pytest.fixture(scope="module")
+def short_fig10():
+    """{self_collision: log} of SHORT_RUN s of fig10 on MuJoCo at the paper geometry, the command pipeline
+    keeping the joints 0.35 rad inside +-pi/2 only (not at the rings' 39.6 deg), so the rings are driven into
+    each other: with self-collision the snake then jams and tips (the run stops before SHORT_RUN; its log up to
+    there is used)."""
     scenario = get_scenario("fig10").replace(duration=SHORT_RUN)
-    params = model_params_for(scenario, self_collision=self_collision)
-    log = simulate(scenario, MujocoBackend(params=params, control_dt=scenario.control_dt), progress=False)
-    r = ring_overlap(log["qpos"], SCENE7, every=5)
+    logs = {}
+    for on in (True, False):
+        params = model_params_for(scenario, self_collision=on)
+        margin_only = CommandPipeline(
+            PipelineSettings(), dataclasses.replace(params, self_collision=False), scenario.control_dt
+        )
+        backend = MujocoBackend(params=params, control_dt=scenario.control_dt)
+        try:
+            logs[on] = simulate(scenario, backend, pipeline=margin_only, progress=False)
+        except RunAborted as stopped:
+            logs[on] = stopped.log
+    return logs
+
+
+@pytest.mark.parametrize("self_collision", [True, False])
+def test_short_fig10_run_keeps_rings_apart_only_with_self_collision(short_fig10, self_collision):
+    r = ring_overlap(short_fig10[self_collision]["qpos"], SCENE7, every=5)
     if self_collision:
         assert r.deepest <= OVERLAP_MAX
     else:
         assert r.deepest > 5 * OVERLAP_MAX  # the rings interpenetrate: the check can fail
+
+
+def test_ring_contact_force_is_logged_at_the_joints_whose_rings_touch(short_fig10):
+    """Joints whose |phi| stays 3 deg below the touch angle carry no ring force; the rings of some joint that
+    reached the touch angle press; without self-collision no robot-robot force at all."""
+    touch = ring_touch_angle(ModelParams())
+    log = short_fig10[True]
+    force, reach = log["ring_contact_force"], np.abs(log["phi"]).max(axis=0)
+    assert force.shape == log["phi"].shape and np.all(force >= 0.0)
+    clear_of = reach < touch - math.radians(3.0)
+    assert clear_of.any() and np.all(force[:, clear_of] == 0.0)
+    assert force[:, reach >= touch - math.radians(0.5)].max() > 0.1
+    assert not short_fig10[False]["ring_contact_force"].any()
+    assert not short_fig10[False]["other_self_contact_force"].any()
