@@ -118,8 +118,10 @@ def contact_summary(run_dir: str | Path, *, model_path: str | Path | None = None
 
     Keys: scenario, geometry, completed (bool), t_end [s], deepest_overlap_m, overlapping_fraction,
     deepest_joint, at_limit_fraction (samples with some |phi_i| within 1 deg of the bend limit or past it),
-    bend_limit_deg, ring_force_max_n (largest normal force between neighbouring links), ring_force_mean_n
-    (time mean of the largest per sample), other_force_max_n, tilt_max_deg, final_error_m per backend.
+    bend_limit_deg, range_cut_fraction (samples where the command pipeline cut a joint rate at its joint
+    range, which may be narrower than the bend range), command_scaled_fraction (motor limit),
+    ring_force_max_n (largest normal force between neighbouring links), ring_force_mean_n (time mean of the
+    largest per sample), other_force_max_n, tilt_max_deg, final_error_m per backend.
     """
     from snake.analysis.compare import load_log
     from snake.model.bend_range import collision_free_range
@@ -156,6 +158,12 @@ def contact_summary(run_dir: str | Path, *, model_path: str | Path | None = None
         **overlap.summary(),
         "bend_limit_deg": float(np.degrees(bend_limit)),
         "at_limit_fraction": float(at_limit.mean()),
+        "range_cut_fraction": float(log["phi_at_limit"].any(axis=1).mean())
+        if "phi_at_limit" in log
+        else float("nan"),
+        "command_scaled_fraction": float(np.mean(log["command_scale"] < 1.0))
+        if "command_scale" in log
+        else float("nan"),
         "ring_force_max_n": float(ring.max()) if ring is not None and ring.size else float("nan"),
         "ring_force_mean_n": float(ring.max(axis=1).mean()) if ring is not None and ring.size else float("nan"),
         "other_force_max_n": float(log["other_self_contact_force"].max())
@@ -172,7 +180,8 @@ def contact_table(summaries: list[dict]) -> str:
 
     header = (
         "scenario", "geometry", "MuJoCo run", "final head error ideal / MuJoCo [mm]", "deepest ring overlap [mm]",
-        "time at bend limit", "ring contact force max / mean [N]", "max tilt [deg]",
+        "time at bend limit", "joint rate cut / command scaled", "ring contact force max / mean [N]",
+        "max tilt [deg]",
     )
     rows = []
     for s in summaries:
@@ -184,6 +193,7 @@ def contact_table(summaries: list[dict]) -> str:
             f"{1000 * fin.get('kinematic', float('nan')):.1f} / {1000 * fin.get('mujoco', float('nan')):.1f}",
             f"{1000 * s['deepest_overlap_m']:.2f}",
             f"{100 * s['at_limit_fraction']:.0f} % (limit {s['bend_limit_deg']:.1f} deg)",
+            f"{100 * s['range_cut_fraction']:.0f} % / {100 * s['command_scaled_fraction']:.0f} %",
             f"{s['ring_force_max_n']:.1f} / {s['ring_force_mean_n']:.2f}",
             f"{s['tilt_max_deg']:.1f}",
         ))
