@@ -91,3 +91,24 @@ def test_ring_contact_force_is_logged_at_the_joints_whose_rings_touch(short_fig1
     assert force[:, reach >= touch - math.radians(0.5)].max() > 0.1
     assert not short_fig10[False]["ring_contact_force"].any()
     assert not short_fig10[False]["other_self_contact_force"].any()
+
+
+def test_contact_summary_of_a_run_directory(tmp_path):
+    """A short fig9 run on both backends: the summary reads both logs and the clear geometry's scene file, and
+    its numbers are those of the logs."""
+    from snake.run.runner import run_scenario, scenario_for_geometry
+    from snake.tools.overlap import contact_summary, contact_table
+
+    scenario = scenario_for_geometry(get_scenario("fig9").replace(duration=0.5), "clear")
+    model = model_params_for(scenario, geometry="clear")
+    logs = run_scenario(scenario, ["kinematic", "mujoco"], tmp_path, model=model, progress=False)
+    models_dir = SCENE7.parent
+    s = contact_summary(tmp_path, model_path=models_dir / "scene7_clear.xml")
+    assert (s["scenario"], s["geometry"], s["completed"]) == ("fig9", "clear", True)
+    assert s["t_end"] == pytest.approx(logs["mujoco"]["t"][-1])
+    assert s["deepest_overlap_m"] == 0.0 and s["at_limit_fraction"] == 0.0
+    assert s["ring_force_max_n"] == logs["mujoco"]["ring_contact_force"].max()
+    for name in ("kinematic", "mujoco"):
+        omega, target = logs[name]["omega"][-1, :2], logs[name]["omega_d"][-1, :2]
+        assert s["final_error_m"][name] == pytest.approx(float(np.linalg.norm(omega - target)))
+    assert contact_table([s]).count("\n") == 2
