@@ -2,8 +2,9 @@
 
 One frozen, keyword-only dataclass, :class:`ModelParams`, validated in ``__post_init__``. Defaults are the
 paper's simulation values (l = 0.05 m, R = 0.1 m, head + 6 units) plus the prototype's measured choices
-(``/work/shared/notes/mujoco-modelling.md``); ``docs/model.md`` lists every field with its unit. Sweeps use
-``dataclasses.replace``. SI units and radians throughout."""
+(``docs/model.md``, "Choices and why", which lists every field with its unit). Geometry presets by name:
+:data:`GEOMETRIES`, :meth:`ModelParams.with_geometry`. Sweeps use ``dataclasses.replace``. SI units and radians
+throughout."""
 
 from __future__ import annotations
 
