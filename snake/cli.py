@@ -12,7 +12,6 @@ import importlib
 import json
 import os
 import shlex
-import signal
 import sys
 from pathlib import Path
 
@@ -271,11 +270,12 @@ def main(argv: list[str] | None = None) -> int:
         return 4
     parser = build_parser()
     args = parser.parse_args(argv)
+    from snake.io.interrupt import install_sigterm_handler
     from snake.render.video import GLUnavailableError
     from snake.run.simulate import RunAborted
 
     # SIGTERM unwinds like Ctrl-C, so every atomic writer removes its temporary file on the way out
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    install_sigterm_handler()
     try:
         return args.func(args)
     except ValueError as exc:
@@ -295,6 +295,3 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 130
 
-
-def _raise_interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from snake.backends.mujoco_backend import MujocoBackend
+from snake.backends.mujoco_backend import MujocoBackend, MujocoSettings
 from snake.model.bend_range import ring_touch_angle
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
@@ -52,7 +52,8 @@ def test_qpos_of_another_model_is_refused():
 @pytest.fixture(scope="module")
 def short_fig10():
     """{self_collision: log} of SHORT_RUN s of fig10 on MuJoCo at the paper geometry, the command pipeline
-    keeping the joints 0.35 rad inside +-pi/2 only (not at the rings' 39.6 deg), so the rings are driven into
+    keeping the joints 0.35 rad inside +-pi/2 only (not at the rings' 39.6 deg) and the servo's joint limit off,
+    so the rings are driven into
     each other: with self-collision the snake then jams and tips (the run stops before SHORT_RUN; its log up to
     there is used)."""
     scenario = get_scenario("fig10").replace(duration=SHORT_RUN)
@@ -62,7 +63,9 @@ def short_fig10():
         margin_only = CommandPipeline(
             PipelineSettings(), dataclasses.replace(params, self_collision=False), scenario.control_dt
         )
-        backend = MujocoBackend(params=params, control_dt=scenario.control_dt)
+        backend = MujocoBackend(
+            params=params, control_dt=scenario.control_dt, settings=MujocoSettings(joint_limit=False)
+        )
         try:
             logs[on] = simulate(scenario, backend, pipeline=margin_only, progress=False)
         except RunAborted as stopped:

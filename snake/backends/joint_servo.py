@@ -9,7 +9,10 @@ yaw angles of every joint by the chained decoupling of eq. (1)-(3)
     qdot_cmd = (q_d(t + h) - q_d(t)) / h + position_gain * (q_d(t) - q_measured)
 
 (feed-forward plus position correction, which keeps the drift between commanded and actual joint angles
-bounded; the link axes stay in the ground plane because q_d always satisfies eq. (1)-(3)). The coupled drive
+bounded; the link axes stay in the ground plane because q_d always satisfies eq. (1)-(3)). The desired relative
+angles stop at the robot's joint limit ``phi_limit`` (its software limit: the collision-free bend of the rings
+when they collide): the command pipeline limits the command at the measured angles, and without this the
+desired state, which runs ahead of the lagging joints, would press neighbouring rings together. The coupled drive
 (:mod:`snake.model.coupling`) maps the joint rates to motor (tendon) rates, the ctrl of the velocity actuators.
 Pure numpy: reading and writing MjData is the backend's job.
 """
@@ -28,11 +31,17 @@ __all__ = ["JointServo"]
 
 
 class JointServo:
-    """Joint servo of one snake. params: the robot; control_dt: h s; position_gain: 1/s, >= 0."""
+    """Joint servo of one snake. params: the robot; control_dt: h s; position_gain: 1/s, >= 0; phi_limit: rad,
+    > 0, the desired relative angles stay within +-phi_limit (inf: no limit)."""
 
-    def __init__(self, params: ModelParams, control_dt: float, position_gain: float) -> None:
+    def __init__(
+        self, params: ModelParams, control_dt: float, position_gain: float, phi_limit: float = math.inf
+    ) -> None:
         if not (math.isfinite(position_gain) and position_gain >= 0):
             raise ValueError(f"position_gain={position_gain!r} 1/s: need a finite value >= 0")
+        if not phi_limit > 0:
+            raise ValueError(f"phi_limit={phi_limit!r} rad: need a value > 0 (inf for none)")
+        self.phi_limit = float(phi_limit)
         self.layout = params.layout
         self.control_dt = float(control_dt)
         self.position_gain = float(position_gain)
@@ -62,7 +71,7 @@ class JointServo:
         n, h = self.phi_desired.size, self.control_dt
         u = np.asarray(u, dtype=float)
         now = self.joint_targets()
-        self.phi_desired = self.phi_desired + h * u[:n]
+        self.phi_desired = np.clip(self.phi_desired + h * u[:n], -self.phi_limit, self.phi_limit)
         self.rho_desired = self.rho_desired + h * u[n:]
         feedforward = (self.joint_targets() - now) / h
         rates = feedforward + self.position_gain * (now - q_measured)

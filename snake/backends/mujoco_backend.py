@@ -27,6 +27,7 @@ from snake.backends.joint_servo import JointServo
 from snake.core.angles import wrap_angle
 from snake.core.kinematics import constraint_matrices
 from snake.model import names
+from snake.model.bend_range import collision_free_range
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
@@ -80,13 +81,15 @@ class MujocoSettings:
 
     position_gain: 1/s, joint-angle correction of the joint servo; settle_time: s of physics before t = 0 with
     the joints held at the initial shape; max_tilt: rad, a unit axis further out of the ground plane stops the
-    run; max_joint_speed: rad/s, runaway threshold.
+    run; max_joint_speed: rad/s, runaway threshold; joint_limit: the joint servo stops the desired relative
+    angles at the collision-free bend of the rings (the robot's software joint limit; with self-collision only).
     """
 
     position_gain: float = 20.0
     settle_time: float = 0.5
     max_tilt: float = 0.5
     max_joint_speed: float = 100.0
+    joint_limit: bool = True
 
     def __post_init__(self) -> None:
         for name in ("position_gain", "settle_time"):
@@ -158,7 +161,10 @@ class MujocoBackend(Backend):
         self._qpos_adr = np.array([[int(j.qposadr[0]) for j in row] for row in joints])  # (n, 3)
         self._dof_adr = np.array([[int(j.dofadr[0]) for j in row] for row in joints])
         self._actuators = actuator_ids(m, n)
-        self.servo = JointServo(params, control_dt, self.settings.position_gain)
+        # the robot's joint limit: where neighbouring rings touch (with self-collision), else none
+        limited = params.self_collision and self.settings.joint_limit
+        phi_limit = collision_free_range(params).bend_limit if limited else math.inf
+        self.servo = JointServo(params, control_dt, self.settings.position_gain, phi_limit)
         # unit index of every roller geom (-1 for other geoms), to sum ground-contact forces per ring
         self._geom_unit = np.full(m.ngeom, -1)
         for i in range(n):

@@ -44,6 +44,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 import snake
+from snake.io import interrupt
 from snake.io.atomic import atomic_path
 from snake.io.progress import Progress
 
@@ -150,6 +151,8 @@ def offscreen_renderer(model: mujoco.MjModel, width: int, height: int, max_geom:
     try:
         return mujoco.Renderer(model, height=height, width=width, max_geom=max_geom)
     except Exception as err:  # the probe passed, so this process's mujoco picked another backend at import
+        if interrupt.received():  # or a SIGTERM landed inside the GL calls and broke them
+            raise KeyboardInterrupt("signal while making the GL context") from err
         hint = (
             "mujoco was imported before snake with MUJOCO_GL unset; set MUJOCO_GL=egl before importing mujoco"
             if snake.MUJOCO_IMPORTED_WITHOUT_GL
