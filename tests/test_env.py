@@ -1,0 +1,291 @@
+"""snake.env: the dm_control environment. The checks dm_control's suite_test.py runs for every domain (dm_env
+conformance, determinism, memory, names), the baseline policy against the ideal model, the action path against
+the closed loop, and the dm_control / mujoco size-table shim."""
+
+from __future__ import annotations
+
+import math
+import unittest
+
+import mujoco
+import numpy as np
+import pytest
+from dm_control.mujoco.wrapper.mjbindings import sizes
+from dm_env import test_utils
+
+from snake import env as snake_env
+from snake.backends.kinematic import KinematicBackend
+from snake.env import compat
+from snake.env.tasks import (
+    TRACK_HEADING_MARGIN,
+    TRACK_POSITION_MARGIN,
+    TRACK_VALUE_AT_MARGIN,
+)
+from snake.run.runner import make_backend
+from snake.run.simulate import simulate
+from snake.scenarios import get_scenario
+
+TASKS = sorted(snake_env.TASKS)
+ACTIONS = ("rates", "actuators")
+#: Short episodes: 0.3 s = 30 control steps, enough to reach LAST twice in the conformance test.
+SHORT = 0.3
+
+# The closed loop's own bound on fig9's final head error (tests/test_closed_loop.py, 20 s run): 5 mm.
+FINAL_HEAD_ERROR_BOUND = 0.005
+# Baseline episode on fig9 track: 10 s, the head has converged (MuJoCo closed loop: 0.2 mm, 0.02 rad at 4 s).
+BASELINE_EPISODE = 10.0
+# Mean reward of the baseline vs the ideal model running the same law from the same state: the closed loop
+# ramps u in over start_ramp = 0.5 s, which delays the convergence by about start_ramp / 2 = 0.25 s; shifting a
+# rising reward in [0, 1] by d loses at most d / T of its mean (0.025 over 10 s). Plus 0.01 for the MuJoCo
+# head's deviation from the ideal one (2.5 mm RMS over fig9, docs/comparison.md: a reward factor of
+# 0.1^((2.5/50)^2) = 0.994).
+BASELINE_VS_IDEAL_TOL = 0.25 / BASELINE_EPISODE + 0.01
+# The env with dm_control's non-legacy step (plain mj_step) against the MuJoCo backend from the same state: the
+# same arithmetic except the heading, which the env wraps to [-pi, pi) (the backend unwraps it), so sin/cos of
+# theta differ in the last bits; over 2 s this stays far below a micrometre / microradian.
+SAME_PATH_TOL = 1e-6
+
+
+def _random_actions(spec, rng: np.random.Generator) -> np.ndarray:
+    return rng.uniform(spec.minimum, spec.maximum, size=spec.shape)
+
+
+def _episode(env, actions_seed: int):
+    """Every TimeStep of one episode under uniform random actions from np.random.default_rng(actions_seed)."""
+    rng = np.random.default_rng(actions_seed)
+    steps = [env.reset()]
+    while not steps[-1].last():
+        steps.append(env.step(_random_actions(env.action_spec(), rng)))
+    return steps
+
+
+# ---------------------------------------------------------------------------------------------- the shim
+def test_compat_shim_removed_only_flex_fields():
+    """The shim may only drop fields of deformable bodies (flex), which the snake does not have: a missing
+    non-flex field means a dm_control/mujoco mismatch the shim must not paper over."""
+    removed = compat.removed_fields()
+    assert set(removed) == {"mjmodel", "mjdata"}
+    for struct, fields in removed.items():
+        bad = [f for f in fields if not f.startswith("flex")]
+        assert not bad, f"the shim removed non-flex {struct} fields {bad}"
+    env = snake_env.load("fig9", "track", time_limit=SHORT, random_state=0)
+    assert env.physics.model.nflex == 0
+
+
+def test_compat_table_and_mujoco_agree_after_the_shim():
+    assert compat.missing_fields() == {"mjmodel": (), "mjdata": ()}
+    model = mujoco.MjModel.from_xml_string("<mujoco/>")
+    data = mujoco.MjData(model)
+    for struct, probe in (("mjmodel", model), ("mjdata", data)):
+        absent = [f for f in sizes.array_sizes[struct] if not hasattr(probe, f)]
+        assert not absent, (struct, absent)
+
+
+def test_compat_apply_is_idempotent():
+    before = compat.removed_fields()
+    assert compat.apply() == before
+
+
+# ------------------------------------------------------------------------------------ dm_env conformance
+def _conformance_case(task: str, action: str) -> type:
+    class Case(test_utils.EnvironmentTestMixin, unittest.TestCase):
+        def make_object_under_test(self):
+            return snake_env.load("fig9", task, time_limit=SHORT, random_state=1, task_kwargs={"action": action})
+
+        def make_action_sequence(self):
+            rng = np.random.default_rng(2)
+            for _ in range(2 * int(round(SHORT / 0.01)) + 2):  # past two LAST steps
+                yield _random_actions(self.environment.action_spec(), rng)
+
+    Case.__name__ = Case.__qualname__ = f"TestConformance_{task}_{action}"
+    return Case
+
+
+for _task in TASKS:
+    for _action in ACTIONS:
+        _case = _conformance_case(_task, _action)
+        globals()[_case.__name__] = _case
+del _case, _task, _action
+
+
+# ----------------------------------------------------------------------------- what suite_test checks
+@pytest.mark.parametrize("task", TASKS)
+def test_same_random_state_gives_identical_episodes(task):
+    a = _episode(snake_env.load("fig9", task, time_limit=SHORT, random_state=3), actions_seed=4)
+    b = _episode(snake_env.load("fig9", task, time_limit=SHORT, random_state=3), actions_seed=4)
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        assert x.step_type == y.step_type and x.reward == y.reward and x.discount == y.discount
+        for key in x.observation:
+            np.testing.assert_array_equal(x.observation[key], y.observation[key], err_msg=key)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_initial_shape_is_randomised_within_the_spread(task):
+    env = snake_env.load("fig9", task, time_limit=SHORT, random_state=5)
+    phi0 = np.asarray(get_scenario("fig9").phi0)
+    first = env.reset().observation["relative_angles"]
+    second = env.reset().observation["relative_angles"]
+    assert not np.array_equal(first, second)
+    # posed at phi0 + U(-spread, spread), then settled with the joints held: the settle moves phi by far less
+    # than the spread (the joints servo to the pose), so 2 degrees on top of the spread bounds it
+    for phi in (first, second):
+        assert np.all(np.abs(phi - phi0) <= env.task.shape_spread + math.radians(2.0))
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_observations_never_share_memory_with_mjdata(task):
+    env = snake_env.load("fig9", task, time_limit=SHORT, random_state=0)
+    first = env.reset().observation
+    second = env.step(np.zeros(env.action_spec().shape)).observation
+    data = env.physics.data.ptr
+    fields = {name: getattr(data, name) for name in dir(data) if not name.startswith("_")}
+    arrays = {name: value for name, value in fields.items() if isinstance(value, np.ndarray)}
+    assert len(arrays) > 50  # qpos, xpos, xmat, site_xpos, cvel, ctrl, ...
+    for key, value in second.items():
+        assert not np.may_share_memory(value, first[key]), key
+        for name, array in arrays.items():
+            assert not np.shares_memory(value, array), (key, name)
+
+
+def test_every_model_element_is_named():
+    env = snake_env.load("fig12", "track", time_limit=SHORT)
+    model, params = env.physics.model.ptr, env.task.params
+    kinds = {
+        mujoco.mjtObj.mjOBJ_BODY: model.nbody, mujoco.mjtObj.mjOBJ_JOINT: model.njnt,
+        mujoco.mjtObj.mjOBJ_GEOM: model.ngeom, mujoco.mjtObj.mjOBJ_SITE: model.nsite,
+        mujoco.mjtObj.mjOBJ_CAMERA: model.ncam, mujoco.mjtObj.mjOBJ_LIGHT: model.nlight,
+        mujoco.mjtObj.mjOBJ_MESH: model.nmesh, mujoco.mjtObj.mjOBJ_TEXTURE: model.ntex,
+        mujoco.mjtObj.mjOBJ_MATERIAL: model.nmat, mujoco.mjtObj.mjOBJ_EQUALITY: model.neq,
+        mujoco.mjtObj.mjOBJ_TENDON: model.ntendon, mujoco.mjtObj.mjOBJ_ACTUATOR: model.nu,
+        mujoco.mjtObj.mjOBJ_SENSOR: model.nsensor,
+    }
+    # world, head, and per unit its body and N rollers (chain layout); 3 motors per unit
+    n, rollers = params.n_units, params.n_rollers
+    assert kinds[mujoco.mjtObj.mjOBJ_BODY] == 2 + n * (1 + rollers) and kinds[mujoco.mjtObj.mjOBJ_ACTUATOR] == 3 * n
+    for kind, count in kinds.items():
+        unnamed = [i for i in range(count) if not mujoco.mj_id2name(model, kind, i)]
+        assert not unnamed, f"unnamed {kind.name} ids {unnamed}"
+
+
+# -------------------------------------------------------------------------------------- the physics
+def test_physics_accessors_read_the_posed_state():
+    """Posed at a planar state (before settling), the named accessors return that state: an independent check
+    of the frames against snake.model.pose, which writes qpos from eq. (1)-(4)."""
+    from snake.model.pose import qpos_for_planar_state
+
+    env = snake_env.load("fig9", "track", time_limit=SHORT)
+    physics = env.physics
+    omega = np.array([0.3, -0.2, 2.5])
+    phi = np.array([0.3, -0.2, 0.25, 0.1, -0.3, 0.2])
+    gamma = np.array([0.5, -1.0, 2.0, 3.0, -2.5, 0.0])
+    physics.data.qpos[:] = qpos_for_planar_state(physics.model.ptr, env.task.params, omega, phi, gamma)
+    physics.forward()
+    np.testing.assert_allclose(physics.head_pose(), omega, atol=1e-12)
+    np.testing.assert_allclose(physics.relative_angles(), phi, atol=1e-12)
+    np.testing.assert_allclose(physics.world_rolls(), gamma, atol=1e-12)
+    np.testing.assert_allclose(physics.tilt(), 0.0, atol=1e-12)
+    psi = omega[2] + np.cumsum(phi)
+    # unit i's centre lies l beyond its joint along psi_i; joint 1 is 2l from the head point along theta_h
+    l = env.task.params.half_length
+    joints = omega[:2] + 2 * l * np.cumsum(
+        np.stack([np.cos(np.r_[omega[2], psi[:-1]]), np.sin(np.r_[omega[2], psi[:-1]])], axis=-1), axis=0)
+    centres = joints + l * np.stack([np.cos(psi), np.sin(psi)], axis=-1)
+    np.testing.assert_allclose(physics.unit_positions(), centres, atol=1e-12)
+
+
+def test_lateral_slip_is_zero_for_a_ring_rolling_at_R_gammadot():
+    """A pure sideways rigid motion v with every unit rolling at v / R: the unit-frame lateral velocity is v and
+    the slip 0 (eq. (5)); set as qvel on the straight-joint snake, so it is an exact kinematic check."""
+    env = snake_env.load("fig9", "track", time_limit=SHORT)
+    physics = env.physics
+    from snake.model import names
+
+    physics.data.qpos[:] = physics.model.qpos0
+    physics.data.qvel[:] = 0.0
+    v, R = 0.2, physics.roll_radius
+    # head heading +y (qpos0): lateral +x_local = (sin psi, -cos psi) = (1, 0) for psi = pi/2
+    head = physics.model.ptr.joint(names.HEAD_JOINT)
+    physics.data.qvel[head.dofadr[0]] = v  # world x
+    # chain: unit i's roll joint turns it relative to its parent; world roll rate of every unit v/R -> the
+    # first joint carries v/R, the others 0 (the parents already roll)
+    physics.named.data.qvel[names.roll_joint(0)] = v / R
+    physics.forward()
+    np.testing.assert_allclose(physics.unit_velocities()[:, 1], v, atol=1e-12)
+    np.testing.assert_allclose(physics.unit_velocities()[:, 0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(physics.roll_rates(), v / R, atol=1e-12)
+    np.testing.assert_allclose(physics.lateral_slip(), 0.0, atol=1e-12)
+
+
+# ------------------------------------------------------------------------------- policy and action path
+def _track_reward(position: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """The track reward written out from its definition (gaussian, bounds (0, 0), value v at the margin):
+    v ** ((e / margin) ** 2) per factor."""
+    return TRACK_VALUE_AT_MARGIN ** ((position / TRACK_POSITION_MARGIN) ** 2 + (heading / TRACK_HEADING_MARGIN) ** 2)
+
+
+def test_baseline_policy_tracks_fig9():
+    env = snake_env.load("fig9", "track", time_limit=BASELINE_EPISODE, random_state=0)
+    policy = snake_env.controller_policy(env)
+    step = env.reset()
+    start = step.observation
+    rewards = []
+    while not step.last():
+        step = env.step(policy(step))
+        rewards.append(step.reward)
+    position, heading = env.task.head_errors(env.physics)
+    assert position < FINAL_HEAD_ERROR_BOUND
+    # the ideal model, the same law, from the state the episode started in (after settling)
+    scenario = get_scenario("fig9").replace(
+        duration=BASELINE_EPISODE, omega0=tuple(start["head_pose"]), phi0=tuple(start["relative_angles"]))
+    ideal = simulate(scenario, KinematicBackend(half_length=0.05, roll_radius=0.1, control_dt=0.01),
+                     progress=False)
+    error = ideal["omega"] - ideal["omega_d"]
+    ideal_reward = _track_reward(np.hypot(error[1:, 0], error[1:, 1]),
+                                 np.abs((error[1:, 2] + np.pi) % (2 * np.pi) - np.pi))
+    assert abs(np.mean(rewards) - np.mean(ideal_reward)) < BASELINE_VS_IDEAL_TOL, (np.mean(rewards),
+                                                                                   np.mean(ideal_reward))
+    # converged: over the last half every step earns at least what the closed-loop bound on the head error earns
+    assert min(rewards[len(rewards) // 2:]) > _track_reward(np.array(FINAL_HEAD_ERROR_BOUND), np.array(0.0))
+
+
+def test_rates_action_path_is_the_closed_loop():
+    """The env (plain mj_step, no shape spread) driven by the baseline policy follows the MuJoCo backend's
+    closed loop (snake.run.simulate): the same ramp, scaling, decoupling, servo and coupled drive."""
+    duration = 2.0
+    env = snake_env.load("fig9", "track", time_limit=duration, environment_kwargs={"legacy_step": False},
+                         task_kwargs={"shape_spread": 0.0})
+    policy = snake_env.controller_policy(env)
+    step = env.reset()
+    qpos = [env.physics.data.qpos.copy()]
+    while not step.last():
+        step = env.step(policy(step))
+        qpos.append(env.physics.data.qpos.copy())
+    scenario = get_scenario("fig9").replace(duration=duration)
+    log = simulate(scenario, make_backend("mujoco", scenario), progress=False)
+    assert len(qpos) == len(log["qpos"])
+    assert np.abs(np.asarray(qpos) - log["qpos"]).max() < SAME_PATH_TOL
+
+
+@pytest.mark.parametrize("action", ACTIONS)
+def test_random_policy_runs_an_episode_without_mujoco_warnings(action):
+    env = snake_env.load("fig9", "track", time_limit=2.0, random_state=6, task_kwargs={"action": action})
+    steps = _episode(env, actions_seed=7)
+    assert steps[-1].last() and len(steps) == 201
+    assert not env.physics.data.warning.number.any(), env.physics.data.warning.number
+    assert all(np.isfinite(s.reward) and 0.0 <= s.reward <= 1.0 for s in steps[1:])
+
+
+def test_controller_policy_needs_the_rates_action():
+    env = snake_env.load("fig9", "track", time_limit=SHORT, task_kwargs={"action": "actuators"})
+    with pytest.raises(ValueError, match="rates"):
+        snake_env.controller_policy(env)
+
+
+def test_load_rejects_unknown_names():
+    with pytest.raises(ValueError, match="unknown task"):
+        snake_env.load("fig9", "swim")
+    with pytest.raises(ValueError, match="unknown scenario"):
+        snake_env.load("fig99", "track")
+    with pytest.raises(ValueError, match="shape_spread"):
+        snake_env.load("fig9", "track", task_kwargs={"shape_spread": 2.0})
