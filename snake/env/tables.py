@@ -1,0 +1,87 @@
+"""The observation and action tables of docs/env.md, generated from the environments themselves.
+
+``python -m snake env-view --tables`` prints them; tests/test_env.py checks that docs/env.md holds them
+verbatim, so the documentation cannot drift from the code."""
+
+from __future__ import annotations
+
+from snake.model import names
+
+__all__ = ["OBSERVATION_DOCS", "observation_table", "action_table", "tables_markdown"]
+
+#: observation key -> (unit, meaning and frame); shapes come from the environment's observation_spec.
+OBSERVATION_DOCS: dict[str, tuple[str, str]] = {
+    "time": ("s", "simulated time since the episode start (after settling); the control law's t"),
+    "head_pose": ("m, m, rad", "omega = (x_h, y_h, theta_h): head point and heading, world; theta_h wrapped"),
+    "target_pose": ("m, m, rad", "omega_d(t) of the scenario, world; heading wrapped"),
+    "com_velocity": ("m/s", "centre-of-mass velocity (x, y), world"),
+    "relative_angles": ("rad", "phi_i = psi_i - psi_(i-1), psi_(-1) = theta_h: the joint angles of eq. (4)"),
+    "world_rolls": ("rad", "gamma_i: each ring carrier's roll about its own axis from upright, wrapped"),
+    "head_velocity": ("m/s, m/s, rad/s", "omegadot: head point velocity and yaw rate, world"),
+    "unit_velocities": ("m/s", "each unit centre's velocity in its unit frame: (axial, lateral)"),
+    "lateral_slip": ("m/s", "lateral velocity - R x roll rate per unit: eq. (5)'s violation (0 = rolling)"),
+    "tilt": ("rad", "each unit axis out of the ground plane"),
+}
+
+
+def _symbolic_shape(shape_small: tuple[int, ...], shape_large: tuple[int, ...], n_small: int) -> str:
+    """'(n, 2)'-style shape: a dimension that grows with the number of units is written in terms of n."""
+    dims = []
+    for a, b in zip(shape_small, shape_large, strict=True):
+        if a == b:
+            dims.append(str(a))
+        elif a % n_small == 0 and a // n_small > 1:
+            dims.append(f"{a // n_small}n")
+        else:
+            dims.append("n")
+    return "(" + ", ".join(dims) + (",)" if len(dims) == 1 else ")")
+
+
+def observation_table() -> str:
+    """Markdown table of every task's observations: key, shape (n = units), unit, meaning, tasks."""
+    from snake.env import TASKS, load
+
+    small, large = ("fig9", 6), ("fig12", 9)
+    specs: dict[str, dict[str, tuple[tuple[int, ...], tuple[int, ...]]]] = {}
+    order: list[str] = []
+    for task in TASKS:
+        a = load(small[0], task, time_limit=0.1).observation_spec()
+        b = load(large[0], task, time_limit=0.1).observation_spec()
+        for key in a:
+            if key not in order:
+                order.append(key)
+            specs.setdefault(key, {})[task] = (a[key].shape, b[key].shape)
+    lines = ["| key | shape | unit | meaning | tasks |", "|---|---|---|---|---|"]
+    for key in order:
+        unit, meaning = OBSERVATION_DOCS[key]
+        first = next(iter(specs[key].values()))
+        shape = _symbolic_shape(first[0], first[1], small[1])
+        lines.append(f"| `{key}` | {shape} | {unit} | {meaning} | {', '.join(sorted(specs[key]))} |")
+    return "\n".join(lines)
+
+
+def action_table() -> str:
+    """Markdown table of the two action modes (fig9's bounds; every scenario's motors have the same limit)."""
+    from snake.env import load
+
+    env = load("fig9", "track", time_limit=0.1)
+    n = env.physics.n_units
+    rates = env.action_spec()
+    raw = load("fig9", "track", time_limit=0.1, task_kwargs={"action": "actuators"}).action_spec()
+    motors = ", ".join(names.actuator(0, k) for k in range(3))
+    lines = [
+        "| action | shape | components | unit | bounds |",
+        "|---|---|---|---|---|",
+        f"| `rates` (default) | (2n,) = ({2 * n},) for n = {n} | thetadot_1..n (relative-angle rates), then "
+        f"gammadot_1..n (world roll rates), paper numbering: the paper's u | rad/s | [{rates.minimum.min():g}, "
+        f"{rates.maximum.max():g}] each (the motors' ctrl_limit) |",
+        f"| `actuators` | (3n,) = ({3 * n},) for n = {n} | motor ctrl by actuator name (0-based), unit-major: "
+        f"{motors}, unit1_motor0, ... (tendon rates of the coupled drive) | rad/s | [{raw.minimum.min():g}, {raw.maximum.max():g}] each "
+        "(actuator ctrlrange) |",
+    ]
+    return "\n".join(lines)
+
+
+def tables_markdown() -> str:
+    """Both tables, as docs/env.md holds them."""
+    return "### Observations\n\n" + observation_table() + "\n\n### Actions\n\n" + action_table() + "\n"
