@@ -13,7 +13,7 @@ import pytest
 from snake.tools.bench import REQUIRED_KEYS, TARGETS
 
 ROW_FIELDS = ("section", "case", "metric", "unit", "median", "min", "max", "spread_pct", "repeats")
-SECTIONS = ("bare", "closed_loop", "ideal", "controller", "rollout", "memory")
+SECTIONS = ("bare", "closed_loop", "env", "ideal", "controller", "rollout", "memory")
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,8 @@ Sections (``rows[i]["section"]``):
   bare run replays the closed loop's own ctrl sequence from its own post-settle state (``mj_setState``), so it
   follows the same trajectory (same contacts, same solver work); ``replay_exact`` says the final qpos matched.
   The settle phase (``MujocoSettings.settle_time``) is in both.
+* ``env``: the dm_control environment (snake.env, fig9 track, baseline policy) against the bare closed loop
+  (``snake.run.simulate``) over the same simulated time: environment steps/s and the wall ratio.
 * ``ideal``: the ideal backend (RK4, control step 0.01 s) running the composite law of Fig. 9 (configuration
   rows 1, 3, 5, eps 0.05; the one law of the paper valid for every n >= 6 with the same options) for
   n = 6 ... 50 with phi0 = paper_initial_angles(n): wall s per simulated s, and the fitted exponent p of
@@ -283,6 +285,48 @@ def bench_closed_loop(budget: Budget) -> tuple[list[dict], dict[str, dict]]:
                              [1e6 * (a - b) / n_ctrl for a, b in zip(cl[name], bare[name], strict=True)],
                              **common))
     return rows, logs
+
+
+# ---------------------------------------------------------------------------------------------- env
+def bench_env(budget: Budget) -> list[dict]:
+    """snake.env (dm_control environment, fig9 track, baseline policy, no shape spread, reset with its settle
+    included) against the bare closed loop (snake.run.simulate, MuJoCo backend) over the same simulated time,
+    interleaved per repeat: environment steps per second and the wall-time ratio."""
+    from snake import env as snake_env
+
+    name = "fig9"
+    sc = get_scenario(name).replace(duration=budget.closed_loop_s)
+    env = snake_env.load(sc, "track", time_limit=budget.closed_loop_s, task_kwargs={"shape_spread": 0.0})
+    policy = snake_env.controller_policy(env)
+    backend = make_backend("mujoco", sc)
+
+    def episode() -> tuple[float, int]:
+        t0 = time.perf_counter()
+        step, steps = env.reset(), 0
+        while not step.last():
+            step = env.step(policy(step))
+            steps += 1
+        return time.perf_counter() - t0, steps
+
+    episode()  # untimed warm-up of both
+    simulate(sc, backend, progress=False)
+    env_wall, loop_wall = [], []
+    steps = 0
+    for _ in range(budget.repeats):
+        wall, steps = episode()
+        env_wall.append(wall)
+        t0 = time.perf_counter()
+        simulate(sc, backend, progress=False)
+        loop_wall.append(time.perf_counter() - t0)
+    case = f"{name} track ({sc.controller.law} policy, n={sc.geometry.n_units}, {sc.duration:g} s)"
+    common = {"scenario": name, "control_steps": steps, "simulated_s": sc.duration}
+    return [
+        make_row("env", case, "env steps/s (baseline policy)", "steps/s", [steps / w for w in env_wall], **common),
+        make_row("env", case, "closed loop steps/s (simulate)", "steps/s", [sc.n_steps / w for w in loop_wall],
+                 **common),
+        make_row("env", case, "env / closed loop wall", "x",
+                 [a / b for a, b in zip(env_wall, loop_wall, strict=True)], **common),
+    ]
 
 
 # -------------------------------------------------------------------------------------------- ideal
@@ -611,6 +655,7 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     rows += cl_rows
     closed_loop_over_bare = {r["scenario"]: r["median"] for r in cl_rows
                              if r["metric"].startswith("closed loop /")}
+    rows += timed("env", bench_env, budget)
     ideal_rows, exponent, rtf6 = timed("ideal", bench_ideal, budget)
     rows += ideal_rows
     rows += timed("controller", bench_controllers, budget)
