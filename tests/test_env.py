@@ -5,7 +5,11 @@ the closed loop, and the dm_control / mujoco size-table shim."""
 from __future__ import annotations
 
 import math
+import re
+import subprocess
+import sys
 import unittest
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -79,6 +83,15 @@ def test_compat_table_and_mujoco_agree_after_the_shim():
     for struct, probe in (("mjmodel", model), ("mjdata", data)):
         absent = [f for f in sizes.array_sizes[struct] if not hasattr(probe, f)]
         assert not absent, (struct, absent)
+
+
+def test_compat_shim_is_a_no_op_for_a_table_of_the_installed_mujoco():
+    """dm_control's size table names the MuJoCo headers it was generated from; when they are the installed
+    mujoco's (dm-control 1.0.52 for mujoco 4.0.1), the shim must remove nothing, and can be deleted."""
+    header = int(re.search(r"MuJoCo header version: (\d+)", sizes.__doc__).group(1))
+    if header != mujoco.mj_version():
+        pytest.skip(f"dm_control's table is for MuJoCo {header}, this is {mujoco.mj_version()}: the shim is needed")
+    assert compat.removed_fields() == {"mjmodel": (), "mjdata": ()}
 
 
 def test_compat_apply_is_idempotent():
@@ -289,3 +302,44 @@ def test_load_rejects_unknown_names():
         snake_env.load("fig99", "track")
     with pytest.raises(ValueError, match="shape_spread"):
         snake_env.load("fig9", "track", task_kwargs={"shape_spread": 2.0})
+
+
+# ------------------------------------------------------------------------------------------- docs and CLI
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_docs_hold_the_generated_tables():
+    from snake.env.tables import OBSERVATION_DOCS, tables_markdown
+
+    assert tables_markdown() in (ROOT / "docs" / "env.md").read_text(), (
+        "docs/env.md is out of date: paste `python -m snake env-view --tables`")
+    keys = set()
+    for task in TASKS:
+        keys |= set(snake_env.load("fig9", task, time_limit=SHORT).observation_spec())
+    assert keys == set(OBSERVATION_DOCS)
+
+
+def test_env_view_launches_the_viewer_with_the_baseline_policy(monkeypatch):
+    from dm_control import viewer
+
+    from snake.cli import build_parser
+
+    calls = []
+    monkeypatch.setattr(viewer, "launch", lambda env, policy: calls.append((env, policy)))
+    args = build_parser().parse_args(["env-view", "fig9", "--time-limit", "0.05"])
+    assert args.func(args) == 0
+    (env, policy), = calls
+    step = env.reset()
+    action = policy(step)
+    assert action.shape == env.action_spec().shape and np.all(np.isfinite(action))
+    assert env.task.scenario.name == "fig9"
+
+
+def test_env_view_headless_prints_the_episode_return():
+    proc = subprocess.run([sys.executable, "-m", "snake", "env-view", "fig9", "--headless", "--time-limit", "0.2"],
+                          capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["steps"] == 20 and 0.0 < result["return"] <= 20.0

@@ -76,8 +76,8 @@ def action_table() -> str:
         f"gammadot_1..n (world roll rates), paper numbering: the paper's u | rad/s | [{rates.minimum.min():g}, "
         f"{rates.maximum.max():g}] each (the motors' ctrl_limit) |",
         f"| `actuators` | (3n,) = ({3 * n},) for n = {n} | motor ctrl by actuator name (0-based), unit-major: "
-        f"{motors}, unit1_motor0, ... (tendon rates of the coupled drive) | rad/s | [{raw.minimum.min():g}, {raw.maximum.max():g}] each "
-        "(actuator ctrlrange) |",
+        f"{motors}, unit1_motor0, ... (tendon rates of the coupled drive) | rad/s | "
+        f"[{raw.minimum.min():g}, {raw.maximum.max():g}] each (actuator ctrlrange) |",
     ]
     return "\n".join(lines)
 
