@@ -161,6 +161,14 @@ def test_observations_never_share_memory_with_mjdata(task):
             assert not np.shares_memory(value, array), (key, name)
 
 
+@pytest.mark.parametrize("task", TASKS)
+def test_environment_kwargs_reach_the_environment(task):
+    from dm_control.rl import control
+
+    env = snake_env.load("fig9", task, time_limit=SHORT, environment_kwargs={"flat_observation": True})
+    assert set(env.observation_spec()) == {control.FLAT_OBSERVATION_KEY}
+
+
 def test_every_model_element_is_named():
     env = snake_env.load("fig12", "track", time_limit=SHORT)
     model, params = env.physics.model.ptr, env.task.params
