@@ -312,6 +312,19 @@ def test_load_rejects_unknown_names():
         snake_env.load("fig9", "track", task_kwargs={"shape_spread": 2.0})
 
 
+@pytest.mark.render
+def test_physics_renders_the_scene_cameras(gl):
+    """What the dm_control viewer and agents' pixel observations use: physics.render by camera name."""
+    env = snake_env.load("fig9", "track", time_limit=SHORT, random_state=0)
+    env.reset()
+    from snake.model import names
+
+    for camera in (names.TRACK_CAMERA, names.TOP_CAMERA):
+        pixels = env.physics.render(height=48, width=64, camera_id=camera)
+        assert pixels.shape == (48, 64, 3) and pixels.dtype == np.uint8
+        assert pixels.std() > 5.0, camera  # the snake and floor, not one flat colour
+
+
 # ------------------------------------------------------------------------------------------- docs and CLI
 ROOT = Path(__file__).resolve().parents[1]
 
