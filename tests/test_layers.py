@@ -20,6 +20,7 @@ LAYERS = (
     ("snake.render",),  # drawing logged trajectories
     ("snake.analysis",),  # metrics of finished runs
     ("snake.run",),  # command pipeline, simulation loop, runner
+    ("snake.env",),  # the dm_control environment on top of the closed loop's parts
     ("snake.tools",),  # studies and tools on top of runs
 )
 ENTRY_POINTS = ("snake.cli", "snake.__main__", "snake.scenarios.script", "snake.scenarios.fig")

@@ -1,80 +1,76 @@
-"""The environment's action path: the paper's u through the closed loop's command path into motor ctrl.
+"""The environment's action path: the paper's u through the closed loop's own command path into motor ctrl.
 
-PROVISIONAL: replaced by snake.run.pipeline + snake.backends.joint_servo once they land.
+Per environment step (one control step of ``control_dt``), exactly what the MuJoCo closed loop does between its
+law and the physics (snake.run.simulate with snake.backends.mujoco_backend), with the same objects:
+
+1. the **command pipeline** (:class:`snake.run.pipeline.CommandPipeline`: start ramp, joint range, motor limit)
+   shapes the action u at the measured planar state into u_applied;
+2. the **joint servo** (:class:`snake.backends.joint_servo.JointServo`) integrates u_applied into the desired
+   planar state, decouples it into roll/pitch/yaw targets by eq. (1)-(3) and returns feed-forward plus position
+   correction through the **coupled drive** as motor ctrl;
+3. the ctrl is written to the actuators by name and held over the physics steps (dm_control's
+   ``n_sub_steps``), a zero-order hold like the backend's.
+
+Episode start as in ``MujocoBackend.reset``: pose the planar state (snake.model.pose), hold it with the servo for
+``MujocoSettings.settle_time`` on the ground, restart time at 0.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from dm_env import specs
 
-from snake.backends.mujoco_backend import MujocoSettings, check_rates, joint_angles_for_planar_state
-from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
+from snake.backends.joint_servo import JointServo
+from snake.backends.mujoco_backend import MujocoSettings, check_rates
+from snake.env.physics import SnakePhysics
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
+from snake.run.pipeline import CommandPipeline, PipelineSettings, ShapedCommand
 
 __all__ = ["RateCommandPath"]
 
 
 class RateCommandPath:
-    """u (2n,) rad/s -> motor ctrl (3n,), holding the desired planar state between steps."""
+    """u (2n,) rad/s -> motor ctrl of one snake. params: the robot; control_dt: s, a whole number of physics
+    steps; pipeline: the shaping (default PipelineSettings(), the closed loop's); settings: the MuJoCo side
+    (servo gain and settle time; default MujocoSettings())."""
 
-    def __init__(self, *, params: ModelParams, control_dt: float, settings: MujocoSettings | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        params: ModelParams,
+        control_dt: float,
+        pipeline: PipelineSettings | None = None,
+        settings: MujocoSettings | None = None,
+    ) -> None:
+        check_rates(control_dt, params.timestep)
         self.params = params
-        self.control_dt = float(control_dt)
-        self.substeps = check_rates(control_dt, params.timestep)
         self.settings = settings or MujocoSettings()
-        margin = self.settings.joint_limit_margin
-        self.phi_range = (max(params.yaw_range[0], -math.pi / 2) + margin,
-                          min(params.yaw_range[1], math.pi / 2) - margin)
-        self._C = coupling_matrix(params)
-        n = params.n_units
-        self._phi_d = np.zeros(n)
-        self._rho_d = np.zeros(n)
-        self.command_scale = 1.0
+        self.pipeline = CommandPipeline(pipeline or PipelineSettings(), params, control_dt)
+        self.servo = JointServo(params, control_dt, self.settings.position_gain)
+        #: (lo, hi) rad, the relative angles the pipeline keeps the joints within
+        self.phi_range = self.pipeline.joint_range
+        #: the pipeline's output of the latest step (None before the first)
+        self.last: ShapedCommand | None = None
 
     def rate_spec(self) -> specs.BoundedArray:
+        """(2n,) rad/s, each component within +-ctrl_limit (the motors' speed limit)."""
         n, limit = self.params.n_units, self.params.ctrl_limit
         return specs.BoundedArray(shape=(2 * n,), dtype=float, minimum=-limit, maximum=limit, name="u")
 
-    def _set_joint_rates(self, physics, joint_rates: np.ndarray) -> None:
-        physics.named.data.ctrl[physics.actuator_names] = actuator_targets_from_joint_rates(
-            joint_rates, C=self._C).reshape(-1)
-
-    def reset(self, physics, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> None:
-        m = physics.model.ptr
-        physics.data.qpos[:] = qpos_for_planar_state(m, self.params, omega, phi, gamma)
+    def reset(self, physics: SnakePhysics, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> None:
+        """Pose omega (3,) [m, m, rad], phi (n,) rad, gamma (n,) rad, settle with the joints held, time = 0."""
+        physics.data.qpos[:] = qpos_for_planar_state(physics.model.ptr, self.params, omega, phi, gamma)
         physics.forward()
-        self._phi_d = np.asarray(phi, dtype=float).copy()
-        self._rho_d = np.asarray(gamma, dtype=float).copy()
-        target = joint_angles_for_planar_state(self._phi_d, self._rho_d, self.params.layout)
+        self.servo.reset(phi, gamma)
         for _ in range(int(round(self.settings.settle_time / self.params.timestep))):
-            self._set_joint_rates(physics, self.settings.position_gain * (target - physics.joint_angles()))
+            physics.set_motor_ctrl(self.servo.hold(physics.joint_angles()))
             physics.step()
         physics.data.time = 0.0
-        self.command_scale = 1.0
+        self.last = None
 
-    def apply(self, physics, u: np.ndarray) -> None:
-        n, h, layout = self.params.n_units, self.control_dt, self.params.layout
-        t = physics.data.time
-        T = self.settings.start_ramp
-        ramp = 1.0 if T <= 0 or t >= T else 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
-        u = ramp * u
-        now = joint_angles_for_planar_state(self._phi_d, self._rho_d, layout)
-        budget = self.settings.motor_rate_budget * self.params.ctrl_limit
-        scale = 1.0
-        lo, hi = self.phi_range
-        for _ in range(3):
-            phi_next = np.clip(self._phi_d + h * scale * u[:n], lo, hi)
-            rho_next = self._rho_d + h * scale * u[n:]
-            nxt = joint_angles_for_planar_state(phi_next, rho_next, layout)
-            feedforward = (nxt - now) / h
-            peak = float(np.abs(actuator_targets_from_joint_rates(feedforward, C=self._C)).max())
-            if peak <= budget:
-                break
-            scale *= budget / peak
-        self.command_scale = scale
-        self._phi_d, self._rho_d = phi_next, rho_next
-        self._set_joint_rates(physics, feedforward + self.settings.position_gain * (now - physics.joint_angles()))
+    def apply(self, physics: SnakePhysics, u: np.ndarray) -> None:
+        """Shape u (2n,) rad/s at the measured state and write the servo's motor ctrl for the next step."""
+        shaped = self.pipeline.shape(physics.data.time, physics.relative_angles(), physics.world_rolls(), u)
+        physics.set_motor_ctrl(self.servo.step(shaped.u_applied, physics.joint_angles()))
+        self.last = shaped

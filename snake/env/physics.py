@@ -27,6 +27,7 @@ import numpy as np
 from dm_control import mujoco as dm_mujoco
 from dm_control.mujoco import wrapper
 
+from snake.core.angles import wrap_angle
 from snake.model import names
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
@@ -35,10 +36,6 @@ __all__ = ["SnakePhysics"]
 
 _SITE = mujoco.mjtObj.mjOBJ_SITE
 _BODY = mujoco.mjtObj.mjOBJ_BODY
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 class SnakePhysics(dm_mujoco.Physics):
@@ -97,12 +94,16 @@ class SnakePhysics(dm_mujoco.Physics):
         """The 3n motors, unit-major (unit i's motors 0, 1, 2): the order of the raw action."""
         return list(self._actuators)
 
+    def set_motor_ctrl(self, ctrl: np.ndarray) -> None:
+        """Write motor ctrl (n, 3) rad/s, column k = motor k of the unit (snake.model.names.actuator), by name."""
+        self.named.data.ctrl[self._actuators] = np.asarray(ctrl, dtype=float).reshape(-1)
+
     # ----------------------------------------------------------------------------------------- readout
     def head_pose(self) -> np.ndarray:
         """omega = (x_h, y_h, theta_h): (3,) [m, m, rad], world; theta_h wrapped to [-pi, pi)."""
         xpos = self.named.data.xpos[names.HEAD_BODY]
         axis = self.named.data.xmat[names.HEAD_BODY].reshape(3, 3)[:, 1]
-        return np.array([xpos[0], xpos[1], _wrap(math.atan2(axis[1], axis[0]))])
+        return np.array([xpos[0], xpos[1], wrap_angle(math.atan2(axis[1], axis[0]))])
 
     def head_velocity(self) -> np.ndarray:
         """omegadot = (xdot_h, ydot_h, thetadot_h): (3,) [m/s, m/s, rad/s], world, of the head point."""
@@ -122,7 +123,7 @@ class SnakePhysics(dm_mujoco.Physics):
         """phi: (n,) rad, phi_i = psi_i - psi_{i-1} with psi_{-1} = theta_h, wrapped (eq. (4)'s joint angles)."""
         psi = self.link_headings()
         prev = np.concatenate([[self.head_pose()[2]], psi[:-1]])
-        return _wrap(psi - prev)
+        return wrap_angle(psi - prev)
 
     def world_rolls(self) -> np.ndarray:
         """gamma: (n,) rad, each ring carrier's roll about its own axis from upright, wrapped."""

@@ -4,9 +4,10 @@ Both share the episode set-up and the action path of :class:`SnakeTask`:
 
 * **initial state**: the scenario's head pose omega_0 and world rolls gamma_0, and a relative-angle shape
   phi = phi_0 + U(-shape_spread, shape_spread) per unit drawn from the task's ``random`` (dm_control's
-  ``numpy.random.RandomState``), which must stay inside the joints' usable range (``MujocoSettings``'s
-  ``joint_limit_margin`` inside +-pi/2); the snake is posed there and settled on the ground with the joints
-  held, exactly as the MuJoCo backend's ``reset`` does, and time restarts at 0.
+  ``numpy.random.RandomState``), which must stay inside the joints' usable range (the command pipeline's
+  ``joint_range``: ``PipelineSettings.joint_limit_margin`` inside +-pi/2); the snake is posed there and
+  settled on the ground with the joints held, exactly as the MuJoCo backend's ``reset`` does, and time
+  restarts at 0.
 * **action** ``"rates"`` (default): the paper's u = [thetadot; gammadot] (2n,) rad/s, through the same
   command path as the closed loop (snake.env.actions). ``"actuators"``: the 3n motor ctrl directly
   (tendon rates, rad/s, bounded by the motors' ctrlrange), the dm_control suite's default.
@@ -23,9 +24,12 @@ from dm_control.suite import base
 from dm_control.utils import rewards
 from dm_env import specs
 
+from snake.backends.mujoco_backend import MujocoSettings
+from snake.core.angles import wrap_angle
 from snake.env.actions import RateCommandPath
 from snake.env.physics import SnakePhysics
 from snake.model.params import ModelParams
+from snake.run.pipeline import PipelineSettings
 from snake.scenarios import Scenario
 
 __all__ = [
@@ -72,6 +76,8 @@ class SnakeTask(base.Task):
         *,
         action: str = "rates",
         shape_spread: float = DEFAULT_SHAPE_SPREAD,
+        pipeline: PipelineSettings | None = None,
+        settings: MujocoSettings | None = None,
         random: Any = None,
     ) -> None:
         if action not in ACTION_MODES:
@@ -79,11 +85,13 @@ class SnakeTask(base.Task):
         if not (math.isfinite(shape_spread) and shape_spread >= 0):
             raise ValueError(f"shape_spread must be finite and >= 0 rad, got {shape_spread!r}")
         super().__init__(random=random)
+        #: the scenario (its initial state, target and control law)
         self.scenario = scenario
         self.params = params
         self.action_mode = action
         self.shape_spread = float(shape_spread)
-        self.commands = RateCommandPath(params=params, control_dt=scenario.control_dt)
+        self.commands = RateCommandPath(params=params, control_dt=scenario.control_dt, pipeline=pipeline,
+                                        settings=settings)
         lo, hi = self.commands.phi_range
         phi0 = np.asarray(scenario.phi0, dtype=float)
         if np.any(phi0 - shape_spread < lo) or np.any(phi0 + shape_spread > hi):
@@ -157,14 +165,14 @@ class Track(SnakeTask):
 
     def target_pose(self, physics: SnakePhysics) -> np.ndarray:
         """omega_d(t): (3,) [m, m, rad], world, heading wrapped to [-pi, pi)."""
-        pose = self.scenario.target.pose(physics.data.time)
-        pose[2] = (pose[2] + math.pi) % (2.0 * math.pi) - math.pi
+        pose = np.array(self.scenario.target.pose(physics.data.time), dtype=float)
+        pose[2] = wrap_angle(pose[2])
         return pose
 
     def head_errors(self, physics: SnakePhysics) -> tuple[float, float]:
         """(|p - p_d| [m], |wrap(theta - theta_d)| [rad]) of the head against omega_d(t)."""
         error = physics.head_pose() - self.target_pose(physics)
-        heading = abs((error[2] + math.pi) % (2.0 * math.pi) - math.pi)
+        heading = abs(wrap_angle(error[2]))
         return float(np.hypot(error[0], error[1])), float(heading)
 
     def _task_observations(self, physics: SnakePhysics) -> dict[str, np.ndarray]:
