@@ -236,6 +236,8 @@ def test_lateral_slip_is_zero_for_a_ring_rolling_at_R_gammadot():
     np.testing.assert_allclose(physics.unit_velocities()[:, 0], 0.0, atol=1e-12)
     np.testing.assert_allclose(physics.roll_rates(), v / R, atol=1e-12)
     np.testing.assert_allclose(physics.lateral_slip(), 0.0, atol=1e-12)
+    np.testing.assert_allclose(physics.head_velocity(), [v, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(physics.centre_of_mass_velocity(), [v, 0.0], atol=1e-12)
 
 
 # ------------------------------------------------------------------------------- policy and action path
@@ -301,6 +303,16 @@ def test_controller_policy_needs_the_rates_action():
     env = snake_env.load("fig9", "track", time_limit=SHORT, task_kwargs={"action": "actuators"})
     with pytest.raises(ValueError, match="rates"):
         snake_env.controller_policy(env)
+
+
+def test_load_takes_a_scenario_instance_or_name():
+    scenario = get_scenario("fig9").replace(control_dt=0.02, duration=1.0)
+    env = snake_env.load(scenario, "track")
+    assert env.task.scenario is scenario
+    assert env.control_timestep() == pytest.approx(0.02)
+    assert snake_env.resolve_scenario("fig12") is get_scenario("fig12")
+    with pytest.raises((ValueError, OSError)):  # a scenario file that does not exist
+        snake_env.load("no/such/scenario.toml")
 
 
 def test_load_rejects_unknown_names():
