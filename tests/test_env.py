@@ -215,6 +215,32 @@ def test_physics_accessors_read_the_posed_state():
     np.testing.assert_allclose(physics.unit_positions(), centres, atol=1e-12)
 
 
+def test_accessors_read_what_dm_control_named_indexing_reads():
+    """The accessors index MjData with ids looked up from the element names; dm_control's string-keyed
+    physics.named gives the same numbers for the same names (mid-episode, a moving, rolling snake)."""
+    from snake.model import names
+
+    env = snake_env.load("fig9", "track", time_limit=SHORT, random_state=0)
+    policy = snake_env.controller_policy(env)
+    step = env.reset()
+    for _ in range(20):
+        step = env.step(policy(step))
+    physics, named, n = env.physics, env.physics.named, env.physics.n_units
+    joints = [j for i in range(n) for j in names.unit_joints(i)]
+    np.testing.assert_array_equal(physics.joint_angles().ravel(), named.data.qpos[joints])
+    np.testing.assert_array_equal(physics.joint_velocities().ravel(), named.data.qvel[joints])
+    np.testing.assert_array_equal(physics.unit_positions(),
+                                  named.data.site_xpos[[names.unit_centre_site(i) for i in range(n)], :2])
+    np.testing.assert_array_equal(physics.head_pose()[:2], named.data.xpos[names.HEAD_BODY, :2])
+    frames = named.data.xmat[[names.unit_body(i) for i in range(n)]].reshape(-1, 3, 3)
+    np.testing.assert_array_equal(physics.tilt(), np.arcsin(frames[:, 2, 1]))
+    np.testing.assert_array_equal(physics.world_rolls(), np.arctan2(-frames[:, 2, 0], frames[:, 2, 2]))
+    motors = [names.actuator(i, k) for i in range(n) for k in range(3)]
+    physics.set_motor_ctrl(np.arange(3 * n).reshape(n, 3) * 0.1)
+    np.testing.assert_array_equal(named.data.ctrl[motors], np.arange(3 * n) * 0.1)
+    assert physics.roll_radius == env.task.params.roll_radius
+
+
 def test_lateral_slip_is_zero_for_a_ring_rolling_at_R_gammadot():
     """A pure sideways rigid motion v with every unit rolling at v / R: the unit-frame lateral velocity is v and
     the slip 0 (eq. (5)); set as qvel on the straight-joint snake, so it is an exact kinematic check."""

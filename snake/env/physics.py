@@ -15,7 +15,8 @@ Frames and conventions (those of snake.model.builder and the MuJoCo backend's re
   (sin psi_i, -cos psi_i), the direction eq. (5) rolls it (lateral speed = R gammadot).
 
 Every accessor returns a new array (never a view into ``MjData``) and reads by the names of
-:mod:`snake.model.names` through ``physics.named`` or ids looked up from those names once per model.
+:mod:`snake.model.names`: ids looked up from those names once per model (dm_control's ``physics.named`` string
+keys give the same values, tests/test_env.py checks it, at ~70 us per read).
 """
 
 from __future__ import annotations
@@ -54,6 +55,8 @@ class SnakePhysics(dm_mujoco.Physics):
 
     def _reload_from_data(self, data: wrapper.MjData) -> None:
         super()._reload_from_data(data)
+        # Every element is looked up by its snake.model.names name once per model; the accessors index MjData
+        # with those ids (dm_control's string keys cost ~70 us per read, a fifth of an environment step).
         m = self.model.ptr
         n = 0
         while mujoco.mj_name2id(m, _BODY, names.unit_body(n)) >= 0:
@@ -62,15 +65,16 @@ class SnakePhysics(dm_mujoco.Physics):
         shell = mujoco.mj_name2id(m, _BODY, names.shell_body(0)) >= 0
         roll_body = names.shell_body if shell else names.unit_body
         self._layout = "shell" if shell else "chain"
-        self._unit_bodies = [names.unit_body(i) for i in range(n)]
-        self._roll_bodies = [roll_body(i) for i in range(n)]
-        self._centre_sites = [names.unit_centre_site(i) for i in range(n)]
-        self._centre_ids = [mujoco.mj_name2id(m, _SITE, s) for s in self._centre_sites]
-        self._roll_ids = [mujoco.mj_name2id(m, _BODY, b) for b in self._roll_bodies]
-        self._head_id = mujoco.mj_name2id(m, _BODY, names.HEAD_BODY)
-        self._joints = [list(names.unit_joints(i)) for i in range(n)]
-        self._joint_list = [j for row in self._joints for j in row]
+        self._head_id = m.body(names.HEAD_BODY).id
+        self._unit_ids = np.array([m.body(names.unit_body(i)).id for i in range(n)], dtype=int)
+        self._roll_ids = np.array([m.body(roll_body(i)).id for i in range(n)], dtype=int)
+        self._centre_ids = np.array([m.site(names.unit_centre_site(i)).id for i in range(n)], dtype=int)
+        joints = [m.joint(j) for i in range(n) for j in names.unit_joints(i)]
+        self._qpos_adr = np.array([int(j.qposadr[0]) for j in joints], dtype=int)
+        self._dof_adr = np.array([int(j.dofadr[0]) for j in joints], dtype=int)
         self._actuators = [names.actuator(i, k) for i in range(n) for k in range(3)]
+        self._actuator_ids = np.array([m.actuator(a).id for a in self._actuators], dtype=int)
+        self._roll_radius = float(m.body(names.HEAD_BODY).pos[2])
         self._vel6 = np.zeros(6)
 
     # ------------------------------------------------------------------------------------------- model
@@ -87,7 +91,7 @@ class SnakePhysics(dm_mujoco.Physics):
     @property
     def roll_radius(self) -> float:
         """R [m]: the head body's rest height (the builder puts the head point at axis height R)."""
-        return float(self.named.model.body_pos[names.HEAD_BODY, "z"])
+        return self._roll_radius
 
     @property
     def actuator_names(self) -> list[str]:
@@ -96,13 +100,13 @@ class SnakePhysics(dm_mujoco.Physics):
 
     def set_motor_ctrl(self, ctrl: np.ndarray) -> None:
         """Write motor ctrl (n, 3) rad/s, column k = motor k of the unit (snake.model.names.actuator), by name."""
-        self.named.data.ctrl[self._actuators] = np.asarray(ctrl, dtype=float).reshape(-1)
+        self.data.ctrl[self._actuator_ids] = np.asarray(ctrl, dtype=float).reshape(-1)
 
     # ----------------------------------------------------------------------------------------- readout
     def head_pose(self) -> np.ndarray:
         """omega = (x_h, y_h, theta_h): (3,) [m, m, rad], world; theta_h wrapped to [-pi, pi)."""
-        xpos = self.named.data.xpos[names.HEAD_BODY]
-        axis = self.named.data.xmat[names.HEAD_BODY].reshape(3, 3)[:, 1]
+        xpos = self.data.xpos[self._head_id]
+        axis = self.data.xmat[self._head_id].reshape(3, 3)[:, 1]
         return np.array([xpos[0], xpos[1], wrap_angle(math.atan2(axis[1], axis[0]))])
 
     def head_velocity(self) -> np.ndarray:
@@ -112,7 +116,7 @@ class SnakePhysics(dm_mujoco.Physics):
 
     def _unit_axes(self) -> np.ndarray:
         """(n, 3) world direction of every unit's local +y axis."""
-        return self.named.data.xmat[self._unit_bodies].reshape(-1, 3, 3)[:, :, 1]
+        return self.data.xmat[self._unit_ids].reshape(-1, 3, 3)[:, :, 1]
 
     def link_headings(self) -> np.ndarray:
         """psi: (n,) rad, world angle of each unit axis projected on the ground, wrapped."""
@@ -127,7 +131,7 @@ class SnakePhysics(dm_mujoco.Physics):
 
     def world_rolls(self) -> np.ndarray:
         """gamma: (n,) rad, each ring carrier's roll about its own axis from upright, wrapped."""
-        frames = self.named.data.xmat[self._roll_bodies].reshape(-1, 3, 3)
+        frames = self.data.xmat[self._roll_ids].reshape(-1, 3, 3)
         return np.arctan2(-frames[:, 2, 0], frames[:, 2, 2])  # z-components of the body x and z axes
 
     def tilt(self) -> np.ndarray:
@@ -136,7 +140,7 @@ class SnakePhysics(dm_mujoco.Physics):
 
     def unit_positions(self) -> np.ndarray:
         """(n, 2) m, world x, y of every unit centre (site snake.model.names.unit_centre_site)."""
-        return self.named.data.site_xpos[self._centre_sites, :2].copy()
+        return self.data.site_xpos[self._centre_ids, :2]  # fancy indexing: a copy
 
     def unit_velocities(self) -> np.ndarray:
         """(n, 2) m/s, every unit centre's velocity in its planar unit frame: columns (axial, lateral)."""
@@ -152,7 +156,7 @@ class SnakePhysics(dm_mujoco.Physics):
     def roll_rates(self) -> np.ndarray:
         """(n,) rad/s, each ring carrier's angular velocity about its own axis (world frame, projected)."""
         m, d = self.model.ptr, self.data.ptr
-        axes = self.named.data.xmat[self._roll_bodies].reshape(-1, 3, 3)[:, :, 1]
+        axes = self.data.xmat[self._roll_ids].reshape(-1, 3, 3)[:, :, 1]
         rates = np.empty(self._n)
         for i, body in enumerate(self._roll_ids):
             mujoco.mj_objectVelocity(m, d, _BODY, body, self._vel6, 0)
@@ -166,14 +170,14 @@ class SnakePhysics(dm_mujoco.Physics):
 
     def joint_angles(self) -> np.ndarray:
         """(n, 3) rad, (roll, pitch, yaw) joint angles of every unit (roll unwrapped, as MuJoCo integrates it)."""
-        return self.named.data.qpos[self._joint_list].reshape(self._n, 3)
+        return self.data.qpos[self._qpos_adr].reshape(self._n, 3)
 
     def joint_velocities(self) -> np.ndarray:
         """(n, 3) rad/s, (roll, pitch, yaw) joint rates of every unit."""
-        return self.named.data.qvel[self._joint_list].reshape(self._n, 3)
+        return self.data.qvel[self._dof_adr].reshape(self._n, 3)
 
     def centre_of_mass_velocity(self) -> np.ndarray:
         """(2,) m/s, world x, y velocity of the whole snake's centre of mass (the head's subtree holds every body
         of the robot)."""
         mujoco.mj_subtreeVel(self.model.ptr, self.data.ptr)  # computed on demand only
-        return self.named.data.subtree_linvel[names.HEAD_BODY, :2].copy()
+        return self.data.subtree_linvel[self._head_id, :2].copy()
