@@ -17,7 +17,8 @@ Sections (``rows[i]["section"]``):
   follows the same trajectory (same contacts, same solver work); ``replay_exact`` says the final qpos matched.
   The settle phase (``MujocoSettings.settle_time``) is in both.
 * ``env``: the dm_control environment (snake.env, fig9 track, baseline policy) against the bare closed loop
-  (``snake.run.simulate``) over the same simulated time: environment steps/s and the wall ratio.
+  (``snake.run.simulate``) over the same simulated time: environment steps/s and the wall and CPU-time
+  ratios (process CPU time is the steadier one on a shared machine).
 * ``ideal``: the ideal backend (RK4, control step 0.01 s) running the composite law of Fig. 9 (configuration
   rows 1, 3, 5, eps 0.05; the one law of the paper valid for every n >= 6 with the same options) for
   n = 6 ... 50 with phi0 = paper_initial_angles(n): wall s per simulated s, and the fitted exponent p of
@@ -304,24 +305,26 @@ def bench_env(budget: Budget) -> list[dict]:
     policy = snake_env.controller_policy(env)
     backend = make_backend("mujoco", sc)
 
-    def episode() -> tuple[float, int]:
-        t0 = time.perf_counter()
+    def episode() -> tuple[float, float, int]:
+        t0, c0 = time.perf_counter(), time.process_time()
         step, steps = env.reset(), 0
         while not step.last():
             step = env.step(policy(step))
             steps += 1
-        return time.perf_counter() - t0, steps
+        return time.perf_counter() - t0, time.process_time() - c0, steps
 
     episode()  # untimed warm-up of both
     simulate(sc, backend, progress=False)
-    env_wall, loop_wall = [], []
+    env_wall, loop_wall, env_cpu, loop_cpu = [], [], [], []
     steps = 0
     for _ in range(budget.repeats):
-        wall, steps = episode()
+        wall, cpu, steps = episode()
         env_wall.append(wall)
-        t0 = time.perf_counter()
+        env_cpu.append(cpu)
+        t0, c0 = time.perf_counter(), time.process_time()
         simulate(sc, backend, progress=False)
         loop_wall.append(time.perf_counter() - t0)
+        loop_cpu.append(time.process_time() - c0)
     case = f"{name} track ({sc.controller.law} policy, n={sc.geometry.n_units}, {sc.duration:g} s)"
     common = {"scenario": name, "control_steps": steps, "simulated_s": sc.duration}
     return [
@@ -330,6 +333,8 @@ def bench_env(budget: Budget) -> list[dict]:
                  **common),
         make_row("env", case, "env / closed loop wall", "x",
                  [a / b for a, b in zip(env_wall, loop_wall, strict=True)], **common),
+        make_row("env", case, "env / closed loop CPU time", "x",
+                 [a / b for a, b in zip(env_cpu, loop_cpu, strict=True)], **common),
     ]
 
 
