@@ -162,7 +162,7 @@ TOOL_COMMANDS = {
     "results": ("snake.analysis.results", "the README's MuJoCo-vs-ideal table from finished runs"),
     "endurance": ("snake.tools.endurance", "one long MuJoCo run: drift, memory, NaNs"),
     "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
-    "env-view": ("snake.env.view", "the dm_control viewer on snake.env with the baseline policy (or --headless)"),
+    "env-view": ("snake.tools.env_view", "the dm_control viewer on snake.env with the baseline policy (or --headless)"),
 }
 
 

@@ -2,7 +2,10 @@
 baseline policy (the scenario's control law), a uniform random policy or zero actions.
 
 ``--headless`` runs episodes without a window and prints their returns (the numbers of docs/env.md);
-``--tables`` prints the observation and action tables of docs/env.md."""
+``--tables`` prints the observation and action tables of docs/env.md.
+
+snake.env (and so dm_control, which sets up its GL backend on import) is imported only when the command runs:
+the CLI imports this module to build its parser for every command."""
 
 from __future__ import annotations
 
