@@ -23,11 +23,20 @@ import math
 
 import numpy as np
 
+from snake.model.bend_range import collision_free_range
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import joint_angles_for_planar_state
 
-__all__ = ["JointServo"]
+__all__ = ["JointServo", "robot_joint_limit"]
+
+
+def robot_joint_limit(params: ModelParams, enabled: bool = True) -> float:
+    """The robot's software limit on |phi| [rad]: the collision-free bend of the rings when they collide
+    (:func:`snake.model.bend_range.collision_free_range`), inf without self-collision or when not enabled."""
+    if not (enabled and params.self_collision):
+        return math.inf
+    return collision_free_range(params).bend_limit
 
 
 class JointServo:

@@ -23,11 +23,10 @@ import numpy as np
 
 from controllers.base import Controller
 from snake.backends.base import Backend, PlanarState, StepRecord
-from snake.backends.joint_servo import JointServo
+from snake.backends.joint_servo import JointServo, robot_joint_limit
 from snake.core.angles import wrap_angle
 from snake.core.kinematics import constraint_matrices
 from snake.model import names
-from snake.model.bend_range import collision_free_range
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
@@ -161,9 +160,7 @@ class MujocoBackend(Backend):
         self._qpos_adr = np.array([[int(j.qposadr[0]) for j in row] for row in joints])  # (n, 3)
         self._dof_adr = np.array([[int(j.dofadr[0]) for j in row] for row in joints])
         self._actuators = actuator_ids(m, n)
-        # the robot's joint limit: where neighbouring rings touch (with self-collision), else none
-        limited = params.self_collision and self.settings.joint_limit
-        phi_limit = collision_free_range(params).bend_limit if limited else math.inf
+        phi_limit = robot_joint_limit(params, self.settings.joint_limit)
         self.servo = JointServo(params, control_dt, self.settings.position_gain, phi_limit)
         # unit index of every roller geom (-1 for other geoms), to sum ground-contact forces per ring
         self._geom_unit = np.full(m.ngeom, -1)
