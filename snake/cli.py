@@ -12,7 +12,6 @@ import importlib
 import json
 import os
 import shlex
-import signal
 import sys
 from pathlib import Path
 
@@ -29,10 +28,10 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from snake.run.pipeline import PipelineSettings
-    from snake.run.runner import BACKENDS, model_params_for, run_scenario, summarize
+    from snake.run.runner import BACKENDS, model_params_for, run_scenario, scenario_for_geometry, summarize
     from snake.scenarios import get_scenario
 
-    scenario = get_scenario(args.scenario)
+    scenario = scenario_for_geometry(get_scenario(args.scenario), args.geometry)
     changes = {}
     if args.duration is not None:
         changes["duration"] = args.duration
@@ -44,7 +43,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("renders") / scenario.name
     command = "python -m snake " + shlex.join(sys.argv[1:]) if sys.argv[1:] else None
     overrides = {"timestep": args.timestep} if args.timestep is not None else {}
-    model = model_params_for(scenario, **overrides)
+    model = model_params_for(scenario, geometry=args.geometry, **overrides)
     video = None
     if not args.no_video:
         from snake.render.video import VideoOptions
@@ -56,6 +55,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             camera=args.camera,
             t_start=args.t_start,
             t_end=args.t_end,
+            show_contacts=args.show_contacts,
         )
     shaping = PipelineSettings.bare() if args.pipeline == "bare" else PipelineSettings()
     for field in ("start_ramp", "motor_rate_budget", "joint_limit_margin"):
@@ -162,6 +162,8 @@ TOOL_COMMANDS = {
     "results": ("snake.analysis.results", "the README's MuJoCo-vs-ideal table from finished runs"),
     "endurance": ("snake.tools.endurance", "one long MuJoCo run: drift, memory, NaNs"),
     "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
+    "overlap": ("snake.tools.overlap", "deepest overlap of neighbouring rings in a run, posed on models/scene7.xml"),
+    "env-view": ("snake.tools.env_view", "the dm_control viewer on snake.env with the baseline policy (or --headless)"),
 }
 
 
@@ -190,6 +192,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--control-dt", type=float, help="control step [s] (default: the scenario's)")
     run.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
     run.add_argument(
+        "--geometry",
+        default="paper",
+        help="geometry preset: paper (R = 0.1 m, rings touch at 40 deg) or clear (R = 0.045 m, clear to 90 deg)",
+    )
+    run.add_argument(
         "--pipeline",
         choices=("default", "bare"),
         default="default",
@@ -211,6 +218,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--camera", default="track", help="video camera: track (follows the snake) or top")
     run.add_argument("--t-start", type=float, help="start of the rendered window [s]")
     run.add_argument("--t-end", type=float, help="end of the rendered window [s]")
+    run.add_argument(
+        "--show-contacts",
+        action="store_true",
+        help="draw contacts between parts of the robot (rings, links, head) and their forces in the videos",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_cmd_run)
     compare = sub.add_parser("compare", help="compare DIR/kinematic.npz with DIR/mujoco.npz")
@@ -259,11 +271,12 @@ def main(argv: list[str] | None = None) -> int:
         return 4
     parser = build_parser()
     args = parser.parse_args(argv)
+    from snake.io.interrupt import install_sigterm_handler
     from snake.render.video import GLUnavailableError
     from snake.run.simulate import RunAborted
 
     # SIGTERM unwinds like Ctrl-C, so every atomic writer removes its temporary file on the way out
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    install_sigterm_handler()
     try:
         return args.func(args)
     except ValueError as exc:
@@ -283,6 +296,3 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 130
 
-
-def _raise_interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")
