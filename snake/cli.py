@@ -162,6 +162,8 @@ TOOL_COMMANDS = {
     "results": ("snake.analysis.results", "the README's MuJoCo-vs-ideal table from finished runs"),
     "endurance": ("snake.tools.endurance", "one long MuJoCo run: drift, memory, NaNs"),
     "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
+    "sweep": ("snake.tools.sweep", "a parameter sweep from a TOML spec, one Ray task per point, results.csv"),
+    "sweep-report": ("snake.tools.sweep_report", "redraw a sweep's plots and print its table"),
 }
 
 
