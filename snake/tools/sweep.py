@@ -59,7 +59,9 @@ import itertools
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
 import tomllib
 import types
@@ -668,9 +670,14 @@ def run_sweep(
     if todo:
         import ray
 
-        started = _ray_init(address, workers)
         pending: list[Any] = []
+        started = False
+        previous = signal.getsignal(signal.SIGTERM)
+        main_thread = threading.current_thread() is threading.main_thread()
         try:
+            started = _ray_init(address, workers)
+            if main_thread:  # after ray.init, which installs its own (fatal) SIGTERM handler in the driver
+                signal.signal(signal.SIGTERM, _interrupt)
             task = ray.remote(num_cpus=1, max_retries=0)(run_point)
             spec_ref = ray.put(spec)
             folders = out.resolve() / "points"
@@ -696,6 +703,8 @@ def run_sweep(
         finally:
             if started:
                 ray.shutdown()
+            if main_thread:
+                signal.signal(signal.SIGTERM, previous)
     return {
         "points": len(points),
         "skipped": skipped,
@@ -703,6 +712,11 @@ def run_sweep(
         "by_status": by_status,
         "wall_s": time.perf_counter() - t0,
     }
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    """SIGTERM during a sweep unwinds like Ctrl-C: pending tasks are cancelled, finished rows stay."""
+    raise KeyboardInterrupt(f"signal {signum}")
 
 
 def _collect(ray: Any, ref: Any, params: dict[str, Any], folders: Path) -> dict[str, Any]:
