@@ -89,7 +89,8 @@ def test_random_points_are_seeded_and_within_their_ranges() -> None:
         "n": 20,
         "seed": 3,
         "controller": {"eps": {"low": 0.01, "high": 0.2, "log": True}, "configuration_rows": [[1, 3, 5], [2, 4, 5]]},
-        "model": {"n_rollers": {"low": 6, "high": 9}},
+        "model": {"n_rollers": {"low": 6, "high": 9}, "contact_timeconst": [0.004, 0.04]},
+        "pipeline": {"start_ramp": {"choices": [0.0, 0.5]}},
     }
     a, b = expand_points(spec(random=table)), expand_points(spec(random={**table, "seed": 3}))
     c = expand_points(spec(random={**table, "seed": 4}))
@@ -97,6 +98,10 @@ def test_random_points_are_seeded_and_within_their_ranges() -> None:
     assert all(0.01 <= p["controller.eps"] <= 0.2 for p in a)
     assert {p["controller.configuration_rows"] for p in a} <= {(1, 3, 5), (2, 4, 5)}
     assert all(isinstance(p["model.n_rollers"], int) and 6 <= p["model.n_rollers"] <= 9 for p in a)
+    assert all(0.004 <= p["model.contact_timeconst"] <= 0.04 for p in a)  # a [low, high] list is a range
+    assert {p["pipeline.start_ramp"] for p in a} <= {0.0, 0.5}
+    with pytest.raises(SweepError, match=r"model\.contact_timeconst.*range is \[low, high\]"):
+        spec(random={"n": 2, "model": {"contact_timeconst": [0.004, 0.01, 0.04]}})
 
 
 def test_build_point_replaces_fields_in_every_namespace() -> None:
@@ -146,10 +151,10 @@ def test_2x2_grid_gives_4_rows_with_finite_metrics(local_ray, tmp_path: Path) ->
         for m in ("kinematic_tracking_rms_m", "kinematic_final_error_m", "kinematic_min_det_ATA_m2"):
             assert math.isfinite(float(r[m]))
         # the row is the point's own log, recomputed here from its folder
-        log = load_log(Path(r["out_dir"]) / "kinematic.npz")
+        log = load_log((tmp_path / r["out_dir"]) / "kinematic.npz")
         err = np.hypot(*(log["omega"][-1, :2] - log["omega_d"][-1, :2]))
         assert float(r["kinematic_final_error_m"]) == pytest.approx(err, rel=1e-12)
-        config = json.loads((Path(r["out_dir"]) / "config.json").read_text())
+        config = json.loads(((tmp_path / r["out_dir"]) / "config.json").read_text())
         assert config["scenario"]["controller"]["options"]["eps"] == float(r["controller.eps"])
     # eq. (8): the head error obeys e' = -K e + (terms the gain rejects): a 4x larger K tracks the moving
     # target more closely
@@ -157,6 +162,13 @@ def test_2x2_grid_gives_4_rows_with_finite_metrics(local_ray, tmp_path: Path) ->
            for r in rows}
     for e in ("0.05", "0.1"):
         assert rms[(e, 2.0)] < rms[(e, 0.5)]
+    # the report: one figure per varied key, a heatmap for the 2-D grid, a table line per row
+    from snake.tools.sweep_report import format_results, plot_sweep
+
+    drawn = {p.name for p in plot_sweep(tmp_path)}
+    assert drawn == {"vs_controller.eps.png", "vs_scenario.gain.png", "heatmap.png"}
+    assert all((tmp_path / name).stat().st_size > 0 for name in drawn)
+    assert sum(line.count(" ok ") for line in format_results(tmp_path).splitlines()) == 4
     # a rerun skips every finished point
     again = run_sweep(s, tmp_path, say=lambda _: None)
     assert (again["skipped"], again["ran"]) == (4, 0)

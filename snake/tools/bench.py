@@ -28,6 +28,8 @@ Sections (``rows[i]["section"]``):
   reads the state every control step), which ``mujoco.rollout`` (open-loop controls) cannot run, so the sweep
   runs as a process pool of closed-loop runs; a bare ``mujoco.rollout`` row (open loop, zero ctrl) is the
   reference for what the threads scale to.
+* ``sweep`` (``--sweep-scaling`` only): :func:`bench_sweep_scaling`, the same ``python -m snake sweep`` on a
+  local Ray instance of 1 and 2 workers, the Ray start apart.
 * ``memory``: peak RSS (``ru_maxrss``) of a child process running a closed-loop fig9 run with logging, and of
   one rendering its log to MP4 (plus the ffmpeg child's peak).
 """
@@ -73,6 +75,7 @@ from snake.tools.measure import step_rate
 __all__ = ["Budget", "BUDGETS", "run_benchmark", "format_table", "TARGETS", "REQUIRED_KEYS", "add_arguments", "run"]
 
 DEFAULT_OUT = Path("renders/bench.json")
+SWEEP_OUT = Path("renders/bench_sweep.json")
 REQUIRED_KEYS = (
     "closed_loop_over_bare",
     "ideal_realtime_factor_n6",
@@ -642,6 +645,61 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     }
 
 
+# -------------------------------------------------------------------------------------------- sweep on Ray
+def bench_sweep_scaling(
+    n_points: int = 8, duration: float = 5.0, workers: Sequence[int] = (1, 2), *, verbose: bool = True
+) -> dict:
+    """The same sweep (snake.tools.sweep) on a local Ray instance of 1 and of 2 workers.
+
+    ``n_points`` ideal-backend fig9 runs of ``duration`` s (eps varied, so every point is a different run of the
+    same cost). Per worker count: a fresh local Ray instance (its start time reported apart), a warm-up sweep
+    of one point per worker (imports in every worker), then the timed sweep. Returns {"rows", "scaling",
+    "load_average", ...}; scaling = wall(1 worker) / wall(2 workers), target >= 1.8."""
+    import ray
+
+    from snake.tools.sweep import parse_spec, run_sweep
+
+    def spec(n: int, dur: float, offset: float):
+        eps = [round(offset + 0.01 * k, 6) for k in range(n)]
+        return parse_spec({"base": "fig9", "backend": "kinematic", "duration": dur,
+                           "grid": {"controller": {"eps": eps}}})
+
+    walls: dict[int, float] = {}
+    starts: dict[int, float] = {}
+    load_start = os.getloadavg()
+
+    def quiet(_: str) -> None:
+        pass
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for w in workers:
+            t0 = time.perf_counter()
+            ray.init(address="local", num_cpus=w, include_dashboard=False, log_to_driver=False)
+            starts[w] = time.perf_counter() - t0
+            try:
+                run_sweep(spec(w, 0.05, 0.5), Path(tmp, f"warm{w}"), say=quiet)
+                summary = run_sweep(spec(n_points, duration, 0.01), Path(tmp, f"timed{w}"), say=quiet)
+                walls[w] = summary["wall_s"]
+            finally:
+                ray.shutdown()
+            _say(f"sweep of {n_points} points on {w} worker(s): {walls[w]:.1f} s (Ray start {starts[w]:.1f} s)",
+                 verbose)
+    case = f"sweep of {n_points} ideal fig9 runs x {duration:g} s on local Ray"
+    rows = [make_row("sweep", case, f"wall, {w} worker{'s' * (w > 1)}", "s", [walls[w]], workers=w,
+                     ray_start_s=starts[w]) for w in workers]
+    scaling = walls[workers[0]] / walls[workers[-1]] if len(workers) > 1 else None
+    if scaling is not None:
+        rows.append(make_row("sweep", case, f"scaling {workers[-1]} workers / {workers[0]}", "x", [scaling]))
+    return {
+        "rows": rows,
+        "scaling": scaling,
+        "target": ">= 1.8",
+        "load_average": {"start": list(load_start), "end": list(os.getloadavg())},
+        "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform()},
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``python -m snake bench``."""
     group = parser.add_mutually_exclusive_group()
@@ -649,12 +707,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="short runs (< 60 s on 2 cores; CI); the default")
     group.add_argument("--full", action="store_const", dest="mode", const="full",
                        help="the full run (~10 min)")
-    parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output (default renders/bench.json)")
+    group.add_argument("--sweep-scaling", action="store_const", dest="mode", const="sweep",
+                       help="only the sweep on Ray on 1 and 2 local workers (writes renders/bench_sweep.json)")
+    parser.add_argument("--out", help="JSON output (default renders/bench.json, renders/bench_sweep.json)")
 
 
 def run(args: argparse.Namespace) -> int:
     """``python -m snake bench``: run the benchmark, print the table and the targets, write the JSON."""
     mode = args.mode or "quick"
+    if mode == "sweep":
+        out = args.out or str(SWEEP_OUT)
+        result = bench_sweep_scaling()
+        result["command"] = f"python -m snake bench --sweep-scaling --out {out}"
+        print(format_table(result["rows"]))
+        la = result["load_average"]
+        print(f"target scaling {result['target']}: {result['scaling']:.2f} -> "
+              f"{'met' if result['scaling'] >= 1.8 else 'MISSED'}; load average (1 min) {la['start'][0]:.2f} at "
+              f"start, {la['end'][0]:.2f} at end; {result['machine']['cpu_count']} cores")
+        write_json(out, result)
+        print(f"wrote {out}")
+        return 0
+    args.out = args.out or str(DEFAULT_OUT)
     result = run_benchmark(mode)
     result["command"] = f"python -m snake bench --{mode} --out {args.out}"
     print(format_table(result["rows"]))

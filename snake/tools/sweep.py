@@ -19,7 +19,9 @@ Spec (TOML)::
     n = 8
     seed = 0
     controller.eps = {low = 0.01, high = 0.2, log = true}   # a range (int fields: integers, ends included)
-    controller.configuration_rows = [[1, 3, 5], [2, 4, 5]]  # or a list: one of its values, uniformly
+    model.contact_timeconst = [0.004, 0.04]                 # a number field: [low, high] is a range too
+    model.n_rollers = {choices = [6, 8, 12]}                # one of the values, uniformly
+    controller.configuration_rows = [[1, 3, 5], [2, 4, 5]]  # another field: a list is its choices
 
 Keys are dotted, one namespace and one field: ``model.<ModelParams field>``, ``controller.<option of the
 base scenario's control law>``, ``scenario.<Scenario field>`` (duration, control_dt, gain, phi0, omega0,
@@ -37,8 +39,9 @@ row with status ``diverged``.
 Results: ``DIR/sweep.json`` (the normalised spec; a rerun with another spec into the same DIR is refused),
 ``DIR/results.csv`` (header, then one row per finished point, appended and fsync'ed as the point finishes, so
 a killed sweep keeps every finished row; a torn last line is dropped on resume), ``DIR/points/<id>/`` (each
-point's run folder with its config.json), and the plots of :mod:`snake.tools.sweep_report`. Rerunning the same
-command skips the points already in results.csv (it says how many) and runs the rest. SIGTERM and Ctrl-C
+point's run folder with its config.json; the ``out_dir`` column holds it relative to DIR), and the plots of
+:mod:`snake.tools.sweep_report`. Rerunning the same command skips the points already in results.csv (it says
+how many) and runs the rest. SIGTERM and Ctrl-C
 cancel the pending tasks, keep the finished rows and exit with status 130.
 
 Ray: without ``--address`` (and without ``RAY_ADDRESS``) a local instance with ``--workers`` CPUs (default: all
@@ -109,9 +112,11 @@ METRICS: dict[str, tuple[str, str]] = {
     "kinematic_tracking_rms_m": ("m", "ideal backend: RMS head position error against omega_d"),
     "kinematic_final_error_m": ("m", "ideal backend: final head position error"),
     "kinematic_min_det_ATA_m2": ("m^2", "ideal backend: min det(A^T A) over the run (singularity margin)"),
+    "kinematic_max_abs_phi_rad": ("rad", "ideal backend: largest |phi_i| (joint bend) over the run"),
     "mujoco_tracking_rms_m": ("m", "MuJoCo: RMS head position error against omega_d"),
     "mujoco_final_error_m": ("m", "MuJoCo: final head position error"),
     "mujoco_min_det_ATA_m2": ("m^2", "MuJoCo: min det(A^T A) over the run"),
+    "mujoco_max_abs_phi_rad": ("rad", "MuJoCo: largest |phi_i| (joint bend) over the run"),
     "head_deviation_rms_m": ("m", "RMS distance between the MuJoCo and the ideal head"),
     "head_deviation_max_m": ("m", "max distance between the MuJoCo and the ideal head"),
     "head_deviation_rms_percent_of_path": ("%", "RMS head deviation in % of the ideal head's path length"),
@@ -287,17 +292,54 @@ def _check_key(key: str, types_: dict[str, dict[str, Any]]) -> Any:
     return types_[ns][name]
 
 
-def _is_range(v: Any) -> bool:
-    return isinstance(v, dict) and "low" in v
+def _is_rule(v: Any) -> bool:
+    return isinstance(v, dict) and bool({"low", "high", "choices"} & set(v))
+
+
+def _random_rule(key: str, rule: Any, hint: Any) -> tuple[Any, ...]:
+    """("range", low, high, log) or ("choice", values) of a [random] entry: a number field takes ``[low,
+    high]`` or ``{low, high, log}``; any field takes ``{choices = [...]}``; another field also a plain list of
+    its values."""
+    number = _optional_inner(hint) in (int, float)
+    if isinstance(rule, dict) and "choices" in rule:
+        if set(rule) != {"choices"} or not isinstance(rule["choices"], list) or not rule["choices"]:
+            raise SweepError(f"[random] {key} = {rule!r}: need {{choices = [a non-empty list of values]}}")
+        return ("choice", tuple(_coerce(key, v, hint) for v in rule["choices"]))
+    if isinstance(rule, list) and not number:
+        if not rule:
+            raise SweepError(f"[random] {key}: the list of values is empty")
+        return ("choice", tuple(_coerce(key, v, hint) for v in rule))
+    if isinstance(rule, list):
+        if len(rule) != 2:
+            raise SweepError(f"[random] {key} = {rule!r}: a range is [low, high] (or {{low, high, log}}); "
+                             "for a set of values write {choices = [...]}")
+        rule = {"low": rule[0], "high": rule[1]}
+    if not isinstance(rule, dict):
+        raise SweepError(f"[random] {key} = {rule!r}: need [low, high], {{low, high, log}} or {{choices = [...]}}")
+    if set(rule) - {"low", "high", "log"} or not {"low", "high"} <= set(rule):
+        raise SweepError(f"[random] {key} = {rule!r}: a range is {{low = ., high = ., log = false}}")
+    if not number:
+        raise SweepError(f"[random] {key}: a range needs a number field, this one is {_type_name(hint)}")
+    base_hint = _optional_inner(hint)
+    low, high = (_coerce(key, rule[k], base_hint) for k in ("low", "high"))
+    log = rule.get("log", False)
+    if not isinstance(log, bool):
+        raise SweepError(f"[random] {key}: log = {log!r}: need true or false")
+    if not low <= high or (log and low <= 0):
+        raise SweepError(f"[random] {key}: need low <= high" + (" and low > 0 for log" if log else ""))
+    return ("range", low, high, log)
 
 
 def parse_spec(data: dict[str, Any], source: str = "") -> SweepSpec:
     """A :class:`SweepSpec` from the parsed TOML ``data``; SweepError (naming the key) for anything malformed."""
-    known = {"base", "backend", "duration", "fixed", "grid", "random", "metrics", "name", "description"}
+    known = {"base", "scenario", "backend", "duration", "seed", "fixed", "grid", "random", "metrics", "name",
+             "description"}
     extra = sorted(set(data) - known)
     if extra:
         raise SweepError(f"unknown top-level key(s) {extra}; known: {', '.join(sorted(known))}")
-    base = data.get("base")
+    if "base" in data and "scenario" in data:
+        raise SweepError("base and scenario name the same thing (the base scenario): give one")
+    base = data.get("base", data.get("scenario"))
     if not isinstance(base, str) or not base:
         raise SweepError("base: need a scenario name or a scenario file path (a string)")
     scenario = load_base(base, source)
@@ -320,35 +362,18 @@ def parse_spec(data: dict[str, Any], source: str = "") -> SweepSpec:
             raise SweepError(f"[grid] {key}: the list of values is empty")
         grid.append((key, tuple(_coerce(key, v, hint) for v in values)))
     random_table = dict(data.get("random", {}))
-    n_random, seed = random_table.pop("n", 0), random_table.pop("seed", 0)
+    n_random = random_table.pop("n", random_table.pop("samples", 0))
+    if "seed" in random_table and "seed" in data:
+        raise SweepError("seed is given twice (top level and [random]): give one")
+    seed = random_table.pop("seed", data.get("seed", 0))
     random = []
     if random_table or "random" in data:
         if isinstance(n_random, bool) or not isinstance(n_random, int) or n_random < 1:
             raise SweepError(f"[random] n = {n_random!r}: need an integer >= 1 (the number of points)")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SweepError(f"[random] seed = {seed!r}: need an integer >= 0")
-    for key, rule in _flatten("random", random_table, stop=_is_range).items():
-        hint = _check_key(key, types_)
-        if isinstance(rule, list):
-            if not rule:
-                raise SweepError(f"[random] {key}: the list of values is empty")
-            random.append((key, ("choice", tuple(_coerce(key, v, hint) for v in rule))))
-        elif _is_range(rule):
-            extra = set(rule) - {"low", "high", "log"}
-            if extra or "high" not in rule:
-                raise SweepError(f"[random] {key} = {rule!r}: a range is {{low = ., high = ., log = false}}")
-            base_hint = _optional_inner(hint)
-            if base_hint not in (int, float):
-                raise SweepError(f"[random] {key}: a range needs a number field, this one is {_type_name(hint)}")
-            low, high = (_coerce(key, rule[k], base_hint) for k in ("low", "high"))
-            log = rule.get("log", False)
-            if not isinstance(log, bool):
-                raise SweepError(f"[random] {key}: log = {log!r}: need true or false")
-            if not low <= high or (log and low <= 0):
-                raise SweepError(f"[random] {key}: need low <= high" + (" and low > 0 for log" if log else ""))
-            random.append((key, ("range", low, high, log)))
-        else:
-            raise SweepError(f"[random] {key} = {rule!r}: need a list of values or {{low = ., high = .}}")
+    for key, rule in _flatten("random", random_table, stop=_is_rule).items():
+        random.append((key, _random_rule(key, rule, _check_key(key, types_))))
     metrics = data.get("metrics", [])
     if not isinstance(metrics, list) or not all(isinstance(m, str) for m in metrics):
         raise SweepError(f"metrics = {metrics!r}: need a list of metric names")
@@ -391,10 +416,16 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
 
 def load_base(base: str, source: str = ""):
     """The base scenario: a catalogue name, or a scenario file (relative paths from the spec's folder)."""
+    return load_base_with_model(base, source)[0]
+
+
+def load_base_with_model(base: str, source: str = "") -> tuple[Any, dict[str, Any]]:
+    """(base scenario, its ModelParams overrides besides the geometry): {} for a catalogue name, the file's
+    [model] table for a scenario file (read by ``snake.scenarios.files.load_scenario_file``)."""
     from snake.scenarios import SCENARIOS, get_scenario
 
     if base in SCENARIOS:
-        return get_scenario(base)
+        return get_scenario(base), {}
     if base.endswith(".toml"):
         path = Path(source, base) if source and not os.path.isabs(base) else Path(base)
         try:
@@ -404,7 +435,8 @@ def load_base(base: str, source: str = ""):
                 f"base = {base!r}: scenario files need snake.scenarios.files, which this version lacks; "
                 f"use a scenario name ({', '.join(SCENARIOS)})"
             ) from None
-        return files.load_scenario(path)
+        loaded = files.load_scenario_file(path)
+        return loaded.scenario, dict(loaded.model)
     raise SweepError(f"base = {base!r}: unknown scenario; known: {', '.join(SCENARIOS)}, or a .toml file")
 
 
@@ -453,7 +485,7 @@ def build_point(spec: SweepSpec, params: dict[str, Any]):
     from snake.run.runner import model_params_for
     from snake.scenarios import ControllerSpec, paper_initial_angles
 
-    base = load_base(spec.base, spec.source)
+    base, base_model = load_base_with_model(spec.base, spec.source)
     values = {**dict(spec.fixed), **params}
     by_ns: dict[str, dict[str, Any]] = {ns: {} for ns in NAMESPACES}
     for key, value in values.items():
@@ -470,7 +502,7 @@ def build_point(spec: SweepSpec, params: dict[str, Any]):
         if n != base.geometry.n_units and "phi0" not in changes:
             changes["phi0"] = paper_initial_angles(n)
     scenario = base.replace(**changes)
-    model = model_params_for(scenario, **by_ns["model"])
+    model = model_params_for(scenario, **{**base_model, **by_ns["model"]})
     settings = dataclasses.replace(MujocoSettings(), **by_ns["mujoco"])
     shaping = dataclasses.replace(PipelineSettings(), **by_ns["pipeline"])
     return scenario, model, settings, shaping
@@ -491,6 +523,7 @@ def point_metrics(results: dict[str, Any]) -> dict[str, float]:
         out[f"{name}_tracking_rms_m"] = _rms(err)
         out[f"{name}_final_error_m"] = float(err[-1])
         out[f"{name}_min_det_ATA_m2"] = float(np.min(log["det_ATA"]))
+        out[f"{name}_max_abs_phi_rad"] = float(np.max(np.abs(log["phi"])))
     c = results.get("comparison")
     if c:
         for key in ("head_deviation_rms_m", "head_deviation_max_m", "head_deviation_rms_percent_of_path",
@@ -688,6 +721,8 @@ def run_sweep(
                 ready, pending = ray.wait(pending, num_returns=1, timeout=0.5)
                 for ref in ready:
                     row = _collect(ray, ref, of_ref[ref], folders)
+                    if row["out_dir"]:  # relative to DIR, so the table moves with its folder
+                        row["out_dir"] = os.path.relpath(row["out_dir"], out.resolve())
                     _append_row(out / "results.csv", _row_text(columns, row))
                     by_status[row["status"]] += 1
                     finished += 1

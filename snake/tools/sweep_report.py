@@ -74,6 +74,14 @@ def load_sweep(out_dir: str | os.PathLike) -> tuple[dict, list[dict[str, Any]]]:
         row.update({m: _float(r[m]) for m in METRICS})
         row["wall_s"] = _float(r["wall_s"])
         rows.append(row)
+    if meta["spec"]["grid"]:  # the table in the grid's order, whatever order the points finished in
+        grid = [[_label(parse_cell(json.dumps(v))) for v in values] for _, values in meta["spec"]["grid"]]
+
+        def place(row: dict[str, Any]) -> tuple[int, ...]:
+            labels = [_label(row[k]) for k in varied]
+            return tuple(g.index(x) if x in g else len(g) for g, x in zip(grid, labels, strict=True))
+
+        rows.sort(key=place)
     return meta, rows
 
 
@@ -89,6 +97,14 @@ def _label(value: Any) -> str:
     if isinstance(value, tuple):
         return json.dumps(value)
     return str(value)
+
+
+def _ordered(values: Any) -> list[Any]:
+    """Distinct values in ascending order (numbers by value, anything else by label)."""
+    values = list(values)
+    if all(_is_number(v) for v in values):
+        return sorted(set(values))
+    return sorted(set(values), key=_label)
 
 
 def _is_number(value: Any) -> bool:
@@ -149,7 +165,8 @@ def plot_sweep(out_dir: str | os.PathLike) -> list[Path]:
                 order = np.argsort(x_all, kind="stable")
                 ax.plot(np.asarray(x_all)[order], np.asarray(y)[order], style, ms=4)
             else:
-                for level in sorted({_label(r[series_key]) for r in ok}):
+                for value in _ordered({r[series_key] for r in ok}):
+                    level = _label(value)
                     idx = [i for i, r in enumerate(ok) if _label(r[series_key]) == level]
                     xs = np.asarray([x_all[i] for i in idx])
                     ys = np.asarray([ok[i][metric] for i in idx])
