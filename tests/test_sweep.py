@@ -148,8 +148,10 @@ def test_2x2_grid_gives_4_rows_with_finite_metrics(local_ray, tmp_path: Path) ->
     }
     for r in rows:
         assert r["status"] == "ok", r["error"]
-        for m in ("kinematic_tracking_rms_m", "kinematic_final_error_m", "kinematic_min_det_ATA_m2"):
-            assert math.isfinite(float(r[m]))
+        metrics = [c for c in header if c in METRICS]
+        assert metrics and all(m.startswith("kinematic_") for m in metrics)  # only what this backend measures
+        for m in metrics:
+            assert math.isfinite(float(r[m])), m
         # the row is the point's own log, recomputed here from its folder
         log = load_log((tmp_path / r["out_dir"]) / "kinematic.npz")
         err = np.hypot(*(log["omega"][-1, :2] - log["omega_d"][-1, :2]))
@@ -192,7 +194,7 @@ def test_refused_and_diverging_points_are_rows_and_the_others_complete(local_ray
     assert ok["status"] == "ok", ok["error"]
     for m in ("head_deviation_rms_m", "slip_rms_m_s", "drag_mean_N", "tilt_max_deg", "mujoco_min_det_ATA_m2"):
         assert math.isfinite(float(ok[m])), m
-    assert set(METRICS) <= set(ok)
+    assert set(METRICS) <= set(ok)  # with both backends every metric has its column
 
 
 def test_sigterm_keeps_finished_rows_and_the_rerun_resumes(local_ray, tmp_path: Path) -> None:

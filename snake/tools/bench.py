@@ -654,10 +654,12 @@ def bench_sweep_scaling(
     ``n_points`` ideal-backend fig9 runs of ``duration`` s (eps varied, so every point is a different run of the
     same cost). Per worker count: a fresh local Ray instance (its start time reported apart), a warm-up sweep
     of one point per worker (imports in every worker), then the timed sweep. Returns {"rows", "scaling",
-    "load_average", ...}; scaling = wall(1 worker) / wall(2 workers), target >= 1.8."""
+    "load_average", ...}; scaling = wall(1 worker) / wall(2 workers), target >= 1.8. The CPU share (the
+    points' CPU time / (wall x workers)) says whether each worker had a core to itself: on a machine busy with
+    other work it falls below 1 and the scaling with it."""
     import ray
 
-    from snake.tools.sweep import parse_spec, run_sweep
+    from snake.tools.sweep import parse_spec, read_results, run_sweep
 
     def spec(n: int, dur: float, offset: float):
         eps = [round(offset + 0.01 * k, 6) for k in range(n)]
@@ -666,6 +668,7 @@ def bench_sweep_scaling(
 
     walls: dict[int, float] = {}
     starts: dict[int, float] = {}
+    cpu_share: dict[int, float] = {}  # CPU time the points got / (wall x workers): 1 = every worker had a core
     load_start = os.getloadavg()
 
     def quiet(_: str) -> None:
@@ -680,13 +683,17 @@ def bench_sweep_scaling(
                 run_sweep(spec(w, 0.05, 0.5), Path(tmp, f"warm{w}"), say=quiet)
                 summary = run_sweep(spec(n_points, duration, 0.01), Path(tmp, f"timed{w}"), say=quiet)
                 walls[w] = summary["wall_s"]
+                _, rows = read_results(Path(tmp, f"timed{w}", "results.csv"))
+                cpu_share[w] = sum(float(r["cpu_s"]) for r in rows) / (walls[w] * w)
             finally:
                 ray.shutdown()
-            _say(f"sweep of {n_points} points on {w} worker(s): {walls[w]:.1f} s (Ray start {starts[w]:.1f} s)",
-                 verbose)
+            _say(f"sweep of {n_points} points on {w} worker(s): {walls[w]:.1f} s (Ray start {starts[w]:.1f} s, "
+                 f"CPU share {cpu_share[w]:.2f})", verbose)
     case = f"sweep of {n_points} ideal fig9 runs x {duration:g} s on local Ray"
     rows = [make_row("sweep", case, f"wall, {w} worker{'s' * (w > 1)}", "s", [walls[w]], workers=w,
                      ray_start_s=starts[w]) for w in workers]
+    rows += [make_row("sweep", case, f"CPU share of the points, {w} worker{'s' * (w > 1)}", "-", [cpu_share[w]],
+                      workers=w) for w in workers]
     scaling = walls[workers[0]] / walls[workers[-1]] if len(workers) > 1 else None
     if scaling is not None:
         rows.append(make_row("sweep", case, f"scaling {workers[-1]} workers / {workers[0]}", "x", [scaling]))

@@ -81,6 +81,7 @@ from snake.io.atomic import atomic_path, write_json
 __all__ = [
     "NAMESPACES",
     "METRICS",
+    "metrics_for",
     "STATUSES",
     "SweepSpec",
     "SweepError",
@@ -107,15 +108,18 @@ GEOMETRY_FIELDS = ("n_units", "half_length", "roll_radius")
 NONE_VALUE = "none"
 
 #: metric column -> (unit, meaning). kinematic_* / mujoco_* come from that backend's log; the rest from the
-#: comparison of both (snake.analysis.compare.comparison_metrics), blank unless the sweep ran both.
+#: comparison of both (snake.analysis.compare.comparison_metrics): results.csv has the columns its backend
+#: fills (:func:`metrics_for`), blank only in rows that did not finish ok.
 METRICS: dict[str, tuple[str, str]] = {
     "kinematic_tracking_rms_m": ("m", "ideal backend: RMS head position error against omega_d"),
     "kinematic_final_error_m": ("m", "ideal backend: final head position error"),
     "kinematic_min_det_ATA_m2": ("m^2", "ideal backend: min det(A^T A) over the run (singularity margin)"),
+    "kinematic_final_det_ATA_m2": ("m^2", "ideal backend: det(A^T A) at the end of the run"),
     "kinematic_max_abs_phi_rad": ("rad", "ideal backend: largest |phi_i| (joint bend) over the run"),
     "mujoco_tracking_rms_m": ("m", "MuJoCo: RMS head position error against omega_d"),
     "mujoco_final_error_m": ("m", "MuJoCo: final head position error"),
     "mujoco_min_det_ATA_m2": ("m^2", "MuJoCo: min det(A^T A) over the run"),
+    "mujoco_final_det_ATA_m2": ("m^2", "MuJoCo: det(A^T A) at the end of the run"),
     "mujoco_max_abs_phi_rad": ("rad", "MuJoCo: largest |phi_i| (joint bend) over the run"),
     "head_deviation_rms_m": ("m", "RMS distance between the MuJoCo and the ideal head"),
     "head_deviation_max_m": ("m", "max distance between the MuJoCo and the ideal head"),
@@ -128,6 +132,14 @@ METRICS: dict[str, tuple[str, str]] = {
     "drag_max_N": ("N", "max axial drag of any unit"),
     "tilt_max_deg": ("deg", "max tilt of a unit axis out of the ground plane"),
 }
+
+
+def metrics_for(backend: str) -> tuple[str, ...]:
+    """The metric columns a sweep on ``backend`` (kinematic, mujoco or both) fills: that backend's own, and
+    the comparison metrics only with both."""
+    if backend == "both":
+        return tuple(METRICS)
+    return tuple(m for m in METRICS if m.startswith(f"{backend}_"))
 
 
 class SweepError(ValueError):
@@ -161,9 +173,10 @@ class SweepSpec:
             raise SweepError(f"duration = {self.duration!r} s: need a finite number > 0")
         if bool(self.grid) == bool(self.random):
             raise SweepError("the spec needs exactly one of [grid] or [random], with at least one parameter")
-        unknown = [m for m in self.metrics if m not in METRICS]
+        unknown = [m for m in self.metrics if m not in metrics_for(self.backend)]
         if unknown:
-            raise SweepError(f"metrics: unknown {unknown}; known: {', '.join(METRICS)}")
+            raise SweepError(f"metrics: {unknown} are not measured with backend = {self.backend!r}; measured: "
+                             f"{', '.join(metrics_for(self.backend))}")
 
     @property
     def varied(self) -> tuple[str, ...]:
@@ -523,6 +536,7 @@ def point_metrics(results: dict[str, Any]) -> dict[str, float]:
         out[f"{name}_tracking_rms_m"] = _rms(err)
         out[f"{name}_final_error_m"] = float(err[-1])
         out[f"{name}_min_det_ATA_m2"] = float(np.min(log["det_ATA"]))
+        out[f"{name}_final_det_ATA_m2"] = float(log["det_ATA"][-1])
         out[f"{name}_max_abs_phi_rad"] = float(np.max(np.abs(log["phi"])))
     c = results.get("comparison")
     if c:
@@ -556,7 +570,7 @@ def run_point(spec: SweepSpec, params: dict[str, Any], out_dir: str) -> dict[str
     from snake.run.runner import run_scenario
     from snake.run.simulate import RunAborted
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"point": point_id(params), **params, "status": "ok", "error": "", "out_dir": out_dir}
     try:
         scenario, model, settings, shaping = build_point(spec, params)
@@ -581,6 +595,7 @@ def run_point(spec: SweepSpec, params: dict[str, Any], out_dir: str) -> dict[str
     except Exception as exc:  # noqa: BLE001  (a point's failure is data: it is recorded, the sweep goes on)
         row.update(status="failed", error=_one_line(exc))
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - c0  # < wall_s when the point shared its core with other work
     if not Path(out_dir, "config.json").exists():  # refused before anything ran: no run folder
         row["out_dir"] = ""
     return row
@@ -589,7 +604,7 @@ def run_point(spec: SweepSpec, params: dict[str, Any], out_dir: str) -> dict[str
 # ------------------------------------------------------------------------------------------- results.csv
 def csv_columns(spec: SweepSpec) -> list[str]:
     """The header of results.csv."""
-    return ["point", *spec.varied, "status", "error", "wall_s", *METRICS, "out_dir"]
+    return ["point", *spec.varied, "status", "error", "wall_s", "cpu_s", *metrics_for(spec.backend), "out_dir"]
 
 
 def _cell(value: Any) -> str:
@@ -761,7 +776,7 @@ def _collect(ray: Any, ref: Any, params: dict[str, Any], folders: Path) -> dict[
     except Exception as exc:  # noqa: BLE001  (the worker died: the point is failed, the sweep goes on)
         pid = point_id(params)
         return {"point": pid, **params, "status": "failed", "error": _one_line(exc), "wall_s": math.nan,
-                "out_dir": str(folders / pid)}
+                "cpu_s": math.nan, "out_dir": str(folders / pid)}
 
 
 # ------------------------------------------------------------------------------------------- CLI

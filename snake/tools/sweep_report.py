@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 
 from snake.io.atomic import atomic_path  # noqa: E402
 from snake.io.tables import markdown_table  # noqa: E402
-from snake.tools.sweep import METRICS, NONE_VALUE, SweepError, read_results  # noqa: E402
+from snake.tools.sweep import METRICS, NONE_VALUE, SweepError, metrics_for, read_results  # noqa: E402
 
 __all__ = ["load_sweep", "plot_sweep", "format_results", "parse_cell", "add_arguments", "run"]
 
@@ -71,7 +71,7 @@ def load_sweep(out_dir: str | os.PathLike) -> tuple[dict, list[dict[str, Any]]]:
     for r in raw:
         row: dict[str, Any] = {"point": r["point"], "status": r["status"], "error": r["error"]}
         row.update({k: parse_cell(r[k]) for k in varied})
-        row.update({m: _float(r[m]) for m in METRICS})
+        row.update({m: _float(r[m]) for m in metrics_for(meta["spec"]["backend"])})
         row["wall_s"] = _float(r["wall_s"])
         rows.append(row)
     if meta["spec"]["grid"]:  # the table in the grid's order, whatever order the points finished in
@@ -86,7 +86,7 @@ def load_sweep(out_dir: str | os.PathLike) -> tuple[dict, list[dict[str, Any]]]:
 
 
 def _metrics_to_draw(meta: dict, rows: list[dict]) -> list[str]:
-    wanted = meta["spec"].get("metrics") or list(METRICS)
+    wanted = meta["spec"].get("metrics") or list(metrics_for(meta["spec"]["backend"]))
     ok = [r for r in rows if r["status"] == "ok"]
     return [m for m in wanted if any(math.isfinite(r[m]) for r in ok)]
 
