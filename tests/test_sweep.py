@@ -189,7 +189,9 @@ def test_refused_and_diverging_points_are_rows_and_the_others_complete(local_ray
     for tilt in ("1e-09", "0.5"):
         assert rows[("2", tilt)]["status"] == "failed"
         assert "n_rollers" in rows[("2", tilt)]["error"] and "\n" not in rows[("2", tilt)]["error"]
-    assert rows[("8", "1e-09")]["status"] == "diverged" and "tilt" in rows[("8", "1e-09")]["error"]
+    diverged = rows[("8", "1e-09")]
+    assert diverged["status"] == "diverged" and "tilt" in diverged["error"]
+    assert str(tmp_path) not in diverged["error"]  # paths relative to DIR
     ok = rows[("8", "0.5")]
     assert ok["status"] == "ok", ok["error"]
     for m in ("head_deviation_rms_m", "slip_rms_m_s", "drag_mean_N", "tilt_max_deg", "mujoco_min_det_ATA_m2"):

@@ -594,6 +594,8 @@ def run_point(spec: SweepSpec, params: dict[str, Any], out_dir: str) -> dict[str
         row.update(status="diverged", error=_one_line(exc))
     except Exception as exc:  # noqa: BLE001  (a point's failure is data: it is recorded, the sweep goes on)
         row.update(status="failed", error=_one_line(exc))
+    # paths in messages as the table holds them (relative to DIR), so results.csv names no machine's folders
+    row["error"] = row["error"].replace(str(out_dir), os.path.join(*Path(out_dir).parts[-2:]))
     row["wall_s"] = time.perf_counter() - t0
     row["cpu_s"] = time.process_time() - c0  # < wall_s when the point shared its core with other work
     if not Path(out_dir, "config.json").exists():  # refused before anything ran: no run folder

@@ -197,8 +197,10 @@ def plot_sweep(out_dir: str | os.PathLike) -> list[Path]:
             fig.colorbar(image, ax=ax, label=METRICS[metric][0])
             for i in range(grid.shape[0]):
                 for j in range(grid.shape[1]):
-                    text = "x" if math.isnan(grid[i, j]) else f"{grid[i, j]:.3g}"
-                    ax.text(j, i, text, ha="center", va="center", fontsize=7, color="w")
+                    value = grid[i, j]
+                    text = "x" if math.isnan(value) else f"{value:.3g}"
+                    bright = not math.isnan(value) and image.norm(value) > 0.6  # viridis is light at the top
+                    ax.text(j, i, text, ha="center", va="center", fontsize=7, color="k" if bright else "w")
             ax.set_xticks(range(len(levels_b)), levels_b, fontsize=7)
             ax.set_yticks(range(len(levels_a)), levels_a, fontsize=7)
             ax.set_xlabel(kb)
