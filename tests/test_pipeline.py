@@ -3,11 +3,13 @@ defining formula, and the same shaping in both backends' logs."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
+from snake.model.bend_range import ring_touch_angle
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import joint_angles_for_planar_state
@@ -52,7 +54,8 @@ def test_joint_range_stops_at_the_boundary_and_never_pushes() -> None:
     """A joint rate that would cross the range within one control step reaches the boundary exactly; a joint
     already outside keeps its rate if it moves inward and gets 0 if it moves further out."""
     settings = PipelineSettings(start_ramp=0.0, motor_rate_budget=None, joint_limit_margin=0.35)
-    pipeline = CommandPipeline(settings, PARAMS, H)
+    # without self-collision the range is the margin's alone (with it, see the test below)
+    pipeline = CommandPipeline(settings, dataclasses.replace(PARAMS, self_collision=False), H)
     lo, hi = pipeline.joint_range
     assert (lo, hi) == pytest.approx((-math.pi / 2 + 0.35, math.pi / 2 - 0.35), rel=EXACT)
     phi = np.array([hi - 0.001, lo + 0.001, 0.0, hi + 0.1, hi + 0.1, lo - 0.1])
@@ -66,6 +69,18 @@ def test_joint_range_stops_at_the_boundary_and_never_pushes() -> None:
     assert joint[4] == -1.0  # outside, moving back in: unchanged
     assert shaped.at_limit.tolist() == [True, True, False, True, False, True]
     assert np.array_equal(shaped.u_applied[6:], u[6:])  # rolls are not limited by the joint range
+
+
+def test_joint_range_is_cut_to_the_collision_free_bend_limit_with_self_collision() -> None:
+    """Paper geometry: neighbouring rings touch at 39.6 deg (closed form and search, tests/test_bend_range.py),
+    inside the margin's 70 deg, so the range is +-39.6 deg; clear geometry: the rings clear 90 deg and the
+    margin's +-(pi/2 - 0.35) stays."""
+    settings = PipelineSettings(joint_limit_margin=0.35)
+    touch = ring_touch_angle(PARAMS)
+    assert CommandPipeline(settings, PARAMS, H).joint_range == pytest.approx((-touch, touch), rel=EXACT)
+    clear = PARAMS.with_geometry("clear")
+    margin_only = (-math.pi / 2 + 0.35, math.pi / 2 - 0.35)
+    assert CommandPipeline(settings, clear, H).joint_range == pytest.approx(margin_only, rel=EXACT)
 
 
 def test_motor_limit_scales_the_whole_command_to_the_budget() -> None:
@@ -109,9 +124,11 @@ def test_validation_names_the_field() -> None:
 
 def test_both_backends_log_u_and_u_applied_with_the_same_ramp() -> None:
     """With the default pipeline, |u_applied| / |u| over the first second is the start ramp in both logs (fig9
-    never reaches the joint range or the motor limit), and u_applied is what the ramp makes of u."""
+    on the model without self-collision never reaches the joint range or the motor limit; with it, its joints 3
+    and 5 reach the rings' 39.6 deg within the second, and at the clear geometry its 2.2x faster rolls reach
+    the motor limit), and u_applied is what the ramp makes of u."""
     scenario = get_scenario("fig9").replace(duration=1.0)
-    model = model_params_for(scenario)
+    model = model_params_for(scenario, self_collision=False)
     ratios = {}
     for name in ("kinematic", "mujoco"):
         pipeline = CommandPipeline(PipelineSettings(), model, scenario.control_dt)
