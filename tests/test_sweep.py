@@ -19,6 +19,7 @@ import pytest
 from snake.analysis.compare import load_log
 from snake.tools.sweep import (
     METRICS,
+    MODEL_METRICS,
     SweepError,
     build_point,
     csv_columns,
@@ -121,6 +122,17 @@ def test_build_point_replaces_fields_in_every_namespace() -> None:
     assert settings.position_gain == 5.0
 
 
+def test_a_geometry_preset_sets_the_robot_and_the_control_law_alike() -> None:
+    from snake.model.params import GEOMETRIES
+
+    s = spec(grid={"model": {"n_rollers": [8]}}, geometry="clear")
+    scenario, model, _, _ = build_point(s, expand_points(s)[0])
+    assert model.geometry == "clear"
+    assert scenario.geometry.roll_radius == model.roll_radius == GEOMETRIES["clear"]["roll_radius"]
+    with pytest.raises(SweepError, match="geometry"):
+        spec(grid={"model": {"n_rollers": [8]}}, geometry="round")
+
+
 def test_a_torn_last_line_is_dropped_and_cut(tmp_path: Path) -> None:
     path = tmp_path / "results.csv"
     path.write_text("point,status\na,ok\nb,failed\nc,o")
@@ -149,7 +161,8 @@ def test_2x2_grid_gives_4_rows_with_finite_metrics(local_ray, tmp_path: Path) ->
     for r in rows:
         assert r["status"] == "ok", r["error"]
         metrics = [c for c in header if c in METRICS]
-        assert metrics and all(m.startswith("kinematic_") for m in metrics)  # only what this backend measures
+        # only what this backend measures, and the model's own bend range
+        assert metrics and all(m.startswith("kinematic_") or m in MODEL_METRICS for m in metrics)
         for m in metrics:
             assert math.isfinite(float(r[m])), m
         # the row is the point's own log, recomputed here from its folder

@@ -9,6 +9,7 @@ Spec (TOML)::
     backend = "both"         # kinematic, mujoco or both (the comparison metrics need both)
     duration = 2.0           # s, simulated time of every point (scenario.duration may vary it)
     metrics = ["slip_rms_m_s", "drag_mean_percent_of_weight"]   # optional: the plotted metrics
+    geometry = "clear"       # optional: a geometry preset (snake.model.params.GEOMETRIES), as `run --geometry`
     [fixed]                  # optional: the same replacements for every point
     pipeline.start_ramp = 0.2
     [grid]                   # every combination of the lists
@@ -111,6 +112,8 @@ NONE_VALUE = "none"
 #: comparison of both (snake.analysis.compare.comparison_metrics): results.csv has the columns its backend
 #: fills (:func:`metrics_for`), blank only in rows that did not finish ok.
 METRICS: dict[str, tuple[str, str]] = {
+    "bend_limit_rad": ("rad", "the model's collision-free in-plane bend: min(yaw box, ring-touch angle)"),
+    "ring_touch_rad": ("rad", "bend at which neighbouring rings first touch, worst roll phases (pi: never)"),
     "kinematic_tracking_rms_m": ("m", "ideal backend: RMS head position error against omega_d"),
     "kinematic_final_error_m": ("m", "ideal backend: final head position error"),
     "kinematic_min_det_ATA_m2": ("m^2", "ideal backend: min det(A^T A) over the run (singularity margin)"),
@@ -134,12 +137,16 @@ METRICS: dict[str, tuple[str, str]] = {
 }
 
 
+#: Metrics of the model itself (snake.model.bend_range, closed form), filled whatever the backend.
+MODEL_METRICS = ("bend_limit_rad", "ring_touch_rad")
+
+
 def metrics_for(backend: str) -> tuple[str, ...]:
     """The metric columns a sweep on ``backend`` (kinematic, mujoco or both) fills: that backend's own, and
     the comparison metrics only with both."""
     if backend == "both":
         return tuple(METRICS)
-    return tuple(m for m in METRICS if m.startswith(f"{backend}_"))
+    return tuple(m for m in METRICS if m.startswith(f"{backend}_") or m in MODEL_METRICS)
 
 
 class SweepError(ValueError):
@@ -164,6 +171,7 @@ class SweepSpec:
     n_random: int = 0
     seed: int = 0
     metrics: tuple[str, ...] = ()
+    geometry: str | None = None  # a preset of snake.model.params.GEOMETRIES applied before the replacements
     source: str = ""  # directory of the spec file, for a relative scenario-file base
 
     def __post_init__(self) -> None:
@@ -173,6 +181,10 @@ class SweepSpec:
             raise SweepError(f"duration = {self.duration!r} s: need a finite number > 0")
         if bool(self.grid) == bool(self.random):
             raise SweepError("the spec needs exactly one of [grid] or [random], with at least one parameter")
+        from snake.model.params import GEOMETRIES
+
+        if self.geometry is not None and self.geometry not in GEOMETRIES:
+            raise SweepError(f"geometry = {self.geometry!r}: need one of {', '.join(GEOMETRIES)}")
         unknown = [m for m in self.metrics if m not in metrics_for(self.backend)]
         if unknown:
             raise SweepError(f"metrics: {unknown} are not measured with backend = {self.backend!r}; measured: "
@@ -345,8 +357,8 @@ def _random_rule(key: str, rule: Any, hint: Any) -> tuple[Any, ...]:
 
 def parse_spec(data: dict[str, Any], source: str = "") -> SweepSpec:
     """A :class:`SweepSpec` from the parsed TOML ``data``; SweepError (naming the key) for anything malformed."""
-    known = {"base", "scenario", "backend", "duration", "seed", "fixed", "grid", "random", "metrics", "name",
-             "description"}
+    known = {"base", "scenario", "geometry", "backend", "duration", "seed", "fixed", "grid", "random", "metrics",
+             "name", "description"}
     extra = sorted(set(data) - known)
     if extra:
         raise SweepError(f"unknown top-level key(s) {extra}; known: {', '.join(sorted(known))}")
@@ -404,8 +416,15 @@ def parse_spec(data: dict[str, Any], source: str = "") -> SweepSpec:
         n_random=n_random if random else 0,
         seed=seed if random else 0,
         metrics=tuple(metrics),
+        geometry=_geometry_name(data.get("geometry")),
         source=source,
     )
+
+
+def _geometry_name(value: Any) -> str | None:
+    if value is not None and not isinstance(value, str):
+        raise SweepError(f"geometry = {value!r}: need a preset name (a string)")
+    return value
 
 
 def _optional_inner(hint: Any) -> Any:
@@ -495,10 +514,12 @@ def build_point(spec: SweepSpec, params: dict[str, Any]):
     point's values replaced. ValueError where the scenario or the model refuses a value."""
     from snake.backends.mujoco_backend import MujocoSettings
     from snake.run.pipeline import PipelineSettings
-    from snake.run.runner import model_params_for
+    from snake.run.runner import model_params_for, scenario_for_geometry
     from snake.scenarios import ControllerSpec, paper_initial_angles
 
     base, base_model = load_base_with_model(spec.base, spec.source)
+    if spec.geometry is not None:  # the preset's R for the control law too, as `run --geometry` does
+        base = scenario_for_geometry(base, spec.geometry)
     values = {**dict(spec.fixed), **params}
     by_ns: dict[str, dict[str, Any]] = {ns: {} for ns in NAMESPACES}
     for key, value in values.items():
@@ -515,7 +536,10 @@ def build_point(spec: SweepSpec, params: dict[str, Any]):
         if n != base.geometry.n_units and "phi0" not in changes:
             changes["phi0"] = paper_initial_angles(n)
     scenario = base.replace(**changes)
-    model = model_params_for(scenario, **{**base_model, **by_ns["model"]})
+    overrides = {**base_model, **by_ns["model"]}
+    if spec.geometry is not None:
+        overrides = {"roll_radius": scenario.geometry.roll_radius, **overrides}
+    model = model_params_for(scenario, geometry=spec.geometry, **overrides)
     settings = dataclasses.replace(MujocoSettings(), **by_ns["mujoco"])
     shaping = dataclasses.replace(PipelineSettings(), **by_ns["pipeline"])
     return scenario, model, settings, shaping
@@ -525,9 +549,16 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def point_metrics(results: dict[str, Any]) -> dict[str, float]:
-    """The :data:`METRICS` a finished run_scenario ``results`` ({backend: log, "comparison": metrics}) has."""
+def point_metrics(results: dict[str, Any], model: Any = None) -> dict[str, float]:
+    """The :data:`METRICS` a finished run_scenario ``results`` ({backend: log, "comparison": metrics}) has,
+    and with ``model`` (ModelParams) its bend range."""
     out: dict[str, float] = {}
+    if model is not None:
+        from snake.model.bend_range import collision_free_range
+
+        bend = collision_free_range(model)
+        out["bend_limit_rad"] = float(bend.bend_limit)
+        out["ring_touch_rad"] = float(bend.touch)
     for name in ("kinematic", "mujoco"):
         log = results.get(name)
         if log is None:
@@ -585,7 +616,7 @@ def run_point(spec: SweepSpec, params: dict[str, Any], out_dir: str) -> dict[str
             progress=False,
             command=f"sweep point {row['point']}: " + json.dumps(params, default=list),
         )
-        metrics = point_metrics(results)
+        metrics = point_metrics(results, model)
         bad = [k for k, v in metrics.items() if not math.isfinite(v)]
         if bad:
             row.update(status="diverged", error=f"non-finite {', '.join(bad)}")
