@@ -12,7 +12,6 @@ import importlib
 import json
 import os
 import shlex
-import signal
 import sys
 from pathlib import Path
 
@@ -164,6 +163,7 @@ TOOL_COMMANDS = {
     "endurance": ("snake.tools.endurance", "one long MuJoCo run: drift, memory, NaNs"),
     "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
     "overlap": ("snake.tools.overlap", "deepest overlap of neighbouring rings in a run, posed on models/scene7.xml"),
+    "env-view": ("snake.tools.env_view", "the dm_control viewer on snake.env with the baseline policy (or --headless)"),
     "sweep": ("snake.tools.sweep", "a parameter sweep from a TOML spec, one Ray task per point, results.csv"),
     "sweep-report": ("snake.tools.sweep_report", "redraw a sweep's plots and print its table"),
 }
@@ -273,11 +273,12 @@ def main(argv: list[str] | None = None) -> int:
         return 4
     parser = build_parser()
     args = parser.parse_args(argv)
+    from snake.io.interrupt import install_sigterm_handler
     from snake.render.video import GLUnavailableError
     from snake.run.simulate import RunAborted
 
     # SIGTERM unwinds like Ctrl-C, so every atomic writer removes its temporary file on the way out
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    install_sigterm_handler()
     try:
         return args.func(args)
     except ValueError as exc:
@@ -297,6 +298,3 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 130
 
-
-def _raise_interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")
