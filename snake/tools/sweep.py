@@ -112,7 +112,8 @@ NONE_VALUE = "none"
 #: comparison of both (snake.analysis.compare.comparison_metrics): results.csv has the columns its backend
 #: fills (:func:`metrics_for`), blank only in rows that did not finish ok.
 METRICS: dict[str, tuple[str, str]] = {
-    "bend_limit_rad": ("rad", "the model's collision-free in-plane bend: min(yaw box, ring-touch angle)"),
+    "bend_limit_rad": ("rad", "the model's collision-free in-plane bend: min(yaw box, ring-touch angle); the "
+                              "pipeline holds the joints inside it when model.self_collision"),
     "ring_touch_rad": ("rad", "bend at which neighbouring rings first touch, worst roll phases (pi: never)"),
     "kinematic_tracking_rms_m": ("m", "ideal backend: RMS head position error against omega_d"),
     "kinematic_final_error_m": ("m", "ideal backend: final head position error"),
