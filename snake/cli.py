@@ -164,6 +164,8 @@ TOOL_COMMANDS = {
     "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
     "overlap": ("snake.tools.overlap", "deepest overlap of neighbouring rings in a run, posed on models/scene7.xml"),
     "env-view": ("snake.tools.env_view", "the dm_control viewer on snake.env with the baseline policy (or --headless)"),
+    "sweep": ("snake.tools.sweep", "a parameter sweep from a TOML spec, one Ray task per point, results.csv"),
+    "sweep-report": ("snake.tools.sweep_report", "redraw a sweep's plots and print its table"),
 }
 
 
