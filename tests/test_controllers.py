@@ -224,3 +224,73 @@ def test_damped_solve_returns_finite_u_at_singular_matrix():
 def test_bad_input_raises_value_error_naming_parameter(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+# The shares (joint, roll) of v on the motion rows, written from the table of docs/paper-notes.md, decision 5,
+# not from the controller: the head velocity implied by the motion rows is (joint + roll) v.
+DOCUMENTED_SHARES = {
+    "literal": lambda xi: (1.0, xi),
+    "normalised": lambda xi: (1.0 / (1.0 + xi), xi / (1.0 + xi)),
+    "complementary": lambda xi: (1.0 - xi, xi),
+}
+
+
+@pytest.mark.parametrize("split", sorted(DOCUMENTED_SHARES))
+@pytest.mark.parametrize("xi", [1.0, 0.4])
+@pytest.mark.parametrize("rows", [(1, 3, 5), (2, 4, 5)])
+@pytest.mark.parametrize("eps", [0.0, 0.05])
+def test_eq11_14_composite_split_matches_its_defining_equations(split, xi, rows, eps):
+    """Each term of eq. (11)-(14) for each reading, rebuilt from numpy's SVD pseudo-inverse:
+    (11) u1 = B_m^+ A_m (c_j v) + eps (I - B_m^+ B_m) eta, (13) R u2_m = c_r A_m v,
+    (12) R u2_s = A_s (c_j + c_r) v - B_s u1, with (c_j, c_r) the documented shares of the reading."""
+    rng = np.random.default_rng(12)
+    n = 6
+    ctrl = build("composite", n, configuration_rows=rows, eps=eps, xi=xi, split=split)
+    c_j, c_r = DOCUMENTED_SHARES[split](xi)
+    s = np.array(sorted(r - 1 for r in rows))
+    m = np.setdiff1d(np.arange(n), s)
+    for _ in range(3):
+        omega, phi, gamma = state(rng, n)
+        u = ctrl(0.0, omega, phi, gamma)
+        A, B = constraint_matrices(omega, phi, L)
+        v = command(ctrl, 0.0, omega)
+        Bm_pinv = np.linalg.pinv(B[m])
+        eta = potential_gradient(omega, phi, L, A, B, np.arange(n), m, PotentialWeights.paper(L))
+        u1 = Bm_pinv @ (c_j * A[m] @ v) + eps * (eta - Bm_pinv @ B[m] @ eta)
+        np.testing.assert_allclose(u[:n], u1, atol=IDENTITY_TOL)
+        np.testing.assert_allclose(R * u[n:][m], c_r * A[m] @ v, atol=IDENTITY_TOL)
+        np.testing.assert_allclose(R * u[n:][s], A[s] @ ((c_j + c_r) * v) - B[s] @ u1, atol=IDENTITY_TOL)
+        # the joints of the motion rows deliver exactly their share: B_m u1 = c_j A_m v (the eps term is null)
+        np.testing.assert_allclose(B[m] @ u[:n], c_j * A[m] @ v, atol=IDENTITY_TOL)
+
+
+def test_eq11_complementary_with_xi_one_leaves_the_joints_only_the_null_space_term():
+    """The paper's xi = 1 in the complementary reading: c_j = 0, so u1 is the eps term alone, in null(B_m)."""
+    rng = np.random.default_rng(13)
+    ctrl = build("composite", 6, configuration_rows=(1, 3, 5), eps=0.0, xi=1.0, split="complementary")
+    omega, phi, gamma = state(rng, 6)
+    np.testing.assert_allclose(ctrl(0.0, omega, phi, gamma)[:6], 0.0, atol=IDENTITY_TOL)
+
+
+def test_grouped_takeover_next_hands_over_round_robin():
+    """takeover="next": a motion group below the threshold hands over to the next group in order, whatever the
+    next group's det (here every group is below: "best" would keep the group), and keeps it while above."""
+    omega, phi = np.array([0.0, 0.0, np.pi]), np.array(paper_initial_angles(9))
+    A, _ = constraint_matrices(omega, phi, L)
+    ctrl = build("grouped", 9, threshold=1e-3, takeover="next")
+    ctrl.reset(0.0, omega, phi, np.zeros(9))
+    dets = [np.linalg.det(A[g].T @ A[g]) for g in ctrl.index_groups]
+    first = ctrl.motion_group
+    ctrl.threshold = 0.5 * min(dets)  # every group above: no switch
+    ctrl.advance(0.1, omega, phi, np.zeros(9))
+    assert ctrl.motion_group == first and ctrl.switch_times == []
+    ctrl.threshold = 10.0 * max(dets)  # every group below: round robin, one step per advance
+    order = []
+    for k in range(4):
+        ctrl.advance(0.2 + 0.1 * k, omega, phi, np.zeros(9))
+        order.append(ctrl.motion_group)
+    assert order == [(first + k + 1) % 3 for k in range(4)]
+    np.testing.assert_allclose(ctrl.switch_times, [0.2, 0.3, 0.4, 0.5])
+    u = ctrl(0.6, omega, phi, np.zeros(9))  # compute() uses the group advance() chose: its rolls are still
+    np.testing.assert_array_equal(u[9:][ctrl.index_groups[ctrl.motion_group]], 0.0)
+    assert ctrl.info.motion_group == ctrl.motion_group
