@@ -81,7 +81,15 @@ class CompositeController(Controller):
             return 1.0, self.xi
         return 1.0 / (1.0 + self.xi), self.xi / (1.0 + self.xi)
 
-    def compute(self, omega, phi, v, A, B):
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (11)-(14) with the shares (c_j, c_r) = :meth:`shares` of the chosen reading:
+
+        (11) u1 = B_m^+ A_m (c_j v) + eps (I - B_m^+ B_m) eta, eta = dV/dphi (controllers.manipulability);
+        (12) u2_s = (A_s (c_j + c_r) v - B_s u1) / R;  (13) u2_m = c_r A_m v / R;  (14) u = [u1; u2].
+        omega: (3,) [m, m, rad]; phi: (n,) rad (both for eta); v: (3,) [m/s, m/s, rad/s];
+        A: (n, 3) [1, 1, m]; B: (n, n) m. Returns u = [thetadot; gammadot]: (2n,) rad/s.
+        """
         s, m = self.rows_s, self.rows_m
         Bm_pinv = self.pinv(B[m])
         joint_share, roll_share = self.shares()

@@ -85,7 +85,16 @@ class GroupedAlternationController(Controller):
             self.motion_group = best
         self.switch_times.append(float(t))
 
-    def compute(self, omega, phi, v, A, B):
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (11)-(12) as section 5 uses them: no null-space term, the motion group's rolls still; motion
+        group m from :meth:`advance`, configuration units s = the rest:
+
+        u1 = B_m^+ A_m v;  u2_m = 0;  u2_s = (A_s v - B_s u1) / R;  u = [u1; u2].
+        omega: (3,) [m, m, rad] and phi: (n,) rad (unused: A, B hold the state); v: (3,) [m/s, m/s, rad/s];
+        A: (n, 3) [1, 1, m]; B: (n, n) m. Returns u = [thetadot; gammadot]: (2n,) rad/s; sets
+        info.motion_group and info.det_ATA_motion = det(A_m^T A_m) [m^2].
+        """
         m = self.index_groups[self.motion_group]
         s = np.setdiff1d(np.arange(self.n_units), m)
         u1 = self.pinv(B[m]) @ (A[m] @ v)

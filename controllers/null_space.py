@@ -33,7 +33,14 @@ class NullSpaceController(Controller):
             self.weights = PotentialWeights.paper(self.geometry.half_length)
         self.all_rows = np.arange(self.n_units)
 
-    def compute(self, omega, phi, v, A, B):
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (15): u = D^+ A v + (I - D^+ D) eps eta1, eta1 = [eta; 0], D = [B, R E] (eq. (7)).
+
+        eta = dV/dphi over all rows of A and B (controllers.manipulability). omega: (3,) [m, m, rad];
+        phi: (n,) rad (both for eta); v: (3,) [m/s, m/s, rad/s]; A: (n, 3) [1, 1, m]; B: (n, n) m.
+        Returns u = [thetadot; gammadot]: (2n,) rad/s.
+        """
         D = drive_matrix(B, self.geometry.roll_radius)
         D_pinv = self.pinv(D)
         u = D_pinv @ (A @ v)

@@ -27,5 +27,11 @@ class RollOnlyController(Controller):
         if not math.isfinite(self.xi):
             raise ValueError(f"xi must be finite, got {self.xi!r}")
 
-    def compute(self, omega, phi, v, A, B):
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (13) with u1 = 0: u = [0; xi A v / R], every unit's roll carries its own row of eq. (6).
+
+        omega: (3,) [m, m, rad] and phi: (n,) rad (unused: A holds the state); v: (3,) [m/s, m/s, rad/s];
+        A: (n, 3) [1, 1, m]; B: (n, n) m (unused, the joints are still). Returns u: (2n,) rad/s.
+        """
         return np.concatenate([np.zeros(self.n_units), self.xi * (A @ v) / self.geometry.roll_radius])

@@ -294,3 +294,14 @@ def test_grouped_takeover_next_hands_over_round_robin():
     u = ctrl(0.6, omega, phi, np.zeros(9))  # compute() uses the group advance() chose: its rolls are still
     np.testing.assert_array_equal(u[9:][ctrl.index_groups[ctrl.motion_group]], 0.0)
     assert ctrl.info.motion_group == ctrl.motion_group
+
+
+@pytest.mark.parametrize("law", ["eq8", "roll_only", "composite", "null_space", "grouped"])
+def test_every_control_law_documents_its_equation_shapes_and_units(law):
+    """House rule 1: the control law proper starts `Eq. (N):` and gives the shapes and units of u."""
+    from controllers import LAWS
+
+    doc = LAWS[law].compute.__doc__ or ""
+    assert doc.startswith("Eq. ("), doc
+    for fragment in ("v: (3,)", "A: (n, 3)", "B: (n, n)", "(2n,) rad/s"):
+        assert fragment in doc, (law, fragment)
