@@ -241,6 +241,6 @@ def test_endurance_600s_fig12_mujoco():
 
     report = endurance("fig12", 600.0, progress=False)
     assert report["completed"], report["failure"]
-    assert report["all_finite"]
+    assert report["all_finite"], (report["nan_count"], report["inf_count"])
     assert report["tilt_max_deg"] < 2.0
     assert report["rss_growth_over_log"] < 1.3

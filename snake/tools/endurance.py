@@ -22,13 +22,41 @@ from snake.run.runner import make_backend
 from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import get_scenario
 
-__all__ = ["endurance", "rss_bytes"]
+__all__ = ["endurance", "nonfinite_counts", "rss_bytes"]
+
+# Log fields that hold NaN by design, and where: det_ATA_motion is NaN wherever there is no motion group
+# (motion_group == -1, every law but the grouped one; snake.run.simulate.LOG_FIELDS).
+NAN_BY_DESIGN = {"det_ATA_motion": "motion_group"}
 
 
 def rss_bytes() -> int:
     """Current resident set size of this process, bytes (Linux /proc)."""
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def nonfinite_counts(log: dict[str, np.ndarray]) -> dict[str, dict[str, int]]:
+    """NaN and inf entries of every float field of a run log, counted before anything is dropped.
+
+    The only NaNs not counted are those a field holds by design (NAN_BY_DESIGN: det_ATA_motion where
+    motion_group == -1); a NaN there while a motion group exists is counted. log: field -> (T, ...) array.
+    Returns {"nan": {field: count}, "inf": {field: count}}, listing only fields with a count > 0.
+    """
+    nan: dict[str, int] = {}
+    inf: dict[str, int] = {}
+    for key, value in log.items():
+        value = np.asarray(value)
+        if value.dtype.kind not in "fc":
+            continue
+        is_nan = np.isnan(value)
+        if key in NAN_BY_DESIGN and NAN_BY_DESIGN[key] in log:
+            expected = np.asarray(log[NAN_BY_DESIGN[key]]) == -1
+            is_nan = is_nan & ~expected.reshape(expected.shape + (1,) * (value.ndim - expected.ndim))
+        if is_nan.any():
+            nan[key] = int(is_nan.sum())
+        if np.isinf(value).any():
+            inf[key] = int(np.isinf(value).sum())
+    return {"nan": nan, "inf": inf}
 
 
 def endurance(scenario_name: str = "fig12", duration: float = 600.0, progress: bool = True) -> dict:
@@ -56,7 +84,7 @@ def endurance(scenario_name: str = "fig12", duration: float = 600.0, progress: b
     wall = time.perf_counter() - wall0
     log_bytes = sum(np.asarray(v).nbytes for v in log.values())
     rss = np.array([r for _, r in samples] or [rss_bytes()], dtype=float)
-    numeric = [v for v in log.values() if np.asarray(v).dtype.kind == "f"]
+    nonfinite = nonfinite_counts(log)
     return {
         "scenario": scenario_name,
         "duration_s": duration,
@@ -65,7 +93,9 @@ def endurance(scenario_name: str = "fig12", duration: float = 600.0, progress: b
         "samples": int(log["t"].size),
         "wall_s": wall,
         "realtime_factor": float(log["t"][-1] / wall),
-        "all_finite": bool(all(np.all(np.isfinite(v[~np.isnan(v)])) for v in numeric)),
+        "all_finite": not (nonfinite["nan"] or nonfinite["inf"]),
+        "nan_count": nonfinite["nan"],
+        "inf_count": nonfinite["inf"],
         "tilt_max_deg": float(np.degrees(np.abs(log["tilt"]).max())) if "tilt" in log else None,
         "tilt_max_last_100s_deg": float(np.degrees(np.abs(log["tilt"][log["t"] >= log["t"][-1] - 100]).max()))
         if "tilt" in log
