@@ -17,6 +17,15 @@ RESIDUAL_TOL = 1e-12
 TRACKING_TOL = 1e-9  # m and rad
 # "Non-singular": det(A^T A) above the paper's own singularity threshold of section 5 (0.001 m^2).
 SINGULAR_DET = 1e-3
+# Singularity avoidance by the null-space term of eq. (11) / (15): gradient ascent on V = a det(A^T A) + ...
+# must move the shape well away from the singular set, not just keep it where it started. After 5 s (5 / K:
+# the tracking transient is over) det(A^T A) must exceed AVOIDANCE_GAIN times its initial value, and never fall
+# below it. Measured on the ideal backend over 10 s (tests/test_backend_kinematic.py, both runs below): with the
+# paper's eps the late minimum is 159 (fig9), 221 (fig10), 232 (fig11) times the initial 2.98e-3 m^2; with
+# eps = 0 it is 6.0, 8.6, 7.8 times, and fig10 and fig11 dip to 1.13e-3 and 0.94e-3 m^2 on the way. 30 lies a
+# factor >= 3.5 from both sides, so the bound separates "avoids" from "tracks without the null-space term".
+AVOIDANCE_GAIN = 30.0
+AVOIDANCE_AFTER_S = 5.0
 
 
 def run(name, **changes):
@@ -96,6 +105,8 @@ def test_fig8_rolls_only_keeps_shape_and_tracks(full_runs):
 
 @pytest.mark.parametrize("name", ["fig9", "fig10", "fig11", "fig12"])
 def test_composite_null_space_grouped_track_without_singular_shape(full_runs, name):
+    """Exact tracking; det(A^T A) above the paper's threshold (for fig9-11 the stronger avoidance check is
+    test_eq11_eq15_null_space_term_moves_the_shape_away_from_singular)."""
     _, log = full_runs[name]
     pos, heading = final_error(log)
     assert pos < TRACKING_TOL and heading < TRACKING_TOL
@@ -127,3 +138,29 @@ def test_literal_reading_of_eq13_moves_head_at_twice_v():
     )
     lead = log["omega"][-1, 0] - log["omega_d"][-1, 0]
     assert abs(lead - 0.05) < 1e-6  # e(30 s) - e_ss ~ e^-60 (the gain doubles to 2 K)
+
+
+def avoids_singular_shape(log) -> bool:
+    """det(A^T A) never below its initial value and, after AVOIDANCE_AFTER_S, AVOIDANCE_GAIN times above it."""
+    det, t = log["det_ATA"], log["t"]
+    return bool(det.min() >= det[0] and det[t >= AVOIDANCE_AFTER_S].min() >= AVOIDANCE_GAIN * det[0])
+
+
+@pytest.mark.parametrize("name", ["fig9", "fig10", "fig11"])
+def test_eq11_eq15_null_space_term_moves_the_shape_away_from_singular(name):
+    """With the paper's eps the shape avoids the singular set; the same law with eps = 0 (which tracks just as
+    exactly) fails the same check, so the check measures the null-space term."""
+    from snake.scenarios import ControllerSpec
+
+    scenario, log = run(name, duration=10.0)
+    assert scenario.controller.kwargs["eps"] > 0
+    assert avoids_singular_shape(log), (log["det_ATA"].min(), log["det_ATA"][log["t"] >= AVOIDANCE_AFTER_S].min())
+    options = dict(scenario.controller.kwargs, eps=0.0)
+    plain = scenario.replace(controller=ControllerSpec(law=scenario.controller.law, options=tuple(options.items())))
+    log0 = simulate(plain, make_backend("kinematic", plain), progress=False)
+    for each in (log, log0):  # both track exactly, e(t) = e(0) exp(-K t): only the avoidance differs
+        err = each["omega"] - each["omega_d"]
+        err[:, 2] = np.angle(np.exp(1j * err[:, 2]))
+        expected = err[0] * np.exp(-np.asarray(scenario.gain) * scenario.duration)
+        np.testing.assert_allclose(err[-1], expected, atol=TRACKING_TOL)
+    assert not avoids_singular_shape(log0)
