@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from controllers import make_controller
-from controllers.base import Geometry, LinearTarget
+from controllers.base import Geometry, LinearTarget, SolveSettings
 from controllers.manipulability import PotentialWeights, potential, potential_gradient
 from snake.core.kinematics import constraint_matrices, drive_matrix
 from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
@@ -23,11 +23,11 @@ def state(rng, n):
 
 
 def build(law, n=6, **options):
+    options.setdefault("gain", np.ones(3))
     return make_controller(
         law,
         geometry=Geometry(n_units=n, half_length=L, roll_radius=R),
         target=LinearTarget(),
-        gain=np.ones(3),
         **options,
     )
 
@@ -179,7 +179,6 @@ def test_grouped_switches_to_best_group_below_threshold():
 def test_damped_solve_returns_finite_u_at_singular_matrix():
     """eq8 with the joints drive inverts B (always invertible); the head solve inverts A. At a straight shape
     A is singular: the ideal backend's damped solve returns a finite head velocity and flags it."""
-    from controllers.base import SolveSettings
     from snake.backends.kinematic import head_velocity
 
     omega, phi = np.array([0.0, 0.0, np.pi]), np.zeros(6)
@@ -305,3 +304,110 @@ def test_every_control_law_documents_its_equation_shapes_and_units(law):
     assert doc.startswith("Eq. ("), doc
     for fragment in ("v: (3,)", "A: (n, 3)", "B: (n, n)", "(2n,) rad/s"):
         assert fragment in doc, (law, fragment)
+
+
+def test_defaults_are_the_papers_section_4_values():
+    """Section 4: l = 0.05 m, R = 0.1 m, K = diag(1, 1, 1), omega_d = [0.1 t, 0, pi], a = 1/l^2, b = 0.1/l^6,
+    xi = 1 (Fig. 8-10), the singularity threshold det(A_m^T A_m) = 0.001 m^2 of section 5."""
+    from controllers.base import Controller
+    from controllers.composite import CompositeController
+    from controllers.grouped import GroupedAlternationController
+    from controllers.resolved_rate import ResolvedRateController
+    from controllers.roll_only import RollOnlyController
+
+    geometry = Geometry(n_units=6)
+    assert (geometry.half_length, geometry.roll_radius) == (0.05, 0.1)
+    target = LinearTarget()
+    np.testing.assert_array_equal(target.pose(2.0), [0.2, 0.0, np.pi])
+    np.testing.assert_array_equal(target.rate(2.0), [0.1, 0.0, 0.0])
+    assert PotentialWeights.paper(0.05) == PotentialWeights(a=1 / 0.05**2, b=0.1 / 0.05**6)
+    assert PotentialWeights.paper(0.05).a == pytest.approx(400.0)
+    assert PotentialWeights.paper(0.05).b == pytest.approx(0.1 / 1.5625e-8)  # l^6 = 1.5625e-8 m^6
+    settings = SolveSettings()
+    assert settings.sigma_threshold < geometry.half_length / 10  # exact at every shape the paper runs (docs)
+    assert RollOnlyController(geometry=geometry).xi == 1.0
+    composite = CompositeController(geometry=geometry)
+    assert (composite.xi, composite.split, composite.configuration_rows) == (1.0, "normalised", (1, 3, 5))
+    assert composite.weights == PotentialWeights.paper(0.05)
+    assert ResolvedRateController(geometry=geometry).drive == "joints"
+    grouped = GroupedAlternationController(geometry=Geometry(n_units=9))
+    assert (grouped.threshold, grouped.takeover) == (1e-3, "best")
+    assert grouped.groups == ((1, 4, 7), (2, 5, 8), (3, 6, 9))
+    np.testing.assert_array_equal(composite.gain, [1.0, 1.0, 1.0])
+    assert issubclass(CompositeController, Controller)
+
+
+def test_fresh_info_says_no_damping_and_no_motion_group():
+    """After a call at a regular shape: damped False, motion_group -1 and det_ATA_motion nan for every law but
+    the grouped one, sigma_min the smallest singular value of the inverted matrix."""
+    rng = np.random.default_rng(14)
+    omega, phi, gamma = state(rng, 6)
+    ctrl = build("eq8", drive="joints")
+    ctrl(0.0, omega, phi, gamma)
+    _, B = constraint_matrices(omega, phi, L)
+    assert ctrl.info.damped is False
+    assert ctrl.info.motion_group == -1 and np.isnan(ctrl.info.det_ATA_motion)
+    assert ctrl.info.sigma_min == pytest.approx(np.linalg.svd(B, compute_uv=False).min(), rel=1e-12)
+    ctrl.reset(0.0, omega, phi, gamma)
+    assert np.isnan(ctrl.info.sigma_min) and ctrl.info.A is None
+
+
+@pytest.mark.parametrize("cls_name", ["Geometry", "LinearTarget", "SolveSettings", "PotentialWeights"])
+def test_configuration_dataclasses_are_frozen_and_keyword_only(cls_name):
+    """House rule 5: configuration is frozen and keyword-only."""
+    import dataclasses
+
+    from controllers import base, manipulability
+
+    cls = getattr(base, cls_name, None) or getattr(manipulability, cls_name)
+    params = cls.__dataclass_params__
+    assert params.frozen
+    assert all(f.kw_only for f in dataclasses.fields(cls))
+
+
+@pytest.mark.parametrize(
+    "make,message",
+    [
+        (lambda: Geometry(n_units=True), "n_units must be an integer"),
+        (lambda: Geometry(n_units=6.0), "n_units must be an integer"),
+        (lambda: Geometry(n_units=6, half_length=-0.05), "half_length must be a finite number > 0 m,"),
+        (lambda: Geometry(n_units=6, roll_radius=0.0), "roll_radius must be a finite number > 0 m,"),
+        (lambda: LinearTarget(start=(0.0, 0.0)), r"target.start must be 3 finite numbers \[m, m, rad\]"),
+        (lambda: LinearTarget(velocity=(0.1, float("nan"), 0.0)), "target.velocity must be 3 finite"),
+        (lambda: build("eq8", gain=[1.0, -1.0, 1.0]), "gain must be 3 finite numbers >= 0"),
+        (lambda: build("eq8", gain=[1.0, 1.0]), "gain must be 3 finite numbers >= 0"),
+        (lambda: build("eq8", gain=[1.0, np.inf, 1.0]), "gain must be 3 finite numbers >= 0"),
+        (lambda: build("composite", eps=float("nan")), "eps must be finite"),
+        (lambda: build("composite", xi=float("inf")), "xi must be finite"),
+        (lambda: build("composite", split="halves"), "split must be one of"),
+        (lambda: build("composite", xi=-1.0), "xi must be > -1"),
+        (lambda: build("null_space", eps=float("nan")), "eps must be finite"),
+        (lambda: build("roll_only", xi=float("nan")), "xi must be finite"),
+        (lambda: build("grouped", 9, takeover="random"), "takeover must be one of"),
+        (lambda: build("grouped", 9, threshold=float("inf")), "threshold must be finite"),
+        (lambda: build("grouped", 6, groups=((1, 2, 3, 4, 5, 6),)), "at least 2 groups"),
+        (lambda: build("grouped", 6, groups=((1, 2, 3, 4), (5, 6))), "needs >= 3 units"),
+        (lambda: PotentialWeights(a=-1.0, b=0.0), "potential weight a must be finite and >= 0"),
+        (lambda: PotentialWeights(a=1.0, b=float("nan")), "potential weight b must be finite and >= 0"),
+        (lambda: SolveSettings(sigma_threshold=0.0), "sigma_threshold must be a finite number > 0 m"),
+        (lambda: SolveSettings(lambda_max=-1.0), "lambda_max must be a finite number > 0 m"),
+    ],
+)
+def test_bad_configuration_raises_value_error_naming_field_and_unit(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_zero_gain_and_zero_potential_weight_are_valid():
+    """K = 0 (open loop) and a = 0 or b = 0 (one term of V) are allowed: the bounds are >= 0, not > 0."""
+    ctrl = build("eq8", gain=[0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(ctrl.gain, 0.0)
+    assert PotentialWeights(a=0.0, b=0.0).a == 0.0
+
+
+def test_split_rows_accepts_numpy_integers_and_gives_sorted_zero_based_rows():
+    from controllers.composite import split_rows
+
+    s, m = split_rows(6, (np.int64(5), 1, 3))
+    np.testing.assert_array_equal(s, [0, 2, 4])
+    np.testing.assert_array_equal(m, [1, 3, 5])
