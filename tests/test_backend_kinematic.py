@@ -21,7 +21,7 @@ SINGULAR_DET = 1e-3
 # Singularity avoidance by the null-space term of eq. (11) / (15): gradient ascent on V = a det(A^T A) + ...
 # must move the shape well away from the singular set, not just keep it where it started. After 5 s (5 / K:
 # the tracking transient is over) det(A^T A) must exceed AVOIDANCE_GAIN times its initial value, and never fall
-# below it. Measured on the ideal backend over 10 s (tests/test_backend_kinematic.py, both runs below): with the
+# below it. Measured on the ideal backend, bare pipeline, over 10 s (both runs of the test below): with the
 # paper's eps the late minimum is 159 (fig9), 221 (fig10), 232 (fig11) times the initial 2.98e-3 m^2; with
 # eps = 0 it is 6.0, 8.6, 7.8 times, and fig10 and fig11 dip to 1.13e-3 and 0.94e-3 m^2 on the way. 30 lies a
 # factor >= 3.5 from both sides, so the bound separates "avoids" from "tracks without the null-space term".
@@ -162,7 +162,8 @@ def test_eq11_eq15_null_space_term_moves_the_shape_away_from_singular(name):
     assert avoids_singular_shape(log), (log["det_ATA"].min(), log["det_ATA"][log["t"] >= AVOIDANCE_AFTER_S].min())
     options = dict(scenario.controller.kwargs, eps=0.0)
     plain = scenario.replace(controller=ControllerSpec(law=scenario.controller.law, options=tuple(options.items())))
-    log0 = simulate(plain, make_backend("kinematic", plain), progress=False)
+    log0 = simulate(plain, make_backend("kinematic", plain), pipeline=pipeline_for(plain, PipelineSettings.bare()),
+                    progress=False)
     for each in (log, log0):  # both track exactly, e(t) = e(0) exp(-K t): only the avoidance differs
         err = each["omega"] - each["omega_d"]
         err[:, 2] = np.angle(np.exp(1j * err[:, 2]))
