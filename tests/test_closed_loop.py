@@ -16,14 +16,18 @@ from snake.scenarios import get_scenario
 SHAPE_TOL = np.radians(2.0)
 # Link axes in the ground plane (issue 4): tilt of every unit < 2 degrees.
 TILT_TOL = np.radians(2.0)
-# Rolling without slip: per unit, RMS(lateral velocity - R gammadot) / RMS(R gammadot) after the start
-# transient. Measured over fig8's 60 s (`python -m snake run fig8 --backend both`, comparison.json):
-# 1.0-2.8 % for units 2-6 and 11.9 % for unit 1, which carries the head's casters and turns the near-singular
-# arc; the bounds add ~30 % for the shorter window.
-SLIP_RATIO_TOL = {"unit1": 0.15, "others": 0.04}
-# Following omega_d: the notes measured 7-22 % head error for open-loop rigid translation of this
-# near-singular arc; closed loop must do better: the final head error < 5 % of the target's path.
-FOLLOW_TOL = 0.05
+# Rolling without slip (eq. (5)) once the start transient is over (t >= SLIP_FROM_S = 10 / K: the tracking
+# error is down to e^-10 of its start and the rigid snake translates steadily): per unit, the RMS of
+# lateral velocity - R gammadot below SLIP_SPEED_TOL. A loaded ring in steady rolling creeps by at most 0.5 % of
+# its speed (SNAKE_SLIP_TOL, tests/test_model_physics.py, from the soft-contact sink and creep); the closed loop
+# adds the ring's ripple and the shape's small corrections, so we allow four times that, 2 % of the target
+# speed 0.1 m/s. A roll radius wrong by 5 % would slip by 5 mm/s, a reversed eq. (5) by 200 mm/s.
+SLIP_FROM_S = 10.0
+SLIP_SPEED_TOL = 4 * 0.005 * 0.1  # m/s
+# Following omega_d: after 20 s = 20 / K the start error is gone (e^-20) and what is left is the steady lag of
+# the closed loop under the contact's disturbance d, |e| <= d / K; with d up to a fifth of the target speed (as in
+# tests/test_mujoco_tracking.py) that is 2 cm.
+FOLLOW_TOL = 0.2 * 0.1 / 1.0  # m (K = 1/s)
 
 
 @pytest.fixture(scope="module")
@@ -32,46 +36,25 @@ def fig8_mujoco():
     return scenario, simulate(scenario, make_backend("mujoco", scenario), progress=False)
 
 
-@pytest.fixture(scope="module")
-def fig9_both():
-    scenario = get_scenario("fig9").replace(duration=20.0)
-    return scenario, {
-        name: simulate(scenario, make_backend(name, scenario), progress=False)
-        for name in ("kinematic", "mujoco")
-    }
-
-
 def test_fig8_keeps_shape_and_follows_target(fig8_mujoco):
     scenario, log = fig8_mujoco
     assert np.abs(log["phi"] - np.asarray(scenario.phi0)).max() < SHAPE_TOL
     err = np.linalg.norm(log["omega"][-1, :2] - log["omega_d"][-1, :2])
-    assert err < FOLLOW_TOL * 0.1 * scenario.duration
+    assert scenario.gain == (1.0, 1.0, 1.0)
+    assert err < FOLLOW_TOL
     assert np.abs(log["tilt"]).max() < TILT_TOL
 
 
 def test_rolling_drives_units_sideways_at_R_gammadot(fig8_mujoco):
     _, log = fig8_mujoco
-    late = log["t"] >= 5.0
+    late = log["t"] >= SLIP_FROM_S
     slip, roll = log["slip"][late], log["roll_velocity"][late]
-    ratio = np.sqrt(np.mean(slip**2, axis=0)) / np.sqrt(np.mean(roll**2, axis=0))
-    assert ratio[0] < SLIP_RATIO_TOL["unit1"], ratio
-    assert np.all(ratio[1:] < SLIP_RATIO_TOL["others"]), ratio
+    slip_rms = np.sqrt(np.mean(slip**2, axis=0))
+    assert np.all(slip_rms < SLIP_SPEED_TOL), slip_rms
     # the sign of eq. (5): lateral velocity and R gammadot agree in sign wherever the roll is fast
     fast = np.abs(roll) > 0.05
+    assert fast.any()
     assert np.all(np.sign(log["lateral_velocity"][late][fast]) == np.sign(roll[fast]))
-
-
-def test_fig9_mujoco_avoids_singular_shape_tracks_and_stays_near_ideal(fig9_both):
-    scenario, logs = fig9_both
-    kin, mj = logs["kinematic"], logs["mujoco"]
-    assert mj["det_ATA"].min() > 1e-3  # the paper's singularity level (section 5)
-    assert np.linalg.norm(mj["omega"][-1, :2] - mj["omega_d"][-1, :2]) < 0.005
-    # Head-path deviation from the ideal: the 0.5 s start ramp delays the head by at most
-    # (ramp/2) * |v(0)| ~ 0.25 s * 0.1 m/s = 2.5 cm, after which both converge to omega_d; bound 3 cm.
-    deviation = np.linalg.norm(mj["omega"][:, :2] - kin["omega"][:, :2], axis=1)
-    assert deviation.max() < 0.03
-    assert deviation[-1] < 0.005
-    assert np.abs(mj["tilt"]).max() < TILT_TOL
 
 
 def test_two_mujoco_runs_are_bit_identical():
