@@ -108,10 +108,14 @@ def test_eq15_null_space_term_lies_in_null_D():
     np.testing.assert_allclose(D @ delta, 0.0, atol=IDENTITY_TOL)
 
 
-@pytest.mark.parametrize("n,rows_B", [(6, [1, 3, 5]), (6, None), (9, [0, 3, 6])])
-def test_eta_is_gradient_of_V_by_finite_differences(n, rows_B):
+@pytest.mark.parametrize("n,rows_B,weights", [
+    (6, [1, 3, 5], PotentialWeights.paper(L)),
+    (6, None, PotentialWeights.paper(L)),
+    (9, [0, 3, 6], PotentialWeights.paper(L)),
+    (6, [1, 3, 5], PotentialWeights(a=0.0, b=0.5)),  # the B term alone, with a weight below 1
+])
+def test_eta_is_gradient_of_V_by_finite_differences(n, rows_B, weights):
     rng = np.random.default_rng(5 + n)
-    weights = PotentialWeights.paper(L)
     rows_A = np.arange(n)
     rows_B = np.arange(n) if rows_B is None else np.array(rows_B)
     for _ in range(3):
@@ -237,7 +241,7 @@ DOCUMENTED_SHARES = {
 @pytest.mark.parametrize("split", sorted(DOCUMENTED_SHARES))
 @pytest.mark.parametrize("xi", [1.0, 0.4])
 @pytest.mark.parametrize("rows", [(1, 3, 5), (2, 4, 5)])
-@pytest.mark.parametrize("eps", [0.0, 0.05])
+@pytest.mark.parametrize("eps", [0.0, 0.05, 1.0])
 def test_eq11_14_composite_split_matches_its_defining_equations(split, xi, rows, eps):
     """Each term of eq. (11)-(14) for each reading, rebuilt from numpy's SVD pseudo-inverse:
     (11) u1 = B_m^+ A_m (c_j v) + eps (I - B_m^+ B_m) eta, (13) R u2_m = c_r A_m v,
@@ -293,6 +297,86 @@ def test_grouped_takeover_next_hands_over_round_robin():
     u = ctrl(0.6, omega, phi, np.zeros(9))  # compute() uses the group advance() chose: its rolls are still
     np.testing.assert_array_equal(u[9:][ctrl.index_groups[ctrl.motion_group]], 0.0)
     assert ctrl.info.motion_group == ctrl.motion_group
+    m = ctrl.index_groups[ctrl.motion_group]
+    assert ctrl.info.det_ATA_motion == pytest.approx(np.linalg.det(A[m].T @ A[m]), rel=1e-12)
+
+
+@pytest.mark.parametrize("takeover", ["best", "next"])
+def test_grouped_group_exactly_at_the_threshold_keeps_the_motion(takeover):
+    """Section 5: a group whose det(A_m^T A_m) falls *below* the threshold hands over; at it, it stays."""
+    omega, phi = np.array([0.0, 0.0, np.pi]), np.array(paper_initial_angles(9))
+    ctrl = build("grouped", 9, takeover=takeover)
+    ctrl.reset(0.0, omega, phi, np.zeros(9))
+    A, _ = constraint_matrices(omega, phi, L)
+    m = ctrl.index_groups[ctrl.motion_group]
+    ctrl.threshold = float(np.linalg.det(A[m].T @ A[m]))  # the same expression as the controller's
+    first = ctrl.motion_group
+    ctrl.advance(0.1, omega, phi, np.zeros(9))
+    assert ctrl.motion_group == first and ctrl.switch_times == []
+
+
+def test_grouped_groups_are_paper_units_converted_to_zero_based_indices():
+    from controllers.grouped import validate_groups
+
+    groups = validate_groups(9, ((1, 4, 7), (2, 5, 8), (3, 6, 9)))
+    assert [g.tolist() for g in groups] == [[0, 3, 6], [1, 4, 7], [2, 5, 8]]
+    assert [g.tolist() for g in validate_groups(6, ((6, 2, 4), (1, 3, 5)))] == [[1, 3, 5], [0, 2, 4]]  # 2 groups
+
+
+def test_eq15_null_space_law_by_value_and_its_term_ascends_V():
+    """u = D^+ A v + eps (I - D^+ D) [eta; 0] with numpy's pseudo-inverse, at eps = 0.05 and 1; the eps term
+    raises V to first order: dV = eta . dtheta = eps |P eta|^2 >= 0 (P the projector onto null(D), joint part)."""
+    rng = np.random.default_rng(15)
+    omega, phi, gamma = state(rng, 6)
+    A, B = constraint_matrices(omega, phi, L)
+    D = drive_matrix(B, R)
+    D_pinv = np.linalg.pinv(D)
+    eta = potential_gradient(omega, phi, L, A, B, np.arange(6), np.arange(6), PotentialWeights.paper(L))
+    eta1 = np.concatenate([eta, np.zeros(6)])
+    for eps in (0.05, 1.0):
+        ctrl = build("null_space", eps=eps)
+        u = ctrl(0.0, omega, phi, gamma)
+        v = command(ctrl, 0.0, omega)
+        np.testing.assert_allclose(u, D_pinv @ A @ v + eps * (eta1 - D_pinv @ D @ eta1), atol=IDENTITY_TOL)
+        delta = u - build("null_space", eps=0.0)(0.0, omega, phi, gamma)
+        assert eta @ delta[:6] > 0.0
+
+
+def test_eq11_composite_null_space_term_ascends_V():
+    """The eps term of eq. (11), eps (I - B_m^+ B_m) eta, raises V to first order: eta . delta = eps |P eta|^2."""
+    rng = np.random.default_rng(16)
+    for _ in range(3):
+        omega, phi, gamma = state(rng, 6)
+        delta = build("composite", eps=0.05)(0.0, omega, phi, gamma) - build("composite", eps=0.0)(
+            0.0, omega, phi, gamma)
+        A, B = constraint_matrices(omega, phi, L)
+        m = np.array([1, 3, 5])
+        eta = potential_gradient(omega, phi, L, A, B, np.arange(6), m, PotentialWeights.paper(L))
+        assert eta @ delta[:6] > 0.0
+
+
+def test_damped_solve_is_flagged_in_info_and_sigma_min_is_the_smallest_over_the_solves():
+    """With a threshold above every singular value of B_m the composite law's solve is damped: info says so."""
+    rng = np.random.default_rng(17)
+    omega, phi, gamma = state(rng, 6)
+    ctrl = build("composite", solve=SolveSettings(sigma_threshold=10.0, lambda_max=1e-2))
+    ctrl(0.0, omega, phi, gamma)
+    _, B = constraint_matrices(omega, phi, L)
+    assert ctrl.info.damped is True
+    assert ctrl.info.sigma_min == pytest.approx(np.linalg.svd(B[[1, 3, 5]], compute_uv=False).min(), rel=1e-12)
+    ctrl.pinv(np.diag([1.0, 2.0]))  # a second, undamped solve keeps the flag and the smaller sigma_min
+    assert ctrl.info.damped is True
+    assert ctrl.info.sigma_min == pytest.approx(np.linalg.svd(B[[1, 3, 5]], compute_uv=False).min(), rel=1e-12)
+    ctrl.pinv(np.diag([1e-4, 2.0]))
+    assert ctrl.info.sigma_min == pytest.approx(1e-4)
+
+
+def test_wrong_phi_shape_and_non_finite_command_raise_clear_errors():
+    ctrl = build("eq8")
+    with pytest.raises(ValueError, match=r"phi must have shape \(6,\), got \(5,\)"):
+        ctrl(0.0, np.array([0.0, 0.0, np.pi]), np.zeros(5), np.zeros(6))
+    with pytest.raises(FloatingPointError, match="ResolvedRateController produced a non-finite u at t = 0.5 s"):
+        ctrl(0.5, np.array([np.nan, 0.0, np.pi]), np.full(6, 0.3), np.zeros(6))
 
 
 @pytest.mark.parametrize("law", ["eq8", "roll_only", "composite", "null_space", "grouped"])
@@ -328,6 +412,11 @@ def test_defaults_are_the_papers_section_4_values():
     assert RollOnlyController(geometry=geometry).xi == 1.0
     composite = CompositeController(geometry=geometry)
     assert (composite.xi, composite.split, composite.configuration_rows) == (1.0, "normalised", (1, 3, 5))
+    assert composite.eps == 0.05  # Fig. 9
+    from controllers.null_space import NullSpaceController
+
+    null_space = NullSpaceController(geometry=geometry)
+    assert null_space.eps == 0.05 and null_space.weights == PotentialWeights.paper(0.05)  # Fig. 11
     assert composite.weights == PotentialWeights.paper(0.05)
     assert ResolvedRateController(geometry=geometry).drive == "joints"
     grouped = GroupedAlternationController(geometry=Geometry(n_units=9))
@@ -411,3 +500,6 @@ def test_split_rows_accepts_numpy_integers_and_gives_sorted_zero_based_rows():
     s, m = split_rows(6, (np.int64(5), 1, 3))
     np.testing.assert_array_equal(s, [0, 2, 4])
     np.testing.assert_array_equal(m, [1, 3, 5])
+    s, m = split_rows(6, (6, 2, 4))  # row n is a valid paper row
+    np.testing.assert_array_equal(s, [1, 3, 5])
+    np.testing.assert_array_equal(m, [0, 2, 4])
