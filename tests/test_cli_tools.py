@@ -1,6 +1,6 @@
 """The CLI tools that work on a finished run directory, on a short real run: `compare` rebuilds the comparison
 from the logs, `convergence` reruns MuJoCo at half the timestep, `preview` draws the GIF, and `load_config`
-gives back exactly the scenario and model the run used."""
+gives back exactly the scenario, model and command pipeline the run used."""
 
 import json
 import subprocess
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from snake.analysis.compare import load_log
-from snake.run.runner import load_config, model_params_for
+from snake.run.pipeline import PipelineSettings
+from snake.run.runner import load_config, model_params_for, pipeline_settings_of
 from snake.scenarios import get_scenario
 
 DURATION_S = 1.0
@@ -35,6 +36,7 @@ def test_load_config_returns_the_scenario_and_model_of_the_run(run_dir):
     assert scenario == expected
     assert model == model_params_for(expected, timestep=TIMESTEP_S)
     assert config["scenario_name"] == "fig9"
+    assert pipeline_settings_of(config) == PipelineSettings()  # the default pipeline, recorded
 
 
 def test_load_config_of_a_directory_without_config_names_the_file(tmp_path):
