@@ -409,7 +409,11 @@ def test_defaults_are_the_papers_section_4_values():
     assert PotentialWeights.paper(0.05).b == pytest.approx(0.1 / 1.5625e-8)  # l^6 = 1.5625e-8 m^6
     settings = SolveSettings()
     assert settings.sigma_threshold < geometry.half_length / 10  # exact at every shape the paper runs (docs)
-    assert RollOnlyController(geometry=geometry).xi == 1.0
+    roll_only = RollOnlyController(geometry=geometry)
+    assert roll_only.xi == 1.0
+    omega0 = np.array([0.0, 0.0, np.pi])  # on the default target at t = 0: v = omegadot_d = (0.1, 0, 0)
+    A, _ = constraint_matrices(omega0, np.full(6, 0.3), 0.05)
+    np.testing.assert_allclose(roll_only(0.0, omega0, np.full(6, 0.3), np.zeros(6))[6:], A @ [0.1, 0.0, 0.0] / 0.1)
     composite = CompositeController(geometry=geometry)
     assert (composite.xi, composite.split, composite.configuration_rows) == (1.0, "normalised", (1, 3, 5))
     assert composite.eps == 0.05  # Fig. 9
@@ -503,3 +507,11 @@ def test_split_rows_accepts_numpy_integers_and_gives_sorted_zero_based_rows():
     s, m = split_rows(6, (6, 2, 4))  # row n is a valid paper row
     np.testing.assert_array_equal(s, [1, 3, 5])
     np.testing.assert_array_equal(m, [0, 2, 4])
+
+
+def test_controller_without_a_control_law_cannot_be_built():
+    """compute() is abstract: a subclass that forgets the law fails at construction, not mid-run."""
+    from controllers.base import Controller
+
+    with pytest.raises(TypeError, match="abstract"):
+        Controller(geometry=Geometry(n_units=6))
