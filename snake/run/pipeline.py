@@ -12,7 +12,9 @@ pipeline shapes u into ``u_applied`` in three steps, in this order, each a pure 
    include 0 so that a joint already outside the range is never pushed (only kept from going further out).
    The range is the model's yaw range, kept inside |phi| < pi/2 by ``joint_limit_margin`` rad: beyond pi/2 the
    decoupling of eq. (2) flips the pitch by pi and the unit turns over, and near it the pitch rate grows as
-   1/cos(phi) (docs/paper-notes.md, "Joint limits in MuJoCo").
+   1/cos(phi) (docs/paper-notes.md, "Joint limits in MuJoCo"). With self-collision (the default) it is also
+   cut to the geometry's collision-free bend limit, beyond which neighbouring rings press on each other
+   (:func:`snake.model.bend_range.collision_free_range`: 39.6 deg at the paper geometry, 90 deg at clear).
 3. **Motor limit** (``motor_rate_budget``): the motor rates the command needs over the next control step, the
    chained decoupling of eq. (1)-(3) (:func:`snake.model.pose.joint_angles_for_planar_state`) followed by the
    coupled drive (:mod:`snake.model.coupling`), must stay within ``motor_rate_budget * ctrl_limit``. If they do
@@ -34,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import Controller
+from snake.model.bend_range import collision_free_range
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import joint_angles_for_planar_state
@@ -107,9 +110,10 @@ class CommandPipeline:
         if margin is None:
             self.joint_range = (-math.inf, math.inf)
         else:
+            bend = collision_free_range(params).bend_limit if params.self_collision else math.pi
             self.joint_range = (
-                max(params.yaw_range[0], -math.pi / 2) + margin,
-                min(params.yaw_range[1], math.pi / 2) - margin,
+                max(max(params.yaw_range[0], -math.pi / 2) + margin, -bend),
+                min(min(params.yaw_range[1], math.pi / 2) - margin, bend),
             )
 
     def ramp(self, t: float) -> float:

@@ -12,7 +12,7 @@ from threadpoolctl import threadpool_limits
 
 from snake.backends.base import Backend, PlanarState
 from snake.io.progress import Progress
-from snake.model.params import ModelParams
+from snake.model.params import ModelParams, geometry_for_roll_radius
 from snake.run.pipeline import CommandPipeline, PipelineSettings, ShapedController
 from snake.scenarios import Scenario
 
@@ -48,10 +48,14 @@ LOG_FIELDS = {
 
 def pipeline_for(scenario: Scenario, settings: PipelineSettings | None = None) -> CommandPipeline:
     """The command pipeline of ``settings`` (default PipelineSettings()) for ``scenario``'s geometry, the
-    model's other parameters at their defaults. ``pipeline_for(s, PipelineSettings.bare())`` is the paper's
-    bare model. (The runner builds one pipeline from the run's model and gives it to both backends.)"""
+    model's other parameters at their defaults (the geometry preset with the scenario's R, if there is one).
+    ``pipeline_for(s, PipelineSettings.bare())`` is the paper's bare model. (The runner builds one pipeline from
+    the run's model and gives it to both backends.)"""
     g = scenario.geometry
-    params = ModelParams(n_units=g.n_units, half_length=g.half_length, roll_radius=g.roll_radius)
+    if (geometry := geometry_for_roll_radius(g.roll_radius)) is not None:  # the preset's rings and range
+        params = ModelParams(n_units=g.n_units, half_length=g.half_length).with_geometry(geometry)
+    else:
+        params = ModelParams(n_units=g.n_units, half_length=g.half_length, roll_radius=g.roll_radius)
     return CommandPipeline(settings or PipelineSettings(), params, scenario.control_dt)
 
 
