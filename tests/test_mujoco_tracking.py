@@ -7,12 +7,18 @@ runs of `python -m snake run NAME --backend both`)."""
 import numpy as np
 import pytest
 
-from snake.run.runner import make_backend
+from snake.run.runner import make_backend, model_params_for, scenario_for_geometry
 from snake.run.simulate import simulate
 from snake.scenarios import SCENARIOS, get_scenario
 
 DURATION_S = {"fig7": 20.0}  # the ideal fig7 reaches the singular shape at ~12.6 s
 DEFAULT_DURATION_S = 12.0
+# Robot geometry per scenario: the paper's (R = 0.1 m) unless the ideal run bends a joint past the paper rings'
+# collision-free bend (0.691 rad; they touch at 39.6 deg), where the MuJoCo joint servo must hold the shape, a limit
+# the ideal model does not have: fig9-11 (ideal max |phi| 0.94-2.09 rad) then run on the "clear" rings
+# (R = 0.045 m, no contact before the yaw range ends, docs/model.md). test_geometry_premise checks the choice.
+GEOMETRY = {"fig9": "clear", "fig10": "clear", "fig11": "clear"}
+DEFAULT_GEOMETRY = "paper"
 # Link axes in the ground plane (issue 4, the decoupling of eq. (1)-(3)): every unit's tilt below 2 degrees.
 TILT_TOL = np.radians(2.0)
 # Closed-loop contraction: both backends run v = omegadot_d - K (omega - omega_d) on the same target, so the
@@ -41,8 +47,9 @@ AVOIDANCE_GAIN = 30.0
 AVOIDANCE_AFTER_S = 5.0
 DET_START_RTOL = 1e-3
 # Where both backends hold joints at the pipeline's joint range (fig10, fig11, ~95 % of the time), the laws'
-# rows no longer hold and the contraction argument fails; held joints are dragged sideways by the rolls. The
-# bound there is geometric: the MuJoCo head within one unit length 2l of the ideal head.
+# rows no longer hold and the contraction argument fails (held joints are dragged sideways by the rolls, slip
+# 30-60 mm/s): no head-deviation bound is derived there; those runs are checked for upright units and for the
+# singularity avoidance the law is for.
 
 
 @pytest.fixture(scope="module")
@@ -50,8 +57,11 @@ def runs():
     out = {}
     for name in SCENARIOS:
         scenario = get_scenario(name).replace(duration=DURATION_S.get(name, DEFAULT_DURATION_S))
+        geometry = GEOMETRY.get(name, DEFAULT_GEOMETRY)
+        scenario = scenario_for_geometry(scenario, geometry)
+        model = model_params_for(scenario, geometry=geometry)
         out[name] = scenario, {
-            backend: simulate(scenario, make_backend(backend, scenario), progress=False)
+            backend: simulate(scenario, make_backend(backend, scenario, model), progress=False)
             for backend in ("kinematic", "mujoco")
         }
     return out
@@ -84,7 +94,7 @@ def test_mujoco_head_contracts_onto_the_ideal_head(runs, name):
     the feedback rate K onto a ball of radius d_max / K."""
     scenario, logs = runs[name]
     kin = logs["kinematic"]
-    assert not kin["phi_at_limit"].any()  # the premise: every row of the law holds
+    assert not kin["phi_at_limit"].any()  # the premise: every row of the law holds (test_geometry_premise)
     t, K = kin["t"], float(scenario.gain[0])
     deviation = head_deviation(logs)
     k0 = int(np.searchsorted(t, CONTRACTION_FROM_S))
@@ -93,11 +103,19 @@ def test_mujoco_head_contracts_onto_the_ideal_head(runs, name):
     assert excess.max() <= 0.0, (t[k0 + excess.argmax()], deviation[k0 + excess.argmax()], bound[excess.argmax()])
 
 
-@pytest.mark.parametrize("name", ["fig10", "fig11"])
-def test_mujoco_head_stays_within_one_unit_of_the_ideal_where_joints_are_held(runs, name):
-    scenario, logs = runs[name]
-    assert logs["kinematic"]["phi_at_limit"].any()  # the premise: the joint range is active
-    assert head_deviation(logs).max() < 2.0 * scenario.geometry.half_length
+def test_geometry_premise(runs):
+    """The per-scenario geometry: the ideal run stays inside the paper rings' collision-free bend exactly where
+    the paper geometry is used, and the contraction test's scenarios never meet the pipeline's joint range."""
+    from snake.backends.joint_servo import robot_joint_limit
+
+    paper_limit = robot_joint_limit(model_params_for(get_scenario("fig9")))
+    for name, (_, logs) in runs.items():
+        beyond = np.abs(logs["kinematic"]["phi"]).max() > paper_limit
+        assert beyond == (GEOMETRY.get(name, DEFAULT_GEOMETRY) == "clear"), name
+    for name in ("fig8", "fig9", "fig12"):
+        assert not runs[name][1]["kinematic"]["phi_at_limit"].any(), name
+    for name in ("fig10", "fig11"):
+        assert runs[name][1]["kinematic"]["phi_at_limit"].any(), name
 
 
 def test_fig7_mujoco_reaches_a_singular_shape_and_loses_the_target_like_the_ideal(runs):
