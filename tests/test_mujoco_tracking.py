@@ -19,7 +19,7 @@ DEFAULT_DURATION_S = 12.0
 # (R = 0.045 m, no contact before the yaw range ends, docs/model.md). test_geometry_premise checks the choice.
 GEOMETRY = {"fig9": "clear", "fig10": "clear", "fig11": "clear"}
 DEFAULT_GEOMETRY = "paper"
-# Link axes in the ground plane (issue 4, the decoupling of eq. (1)-(3)): every unit's tilt below 2 degrees.
+# Link axes in the ground plane (the decoupling of eq. (1)-(3) keeps them there): every unit's tilt below 2 deg.
 TILT_TOL = np.radians(2.0)
 # Closed-loop contraction: both backends run v = omegadot_d - K (omega - omega_d) on the same target, so the
 # deviation between the two heads obeys Delta' = -K Delta + d, where d is the head velocity that contact and
