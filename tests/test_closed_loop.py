@@ -1,4 +1,4 @@
-"""The paper's controllers on the MuJoCo model: checks of issue 4 on short runs (the README's numbers come from
+"""The paper's controllers on the MuJoCo model: checks on short runs (the README's numbers come from
 the full 60 s runs, `python -m snake run NAME --backend both`)."""
 
 import json
@@ -12,9 +12,9 @@ from snake.run.runner import make_backend
 from snake.run.simulate import simulate
 from snake.scenarios import get_scenario
 
-# Shape kept while rolling (issue 4): every relative angle within 2 degrees of the initial one.
+# Shape kept while rolling: every relative angle within 2 degrees of the initial one.
 SHAPE_TOL = np.radians(2.0)
-# Link axes in the ground plane (issue 4): tilt of every unit < 2 degrees.
+# Link axes in the ground plane: tilt of every unit < 2 degrees.
 TILT_TOL = np.radians(2.0)
 # Rolling without slip (eq. (5)) once the start transient is over (t >= SLIP_FROM_S = 10 / K: the tracking
 # error is down to e^-10 of its start and the rigid snake translates steadily): per unit, the RMS of

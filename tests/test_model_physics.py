@@ -1,4 +1,4 @@
-"""Physics checks of issue 3: rolling without slip at R * gammadot (eq. 5) with the paper's sign, free axial
+"""Physics checks of the model: rolling without slip at R * gammadot (eq. 5) with the paper's sign, free axial
 motion, rigid sideways translation of a straight snake, the coupled drive, and 1 s of random commands without
 a MuJoCo warning. Each run is a few simulated seconds (about 10 s of wall time in all)."""
 
