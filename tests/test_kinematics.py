@@ -22,7 +22,7 @@ L = 0.05
 # and rounding error ~ eps |f| / H ~ 1e-10; 1e-7 leaves margin for n = 20.
 H = 1e-6
 FD_TOL = 1e-7
-# Closed-form rotations composed in double precision: errors are a few ulp; 1e-12 as the issue asks.
+# Closed-form rotations composed in double precision: errors are a few ulp; 1e-12 as required.
 ROT_TOL = 1e-12
 
 

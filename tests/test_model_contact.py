@@ -1,4 +1,4 @@
-"""Self-collision (issue: physically honest contact): which geoms may touch, what a contact between two
+"""Self-collision (physically honest contact): which geoms may touch, what a contact between two
 rings looks like, a tipped snake resting on the floor, and menagerie's model test for every file in models/."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from snake.model.params import GEOMETRIES, ModelParams
 from snake.model.pose import qpos_for_planar_state
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
-# The check of the issue: a snake dropped tilted from 5 cm comes to rest with no body more than 1 mm below
+# The requirement: a snake dropped tilted from 5 cm comes to rest with no body more than 1 mm below
 # the floor. (Soft contacts with solref (0.005, 1) sink a link by ~0.1 mm; a head that goes through the floor
 # sinks by its radius, 35 mm.)
 FLOOR_PENETRATION_MAX = 1e-3

@@ -1,4 +1,4 @@
-"""The ring-overlap check of the issue (logged qpos posed on models/scene7.xml, mj_geomDistance between the
+"""The ring-overlap check (logged qpos posed on models/scene7.xml, mj_geomDistance between the
 rollers of neighbouring units): it sees the touch angle, and on a short fig10 run it separates the model with
 self-collision (at most 2 mm) from the earlier one whose rings pass through each other."""
 
@@ -23,7 +23,7 @@ from snake.scenarios import get_scenario
 from snake.tools.overlap import ring_overlap
 
 SCENE7 = Path(__file__).resolve().parents[1] / "models" / "scene7.xml"
-# The issue's bound on the deepest overlap of neighbouring rings in a fig10 MuJoCo run at the paper geometry.
+# The required bound on the deepest overlap of neighbouring rings in a fig10 MuJoCo run at the paper geometry.
 OVERLAP_MAX = 2e-3
 SHORT_RUN = 1.0  # s of fig10: joints 3, 5 and 6 reach the 40 deg touch angle within 0.4 s
 
