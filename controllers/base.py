@@ -8,10 +8,10 @@ evaluated at every stage of an integrator); discrete decisions (the group switch
 :meth:`Controller.advance`, which a backend calls once per control step. After each call ``controller.info``
 describes the solve that produced u (damping, singular values, motion group) and holds the A, B it used.
 
-The per-call math of every law is one numba kernel in the law's module (``<law>_law``), called with the packed
-``common`` parameters of :func:`common_parameters`; the classes are thin wrappers that validate options, hold the
-discrete state and fill ``info``. The compiled ideal rollout calls the same kernels through
-:mod:`controllers.compiled`.
+The per-call math of every law is a numba kernel in the law's module (``<law>_u``: u from v, A, B; ``<law>_law``:
+the same from the state), called with the packed ``common`` parameters of :func:`common_parameters`; the classes
+are thin wrappers that validate options, hold the discrete state and fill ``info`` (``compute`` calls
+``<law>_u``). The compiled ideal rollout calls ``<law>_law`` through :mod:`controllers.compiled`.
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ import numpy as np
 
 from snake.core.angles import wrap_angle_scalar
 from snake.core.jit import njit
+from snake.core.kinematics import constraint_matrices_kernel
+from snake.core.linalg import damped_pinv
 
 __all__ = [
     "Geometry",
@@ -197,20 +199,34 @@ class Controller(ABC):
         if phi.shape != (self.n_units,):
             raise ValueError(f"phi must have shape ({self.n_units},), got {phi.shape}")
         omega = np.ascontiguousarray(omega, dtype=np.float64)
-        u, damped, sigma_min, det_motion, A, B = self.evaluate(float(t), omega, phi)
-        self.info = ControlInfo(damped=bool(damped), sigma_min=float(sigma_min),
-                                motion_group=self.info_motion_group(), det_ATA_motion=float(det_motion), A=A, B=B)
+        self.info = ControlInfo()
+        v = tracking_command_kernel(self.common(), float(t), omega)
+        A, B = constraint_matrices_kernel(float(omega[2]), phi, self.geometry.half_length)
+        self.info.A, self.info.B = A, B
+        u = self.compute(omega, phi, v, A, B)
         if not np.all(np.isfinite(u)):
             raise FloatingPointError(f"{type(self).__name__} produced a non-finite u at t = {t:.6g} s")
         return u
 
-    def info_motion_group(self) -> int:
-        """The motion group reported in info (grouped alternation overrides it), else -1."""
-        return -1
-
     @abstractmethod
-    def evaluate(self, t: float, omega: np.ndarray, phi: np.ndarray) -> tuple:
-        """Call the law's compiled kernel: (u (2n,), damped, sigma_min, det_ATA_motion, A (n, 3), B (n, n))."""
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """The control law proper: u (2n,) from v (3,) and eq. (6)'s A (n, 3), B (n, n) (a compiled kernel)."""
+
+    def record_solve(self, damped: bool, sigma_min: float) -> None:
+        """Record one (damped) solve in self.info: the damped flag sticks, sigma_min is the smallest so far
+        (nan: no solve)."""
+        if math.isnan(sigma_min):
+            return
+        self.info.damped = self.info.damped or damped
+        self.info.sigma_min = min(self.info.sigma_min, sigma_min) if math.isfinite(
+            self.info.sigma_min) else sigma_min
+
+    def pinv(self, M: np.ndarray) -> np.ndarray:
+        """Damped pseudo-inverse of M with this controller's settings; records the event in self.info."""
+        result = damped_pinv(M, self.solve.sigma_threshold, self.solve.lambda_max)
+        self.record_solve(result.damped, result.sigma_min)
+        return result.pinv
 
     @abstractmethod
     def compiled_law(self) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:

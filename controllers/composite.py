@@ -34,7 +34,7 @@ from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import damped_pinv_kernel
 
-__all__ = ["CompositeController", "split_rows", "composite_law", "LAW_CODE"]
+__all__ = ["CompositeController", "split_rows", "composite_law", "composite_u", "LAW_CODE"]
 
 LAW_CODE = 2  # controllers.compiled.law_command
 
@@ -71,9 +71,20 @@ def composite_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarr
     Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], nan, A (n, 3), B (n, n)).
     """
     v = tracking_command_kernel(common, t, omega)
+    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
+    u, damped, sigma_min, det_motion = composite_u(omega, phi, v, A, B, common, rows_s, rows_m, eps, joint_share,
+                                                   roll_share, a, b)
+    return u, damped, sigma_min, det_motion, A, B
+
+
+@njit
+def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
+                common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float, joint_share: float,
+                roll_share: float, a: float, b: float):
+    """Eq. (11)-(14) compiled, from v (3,) [m/s, m/s, rad/s], A (n, 3), B (n, n) at the state (omega, phi)
+    (for eta). Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], nan)."""
     l = common[C_HALF_LENGTH]
     R = common[C_ROLL_RADIUS]
-    A, B = constraint_matrices_kernel(omega[2], phi, l)
     n = phi.size
     Am = A[rows_m]
     Bm = B[rows_m]
@@ -93,7 +104,7 @@ def composite_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarr
         u[n + rows_s[k]] = u2s[k]
     for k in range(rows_m.size):
         u[n + rows_m[k]] = u2m[k]
-    return u, damped, sigma_min, np.nan, A, B  # eq. (14)
+    return u, damped, sigma_min, np.nan  # eq. (14)
 
 
 @dataclass
@@ -127,10 +138,22 @@ class CompositeController(Controller):
             return 1.0, self.xi
         return 1.0 / (1.0 + self.xi), self.xi / (1.0 + self.xi)
 
-    def evaluate(self, t, omega, phi):
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (11)-(14) with the shares (c_j, c_r) = :meth:`shares` of the chosen reading:
+
+        (11) u1 = B_m^+ A_m (c_j v) + eps (I - B_m^+ B_m) eta, eta = dV/dphi (controllers.manipulability);
+        (12) u2_s = (A_s (c_j + c_r) v - B_s u1) / R;  (13) u2_m = c_r A_m v / R;  (14) u = [u1; u2].
+        omega: (3,) [m, m, rad]; phi: (n,) rad (both for eta); v: (3,) [m/s, m/s, rad/s];
+        A: (n, 3) [1, 1, m]; B: (n, n) m. Returns u = [thetadot; gammadot]: (2n,) rad/s.
+        Compiled: :func:`composite_u`.
+        """
         joint_share, roll_share = self.shares()
-        return composite_law(t, omega, phi, self.common(), self.rows_s, self.rows_m, float(self.eps),
-                             float(joint_share), float(roll_share), float(self.weights.a), float(self.weights.b))
+        u, damped, sigma_min, _ = composite_u(omega, phi, v, A, B, self.common(), self.rows_s, self.rows_m,
+                                              float(self.eps), float(joint_share), float(roll_share),
+                                              float(self.weights.a), float(self.weights.b))
+        self.record_solve(bool(damped), float(sigma_min))
+        return u
 
     def compiled_law(self):
         joint_share, roll_share = self.shares()

@@ -34,8 +34,8 @@ from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import damped_pinv_kernel, gram_det3
 
-__all__ = ["GroupedAlternationController", "validate_groups", "group_dets", "grouped_law", "grouped_switch",
-           "LAW_CODE"]
+__all__ = ["GroupedAlternationController", "validate_groups", "group_dets", "grouped_law", "grouped_u",
+           "grouped_switch", "LAW_CODE"]
 
 TAKEOVERS = ("best", "next")
 LAW_CODE = 4  # controllers.compiled.law_command
@@ -105,7 +105,16 @@ def grouped_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray
     """
     v = tracking_command_kernel(common, t, omega)
     A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-    n = phi.size
+    u, damped, sigma_min, det_motion = grouped_u(v, A, B, common, group_of, motion_group)
+    return u, damped, sigma_min, det_motion, A, B
+
+
+@njit
+def grouped_u(v: np.ndarray, A: np.ndarray, B: np.ndarray, common: np.ndarray, group_of: np.ndarray,
+              motion_group: int):
+    """Section 5 compiled, from v (3,) [m/s, m/s, rad/s], A (n, 3), B (n, n). Returns (u (2n,) rad/s, damped,
+    sigma_min of B_m [m], det(A_m^T A_m) [m^2])."""
+    n = B.shape[0]
     m = group_members(group_of, motion_group, True)
     s = group_members(group_of, motion_group, False)
     Am = A[m]
@@ -117,7 +126,7 @@ def grouped_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray
     u2s = (A[s] @ v - B[s] @ u1) / common[C_ROLL_RADIUS]
     for k in range(s.size):
         u[n + s[k]] = u2s[k]
-    return u, damped, sigma_min, gram_det3(Am), A, B
+    return u, damped, sigma_min, gram_det3(Am)
 
 
 @dataclass
@@ -157,11 +166,21 @@ class GroupedAlternationController(Controller):
             self.motion_group = new
             self.switch_times.append(float(t))
 
-    def info_motion_group(self) -> int:
-        return self.motion_group
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (11)-(12) as section 5 uses them: no null-space term, the motion group's rolls still; motion
+        group m from :meth:`advance`, configuration units s = the rest:
 
-    def evaluate(self, t, omega, phi):
-        return grouped_law(t, omega, phi, self.common(), self.group_of, self.motion_group)
+        u1 = B_m^+ A_m v;  u2_m = 0;  u2_s = (A_s v - B_s u1) / R;  u = [u1; u2].
+        omega: (3,) [m, m, rad] and phi: (n,) rad (unused: A, B hold the state); v: (3,) [m/s, m/s, rad/s];
+        A: (n, 3) [1, 1, m]; B: (n, n) m. Returns u = [thetadot; gammadot]: (2n,) rad/s; sets
+        info.motion_group and info.det_ATA_motion = det(A_m^T A_m) [m^2]. Compiled: :func:`grouped_u`.
+        """
+        u, damped, sigma_min, det_motion = grouped_u(v, A, B, self.common(), self.group_of, self.motion_group)
+        self.record_solve(bool(damped), float(sigma_min))
+        self.info.motion_group = self.motion_group
+        self.info.det_ATA_motion = float(det_motion)
+        return u
 
     def compiled_law(self):
         empty = np.zeros(0, dtype=np.int64)

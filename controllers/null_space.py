@@ -24,7 +24,7 @@ from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel, drive_matrix_kernel
 from snake.core.linalg import damped_pinv_kernel
 
-__all__ = ["NullSpaceController", "null_space_law", "LAW_CODE"]
+__all__ = ["NullSpaceController", "null_space_law", "null_space_u", "LAW_CODE"]
 
 LAW_CODE = 3  # controllers.compiled.law_command
 
@@ -38,8 +38,17 @@ def null_space_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndar
     unit of eta; a, b: weights of V. Returns (u (2n,) rad/s, damped, sigma_min of D [m], nan, A, B).
     """
     v = tracking_command_kernel(common, t, omega)
+    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
+    u, damped, sigma_min, det_motion = null_space_u(omega, phi, v, A, B, common, eps, a, b)
+    return u, damped, sigma_min, det_motion, A, B
+
+
+@njit
+def null_space_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
+                 common: np.ndarray, eps: float, a: float, b: float):
+    """Eq. (15) compiled, from v (3,) [m/s, m/s, rad/s], A (n, 3), B (n, n) at the state (omega, phi) (for
+    eta). Returns (u (2n,) rad/s, damped, sigma_min of D [m], nan)."""
     l = common[C_HALF_LENGTH]
-    A, B = constraint_matrices_kernel(omega[2], phi, l)
     n = phi.size
     D = drive_matrix_kernel(B, common[C_ROLL_RADIUS])
     D_pinv, sigma_min, damped = damped_pinv_kernel(D, common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
@@ -51,7 +60,7 @@ def null_space_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndar
         for k in range(n):
             eta1[k] = eta[k]
         u = u + eps * (eta1 - D_pinv @ (D @ eta1))
-    return u, damped, sigma_min, np.nan, A, B
+    return u, damped, sigma_min, np.nan
 
 
 @dataclass
@@ -68,9 +77,18 @@ class NullSpaceController(Controller):
         if self.weights is None:
             self.weights = PotentialWeights.paper(self.geometry.half_length)
 
-    def evaluate(self, t, omega, phi):
-        return null_space_law(t, omega, phi, self.common(), float(self.eps), float(self.weights.a),
-                              float(self.weights.b))
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (15): u = D^+ A v + (I - D^+ D) eps eta1, eta1 = [eta; 0], D = [B, R E] (eq. (7)).
+
+        eta = dV/dphi over all rows of A and B (controllers.manipulability). omega: (3,) [m, m, rad];
+        phi: (n,) rad (both for eta); v: (3,) [m/s, m/s, rad/s]; A: (n, 3) [1, 1, m]; B: (n, n) m.
+        Returns u = [thetadot; gammadot]: (2n,) rad/s. Compiled: :func:`null_space_u`.
+        """
+        u, damped, sigma_min, _ = null_space_u(omega, phi, v, A, B, self.common(), float(self.eps),
+                                               float(self.weights.a), float(self.weights.b))
+        self.record_solve(bool(damped), float(sigma_min))
+        return u
 
     def compiled_law(self):
         empty = np.zeros(0, dtype=np.int64)

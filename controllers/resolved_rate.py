@@ -22,7 +22,7 @@ from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel, drive_matrix_kernel
 from snake.core.linalg import damped_pinv_kernel
 
-__all__ = ["ResolvedRateController", "resolved_rate_law", "LAW_CODE"]
+__all__ = ["ResolvedRateController", "resolved_rate_law", "resolved_rate_u", "LAW_CODE"]
 
 DRIVES = ("joints", "full")
 LAW_CODE = 0  # controllers.compiled.law_command
@@ -30,14 +30,25 @@ LAW_CODE = 0  # controllers.compiled.law_command
 
 @njit
 def resolved_rate_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, full_drive: bool):
-    """Eq. (8) compiled: u = D^+ A v with D = B (u2 = 0) or, with full_drive, D = [B, R E].
+    """Eq. (8) from the state: v, eq. (6)'s A and B, then :func:`resolved_rate_u`.
 
     t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters.
     Returns (u (2n,) rad/s, damped, sigma_min of D [m], nan, A (n, 3), B (n, n)).
     """
     v = tracking_command_kernel(common, t, omega)
     A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-    n = phi.size
+    u, damped, sigma_min, det_motion = resolved_rate_u(v, A, B, common, full_drive)
+    return u, damped, sigma_min, det_motion, A, B
+
+
+@njit
+def resolved_rate_u(v: np.ndarray, A: np.ndarray, B: np.ndarray, common: np.ndarray, full_drive: bool):
+    """Eq. (8) compiled: u = D^+ A v with D = B (u2 = 0) or, with full_drive, D = [B, R E].
+
+    v: (3,) [m/s, m/s, rad/s]; A: (n, 3) [1, 1, m]; B: (n, n) m; common: see common_parameters.
+    Returns (u (2n,) rad/s, damped, sigma_min of D [m], nan).
+    """
+    n = B.shape[0]
     Av = A @ v
     if full_drive:
         D = drive_matrix_kernel(B, common[C_ROLL_RADIUS])
@@ -49,7 +60,7 @@ def resolved_rate_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.n
         u = np.zeros(2 * n)
         for i in range(n):
             u[i] = u1[i]
-    return u, damped, sigma_min, np.nan, A, B
+    return u, damped, sigma_min, np.nan
 
 
 @dataclass
@@ -63,8 +74,18 @@ class ResolvedRateController(Controller):
         if self.drive not in DRIVES:
             raise ValueError(f"drive must be one of {DRIVES}, got {self.drive!r}")
 
-    def evaluate(self, t, omega, phi):
-        return resolved_rate_law(t, omega, phi, self.common(), self.drive == "full")
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (8): u = D^+ A v, D^+ = D^T (D D^T)^-1 (damped near singular D, snake.core.linalg).
+
+        drive="joints": D = B, u = [B^+ A v; 0] (rolls held); drive="full": D = [B, R E] of eq. (7).
+        omega: (3,) [m, m, rad] (unused: A, B already hold the state); phi: (n,) rad (unused);
+        v: (3,) [m/s, m/s, rad/s] = omegadot_d - K (omega - omega_d); A: (n, 3) [1, 1, m]; B: (n, n) m.
+        Returns u = [thetadot; gammadot]: (2n,) rad/s. Compiled: :func:`resolved_rate_u`.
+        """
+        u, damped, sigma_min, _ = resolved_rate_u(v, A, B, self.common(), self.drive == "full")
+        self.record_solve(bool(damped), float(sigma_min))
+        return u
 
     def compiled_law(self):
         empty = np.zeros(0, dtype=np.int64)

@@ -15,7 +15,7 @@ from controllers.base import C_HALF_LENGTH, C_ROLL_RADIUS, Controller, tracking_
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 
-__all__ = ["RollOnlyController", "roll_only_law", "LAW_CODE"]
+__all__ = ["RollOnlyController", "roll_only_law", "roll_only_u", "LAW_CODE"]
 
 LAW_CODE = 1  # controllers.compiled.law_command
 
@@ -29,12 +29,20 @@ def roll_only_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarr
     """
     v = tracking_command_kernel(common, t, omega)
     A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-    n = phi.size
+    u, damped, sigma_min, det_motion = roll_only_u(v, A, common, xi)
+    return u, damped, sigma_min, det_motion, A, B
+
+
+@njit
+def roll_only_u(v: np.ndarray, A: np.ndarray, common: np.ndarray, xi: float):
+    """Eq. (13) with u1 = 0, compiled: u = [0; xi A v / R]. v: (3,) [m/s, m/s, rad/s]; A: (n, 3) [1, 1, m].
+    Returns (u (2n,) rad/s, False, nan, nan)."""
+    n = A.shape[0]
     u = np.zeros(2 * n)
     u2 = xi * (A @ v) / common[C_ROLL_RADIUS]
     for i in range(n):
         u[n + i] = u2[i]
-    return u, False, np.nan, np.nan, A, B
+    return u, False, np.nan, np.nan
 
 
 @dataclass
@@ -48,8 +56,15 @@ class RollOnlyController(Controller):
         if not math.isfinite(self.xi):
             raise ValueError(f"xi must be finite, got {self.xi!r}")
 
-    def evaluate(self, t, omega, phi):
-        return roll_only_law(t, omega, phi, self.common(), float(self.xi))
+    def compute(self, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray,
+                B: np.ndarray) -> np.ndarray:
+        """Eq. (13) with u1 = 0: u = [0; xi A v / R], every unit's roll carries its own row of eq. (6).
+
+        omega: (3,) [m, m, rad] and phi: (n,) rad (unused: A holds the state); v: (3,) [m/s, m/s, rad/s];
+        A: (n, 3) [1, 1, m]; B: (n, n) m (unused, the joints are still). Returns u: (2n,) rad/s.
+        Compiled: :func:`roll_only_u`.
+        """
+        return roll_only_u(v, A, self.common(), float(self.xi))[0]
 
     def compiled_law(self):
         empty = np.zeros(0, dtype=np.int64)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from controllers import make_controller
-from controllers.base import Geometry, LinearTarget
+from controllers.base import Geometry, LinearTarget, SolveSettings
 from controllers.manipulability import PotentialWeights, potential, potential_gradient
 from snake.core.kinematics import constraint_matrices, drive_matrix
 from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
@@ -23,11 +23,11 @@ def state(rng, n):
 
 
 def build(law, n=6, **options):
+    options.setdefault("gain", np.ones(3))
     return make_controller(
         law,
         geometry=Geometry(n_units=n, half_length=L, roll_radius=R),
         target=LinearTarget(),
-        gain=np.ones(3),
         **options,
     )
 
@@ -108,10 +108,14 @@ def test_eq15_null_space_term_lies_in_null_D():
     np.testing.assert_allclose(D @ delta, 0.0, atol=IDENTITY_TOL)
 
 
-@pytest.mark.parametrize("n,rows_B", [(6, [1, 3, 5]), (6, None), (9, [0, 3, 6])])
-def test_eta_is_gradient_of_V_by_finite_differences(n, rows_B):
+@pytest.mark.parametrize("n,rows_B,weights", [
+    (6, [1, 3, 5], PotentialWeights.paper(L)),
+    (6, None, PotentialWeights.paper(L)),
+    (9, [0, 3, 6], PotentialWeights.paper(L)),
+    (6, [1, 3, 5], PotentialWeights(a=0.0, b=0.5)),  # the B term alone, with a weight below 1
+])
+def test_eta_is_gradient_of_V_by_finite_differences(n, rows_B, weights):
     rng = np.random.default_rng(5 + n)
-    weights = PotentialWeights.paper(L)
     rows_A = np.arange(n)
     rows_B = np.arange(n) if rows_B is None else np.array(rows_B)
     for _ in range(3):
@@ -179,7 +183,6 @@ def test_grouped_switches_to_best_group_below_threshold():
 def test_damped_solve_returns_finite_u_at_singular_matrix():
     """eq8 with the joints drive inverts B (always invertible); the head solve inverts A. At a straight shape
     A is singular: the ideal backend's damped solve returns a finite head velocity and flags it."""
-    from controllers.base import SolveSettings
     from snake.backends.kinematic import head_velocity
 
     omega, phi = np.array([0.0, 0.0, np.pi]), np.zeros(6)
@@ -224,3 +227,291 @@ def test_damped_solve_returns_finite_u_at_singular_matrix():
 def test_bad_input_raises_value_error_naming_parameter(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+# The shares (joint, roll) of v on the motion rows, written from the table of docs/paper-notes.md, decision 5,
+# not from the controller: the head velocity implied by the motion rows is (joint + roll) v.
+DOCUMENTED_SHARES = {
+    "literal": lambda xi: (1.0, xi),
+    "normalised": lambda xi: (1.0 / (1.0 + xi), xi / (1.0 + xi)),
+    "complementary": lambda xi: (1.0 - xi, xi),
+}
+
+
+@pytest.mark.parametrize("split", sorted(DOCUMENTED_SHARES))
+@pytest.mark.parametrize("xi", [1.0, 0.4])
+@pytest.mark.parametrize("rows", [(1, 3, 5), (2, 4, 5)])
+@pytest.mark.parametrize("eps", [0.0, 0.05, 1.0])
+def test_eq11_14_composite_split_matches_its_defining_equations(split, xi, rows, eps):
+    """Each term of eq. (11)-(14) for each reading, rebuilt from numpy's SVD pseudo-inverse:
+    (11) u1 = B_m^+ A_m (c_j v) + eps (I - B_m^+ B_m) eta, (13) R u2_m = c_r A_m v,
+    (12) R u2_s = A_s (c_j + c_r) v - B_s u1, with (c_j, c_r) the documented shares of the reading."""
+    rng = np.random.default_rng(12)
+    n = 6
+    ctrl = build("composite", n, configuration_rows=rows, eps=eps, xi=xi, split=split)
+    c_j, c_r = DOCUMENTED_SHARES[split](xi)
+    s = np.array(sorted(r - 1 for r in rows))
+    m = np.setdiff1d(np.arange(n), s)
+    for _ in range(3):
+        omega, phi, gamma = state(rng, n)
+        u = ctrl(0.0, omega, phi, gamma)
+        A, B = constraint_matrices(omega, phi, L)
+        v = command(ctrl, 0.0, omega)
+        Bm_pinv = np.linalg.pinv(B[m])
+        eta = potential_gradient(omega, phi, L, A, B, np.arange(n), m, PotentialWeights.paper(L))
+        u1 = Bm_pinv @ (c_j * A[m] @ v) + eps * (eta - Bm_pinv @ B[m] @ eta)
+        np.testing.assert_allclose(u[:n], u1, atol=IDENTITY_TOL)
+        np.testing.assert_allclose(R * u[n:][m], c_r * A[m] @ v, atol=IDENTITY_TOL)
+        np.testing.assert_allclose(R * u[n:][s], A[s] @ ((c_j + c_r) * v) - B[s] @ u1, atol=IDENTITY_TOL)
+        # the joints of the motion rows deliver exactly their share: B_m u1 = c_j A_m v (the eps term is null)
+        np.testing.assert_allclose(B[m] @ u[:n], c_j * A[m] @ v, atol=IDENTITY_TOL)
+
+
+def test_eq11_complementary_with_xi_one_leaves_the_joints_only_the_null_space_term():
+    """The paper's xi = 1 in the complementary reading: c_j = 0, so u1 is the eps term alone, in null(B_m)."""
+    rng = np.random.default_rng(13)
+    ctrl = build("composite", 6, configuration_rows=(1, 3, 5), eps=0.0, xi=1.0, split="complementary")
+    omega, phi, gamma = state(rng, 6)
+    np.testing.assert_allclose(ctrl(0.0, omega, phi, gamma)[:6], 0.0, atol=IDENTITY_TOL)
+
+
+def test_grouped_takeover_next_hands_over_round_robin():
+    """takeover="next": a motion group below the threshold hands over to the next group in order, whatever the
+    next group's det (here every group is below: "best" would keep the group), and keeps it while above."""
+    omega, phi = np.array([0.0, 0.0, np.pi]), np.array(paper_initial_angles(9))
+    A, _ = constraint_matrices(omega, phi, L)
+    ctrl = build("grouped", 9, threshold=1e-3, takeover="next")
+    ctrl.reset(0.0, omega, phi, np.zeros(9))
+    dets = [np.linalg.det(A[g].T @ A[g]) for g in ctrl.index_groups]
+    first = ctrl.motion_group
+    ctrl.threshold = 0.5 * min(dets)  # every group above: no switch
+    ctrl.advance(0.1, omega, phi, np.zeros(9))
+    assert ctrl.motion_group == first and ctrl.switch_times == []
+    ctrl.threshold = 10.0 * max(dets)  # every group below: round robin, one step per advance
+    order = []
+    for k in range(4):
+        ctrl.advance(0.2 + 0.1 * k, omega, phi, np.zeros(9))
+        order.append(ctrl.motion_group)
+    assert order == [(first + k + 1) % 3 for k in range(4)]
+    np.testing.assert_allclose(ctrl.switch_times, [0.2, 0.3, 0.4, 0.5])
+    u = ctrl(0.6, omega, phi, np.zeros(9))  # compute() uses the group advance() chose: its rolls are still
+    np.testing.assert_array_equal(u[9:][ctrl.index_groups[ctrl.motion_group]], 0.0)
+    assert ctrl.info.motion_group == ctrl.motion_group
+    m = ctrl.index_groups[ctrl.motion_group]
+    assert ctrl.info.det_ATA_motion == pytest.approx(np.linalg.det(A[m].T @ A[m]), rel=1e-12)
+
+
+@pytest.mark.parametrize("takeover", ["best", "next"])
+def test_grouped_group_exactly_at_the_threshold_keeps_the_motion(takeover):
+    """Section 5: a group whose det(A_m^T A_m) falls *below* the threshold hands over; at it, it stays."""
+    omega, phi = np.array([0.0, 0.0, np.pi]), np.array(paper_initial_angles(9))
+    ctrl = build("grouped", 9, takeover=takeover)
+    ctrl.reset(0.0, omega, phi, np.zeros(9))
+    A, _ = constraint_matrices(omega, phi, L)
+    m = ctrl.index_groups[ctrl.motion_group]
+    ctrl.threshold = float(np.linalg.det(A[m].T @ A[m]))  # the same expression as the controller's
+    first = ctrl.motion_group
+    ctrl.advance(0.1, omega, phi, np.zeros(9))
+    assert ctrl.motion_group == first and ctrl.switch_times == []
+
+
+def test_grouped_groups_are_paper_units_converted_to_zero_based_indices():
+    from controllers.grouped import validate_groups
+
+    groups = validate_groups(9, ((1, 4, 7), (2, 5, 8), (3, 6, 9)))
+    assert [g.tolist() for g in groups] == [[0, 3, 6], [1, 4, 7], [2, 5, 8]]
+    assert [g.tolist() for g in validate_groups(6, ((6, 2, 4), (1, 3, 5)))] == [[1, 3, 5], [0, 2, 4]]  # 2 groups
+
+
+def test_eq15_null_space_law_by_value_and_its_term_ascends_V():
+    """u = D^+ A v + eps (I - D^+ D) [eta; 0] with numpy's pseudo-inverse, at eps = 0.05 and 1; the eps term
+    raises V to first order: dV = eta . dtheta = eps |P eta|^2 >= 0 (P the projector onto null(D), joint part)."""
+    rng = np.random.default_rng(15)
+    omega, phi, gamma = state(rng, 6)
+    A, B = constraint_matrices(omega, phi, L)
+    D = drive_matrix(B, R)
+    D_pinv = np.linalg.pinv(D)
+    eta = potential_gradient(omega, phi, L, A, B, np.arange(6), np.arange(6), PotentialWeights.paper(L))
+    eta1 = np.concatenate([eta, np.zeros(6)])
+    for eps in (0.05, 1.0):
+        ctrl = build("null_space", eps=eps)
+        u = ctrl(0.0, omega, phi, gamma)
+        v = command(ctrl, 0.0, omega)
+        np.testing.assert_allclose(u, D_pinv @ A @ v + eps * (eta1 - D_pinv @ D @ eta1), atol=IDENTITY_TOL)
+        delta = u - build("null_space", eps=0.0)(0.0, omega, phi, gamma)
+        assert eta @ delta[:6] > 0.0
+
+
+def test_eq11_composite_null_space_term_ascends_V():
+    """The eps term of eq. (11), eps (I - B_m^+ B_m) eta, raises V to first order: eta . delta = eps |P eta|^2."""
+    rng = np.random.default_rng(16)
+    for _ in range(3):
+        omega, phi, gamma = state(rng, 6)
+        delta = build("composite", eps=0.05)(0.0, omega, phi, gamma) - build("composite", eps=0.0)(
+            0.0, omega, phi, gamma)
+        A, B = constraint_matrices(omega, phi, L)
+        m = np.array([1, 3, 5])
+        eta = potential_gradient(omega, phi, L, A, B, np.arange(6), m, PotentialWeights.paper(L))
+        assert eta @ delta[:6] > 0.0
+
+
+def test_damped_solve_is_flagged_in_info_and_sigma_min_is_the_smallest_over_the_solves():
+    """With a threshold above every singular value of B_m the composite law's solve is damped: info says so."""
+    rng = np.random.default_rng(17)
+    omega, phi, gamma = state(rng, 6)
+    ctrl = build("composite", solve=SolveSettings(sigma_threshold=10.0, lambda_max=1e-2))
+    ctrl(0.0, omega, phi, gamma)
+    _, B = constraint_matrices(omega, phi, L)
+    assert ctrl.info.damped is True
+    assert ctrl.info.sigma_min == pytest.approx(np.linalg.svd(B[[1, 3, 5]], compute_uv=False).min(), rel=1e-12)
+    ctrl.pinv(np.diag([1.0, 2.0]))  # a second, undamped solve keeps the flag and the smaller sigma_min
+    assert ctrl.info.damped is True
+    assert ctrl.info.sigma_min == pytest.approx(np.linalg.svd(B[[1, 3, 5]], compute_uv=False).min(), rel=1e-12)
+    ctrl.pinv(np.diag([1e-4, 2.0]))
+    assert ctrl.info.sigma_min == pytest.approx(1e-4)
+
+
+def test_wrong_phi_shape_and_non_finite_command_raise_clear_errors():
+    ctrl = build("eq8")
+    with pytest.raises(ValueError, match=r"phi must have shape \(6,\), got \(5,\)"):
+        ctrl(0.0, np.array([0.0, 0.0, np.pi]), np.zeros(5), np.zeros(6))
+    with pytest.raises(FloatingPointError, match="ResolvedRateController produced a non-finite u at t = 0.5 s"):
+        ctrl(0.5, np.array([np.nan, 0.0, np.pi]), np.full(6, 0.3), np.zeros(6))
+
+
+@pytest.mark.parametrize("law", ["eq8", "roll_only", "composite", "null_space", "grouped"])
+def test_every_control_law_documents_its_equation_shapes_and_units(law):
+    """House rule 1: the control law proper starts `Eq. (N):` and gives the shapes and units of u."""
+    from controllers import LAWS
+
+    doc = LAWS[law].compute.__doc__ or ""
+    assert doc.startswith("Eq. ("), doc
+    for fragment in ("v: (3,)", "A: (n, 3)", "B: (n, n)", "(2n,) rad/s"):
+        assert fragment in doc, (law, fragment)
+
+
+def test_defaults_are_the_papers_section_4_values():
+    """Section 4: l = 0.05 m, R = 0.1 m, K = diag(1, 1, 1), omega_d = [0.1 t, 0, pi], a = 1/l^2, b = 0.1/l^6,
+    xi = 1 (Fig. 8-10), the singularity threshold det(A_m^T A_m) = 0.001 m^2 of section 5."""
+    from controllers.base import Controller
+    from controllers.composite import CompositeController
+    from controllers.grouped import GroupedAlternationController
+    from controllers.resolved_rate import ResolvedRateController
+    from controllers.roll_only import RollOnlyController
+
+    geometry = Geometry(n_units=6)
+    assert (geometry.half_length, geometry.roll_radius) == (0.05, 0.1)
+    target = LinearTarget()
+    np.testing.assert_array_equal(target.pose(2.0), [0.2, 0.0, np.pi])
+    np.testing.assert_array_equal(target.rate(2.0), [0.1, 0.0, 0.0])
+    assert PotentialWeights.paper(0.05) == PotentialWeights(a=1 / 0.05**2, b=0.1 / 0.05**6)
+    assert PotentialWeights.paper(0.05).a == pytest.approx(400.0)
+    assert PotentialWeights.paper(0.05).b == pytest.approx(0.1 / 1.5625e-8)  # l^6 = 1.5625e-8 m^6
+    settings = SolveSettings()
+    assert settings.sigma_threshold < geometry.half_length / 10  # exact at every shape the paper runs (docs)
+    roll_only = RollOnlyController(geometry=geometry)
+    assert roll_only.xi == 1.0
+    omega0 = np.array([0.0, 0.0, np.pi])  # on the default target at t = 0: v = omegadot_d = (0.1, 0, 0)
+    A, _ = constraint_matrices(omega0, np.full(6, 0.3), 0.05)
+    np.testing.assert_allclose(roll_only(0.0, omega0, np.full(6, 0.3), np.zeros(6))[6:], A @ [0.1, 0.0, 0.0] / 0.1)
+    composite = CompositeController(geometry=geometry)
+    assert (composite.xi, composite.split, composite.configuration_rows) == (1.0, "normalised", (1, 3, 5))
+    assert composite.eps == 0.05  # Fig. 9
+    from controllers.null_space import NullSpaceController
+
+    null_space = NullSpaceController(geometry=geometry)
+    assert null_space.eps == 0.05 and null_space.weights == PotentialWeights.paper(0.05)  # Fig. 11
+    assert composite.weights == PotentialWeights.paper(0.05)
+    assert ResolvedRateController(geometry=geometry).drive == "joints"
+    grouped = GroupedAlternationController(geometry=Geometry(n_units=9))
+    assert (grouped.threshold, grouped.takeover) == (1e-3, "best")
+    assert grouped.groups == ((1, 4, 7), (2, 5, 8), (3, 6, 9))
+    np.testing.assert_array_equal(composite.gain, [1.0, 1.0, 1.0])
+    assert issubclass(CompositeController, Controller)
+
+
+def test_fresh_info_says_no_damping_and_no_motion_group():
+    """After a call at a regular shape: damped False, motion_group -1 and det_ATA_motion nan for every law but
+    the grouped one, sigma_min the smallest singular value of the inverted matrix."""
+    rng = np.random.default_rng(14)
+    omega, phi, gamma = state(rng, 6)
+    ctrl = build("eq8", drive="joints")
+    ctrl(0.0, omega, phi, gamma)
+    _, B = constraint_matrices(omega, phi, L)
+    assert ctrl.info.damped is False
+    assert ctrl.info.motion_group == -1 and np.isnan(ctrl.info.det_ATA_motion)
+    assert ctrl.info.sigma_min == pytest.approx(np.linalg.svd(B, compute_uv=False).min(), rel=1e-12)
+    ctrl.reset(0.0, omega, phi, gamma)
+    assert np.isnan(ctrl.info.sigma_min) and ctrl.info.A is None
+
+
+@pytest.mark.parametrize("cls_name", ["Geometry", "LinearTarget", "SolveSettings", "PotentialWeights"])
+def test_configuration_dataclasses_are_frozen_and_keyword_only(cls_name):
+    """House rule 5: configuration is frozen and keyword-only."""
+    import dataclasses
+
+    from controllers import base, manipulability
+
+    cls = getattr(base, cls_name, None) or getattr(manipulability, cls_name)
+    params = cls.__dataclass_params__
+    assert params.frozen
+    assert all(f.kw_only for f in dataclasses.fields(cls))
+
+
+@pytest.mark.parametrize(
+    "make,message",
+    [
+        (lambda: Geometry(n_units=True), "n_units must be an integer"),
+        (lambda: Geometry(n_units=6.0), "n_units must be an integer"),
+        (lambda: Geometry(n_units=6, half_length=-0.05), "half_length must be a finite number > 0 m,"),
+        (lambda: Geometry(n_units=6, roll_radius=0.0), "roll_radius must be a finite number > 0 m,"),
+        (lambda: LinearTarget(start=(0.0, 0.0)), r"target.start must be 3 finite numbers \[m, m, rad\]"),
+        (lambda: LinearTarget(velocity=(0.1, float("nan"), 0.0)), "target.velocity must be 3 finite"),
+        (lambda: build("eq8", gain=[1.0, -1.0, 1.0]), "gain must be 3 finite numbers >= 0"),
+        (lambda: build("eq8", gain=[1.0, 1.0]), "gain must be 3 finite numbers >= 0"),
+        (lambda: build("eq8", gain=[1.0, np.inf, 1.0]), "gain must be 3 finite numbers >= 0"),
+        (lambda: build("composite", eps=float("nan")), "eps must be finite"),
+        (lambda: build("composite", xi=float("inf")), "xi must be finite"),
+        (lambda: build("composite", split="halves"), "split must be one of"),
+        (lambda: build("composite", xi=-1.0), "xi must be > -1"),
+        (lambda: build("null_space", eps=float("nan")), "eps must be finite"),
+        (lambda: build("roll_only", xi=float("nan")), "xi must be finite"),
+        (lambda: build("grouped", 9, takeover="random"), "takeover must be one of"),
+        (lambda: build("grouped", 9, threshold=float("inf")), "threshold must be finite"),
+        (lambda: build("grouped", 6, groups=((1, 2, 3, 4, 5, 6),)), "at least 2 groups"),
+        (lambda: build("grouped", 6, groups=((1, 2, 3, 4), (5, 6))), "needs >= 3 units"),
+        (lambda: PotentialWeights(a=-1.0, b=0.0), "potential weight a must be finite and >= 0"),
+        (lambda: PotentialWeights(a=1.0, b=float("nan")), "potential weight b must be finite and >= 0"),
+        (lambda: SolveSettings(sigma_threshold=0.0), "sigma_threshold must be a finite number > 0 m"),
+        (lambda: SolveSettings(lambda_max=-1.0), "lambda_max must be a finite number > 0 m"),
+    ],
+)
+def test_bad_configuration_raises_value_error_naming_field_and_unit(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_zero_gain_and_zero_potential_weight_are_valid():
+    """K = 0 (open loop) and a = 0 or b = 0 (one term of V) are allowed: the bounds are >= 0, not > 0."""
+    ctrl = build("eq8", gain=[0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(ctrl.gain, 0.0)
+    assert PotentialWeights(a=0.0, b=0.0).a == 0.0
+
+
+def test_split_rows_accepts_numpy_integers_and_gives_sorted_zero_based_rows():
+    from controllers.composite import split_rows
+
+    s, m = split_rows(6, (np.int64(5), 1, 3))
+    np.testing.assert_array_equal(s, [0, 2, 4])
+    np.testing.assert_array_equal(m, [1, 3, 5])
+    s, m = split_rows(6, (6, 2, 4))  # row n is a valid paper row
+    np.testing.assert_array_equal(s, [1, 3, 5])
+    np.testing.assert_array_equal(m, [0, 2, 4])
+
+
+def test_controller_without_a_control_law_cannot_be_built():
+    """compute() is abstract: a subclass that forgets the law fails at construction, not mid-run."""
+    from controllers.base import Controller
+
+    with pytest.raises(TypeError, match="abstract"):
+        Controller(geometry=Geometry(n_units=6))
