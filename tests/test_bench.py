@@ -1,4 +1,4 @@
-"""The benchmark's quick mode runs end to end (issue 6): table and JSON structure, every figure finite and
+"""The benchmark's quick mode runs end to end: table and JSON structure, every figure finite and
 positive. No timing is asserted: the machine is shared, the numbers are what ``docs/bench.md`` reports."""
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def _finite_positive(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x > 0
 
 
-def test_bench_quick_json_has_the_issue_keys(quick_run):
+def test_bench_quick_json_has_the_required_keys(quick_run):
     _, result = quick_run
     for key in REQUIRED_KEYS:
         assert key in result, key

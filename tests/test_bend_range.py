@@ -18,7 +18,7 @@ from snake.model.bend_range import (
 from snake.model.params import GEOMETRIES, ModelParams
 from snake.model.ring import ring_geometry, support_radius
 
-# The bound for the two independent computations.
+# The required agreement of the two independent computations.
 RANGE_TOL = math.radians(0.5)
 
 

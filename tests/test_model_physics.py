@@ -28,7 +28,7 @@ from snake.tools.measure import rig_axial_drag, rig_rolling, straight_roll_ctrl
 RIG_SLIP_TOL = 0.002
 # Soft contact with solref (0.005, 1) and default solimp sinks a 3.7 N unit by well under 0.1 mm.
 RIG_SINK_MAX = 1e-4
-# The bound on axial resistance: "a few percent of its weight at most"; we require 2 % at the worst
+# The required bound on axial resistance: "a few percent of its weight at most"; we require 2 % at the worst
 # (hand-off) pose. Real omni wheels reach 1-5 %.
 AXIAL_DRAG_MAX_FRACTION = 0.02
 # With one roller at the bottom the only resistance is its bearing damping d at spin rate v / b: force d v /

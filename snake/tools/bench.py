@@ -1,4 +1,4 @@
-"""Benchmark of the simulator against bare MuJoCo, and how its cost grows (issue 6).
+"""Benchmark of the simulator against bare MuJoCo, and how its cost grows.
 
 ``python -m snake bench [--quick | --full] [--out renders/bench.json]`` prints a table and writes the JSON
 atomically. Every row is the median of ``repeats`` runs with its spread (min, max); the rows of one section
@@ -96,10 +96,10 @@ REQUIRED_KEYS = (
     "jit_cold_start_s",
     "jit_warm_start_s",
 )
-#: key -> (comparison, threshold) of issue 6
+#: key -> (comparison, threshold) of the benchmark
 TARGETS = {
     "closed_loop_over_bare": ("<=", 1.25),
-    "ideal_realtime_factor_n6": (">=", 1000.0),  # compiled-path issue (stretch 5000, issue 6's target)
+    "ideal_realtime_factor_n6": (">=", 1000.0),  # stretch 5000
     "ideal_growth_exponent": ("<=", 2.0),
     "render_fps_640x480": (">=", 15.0),
     "rollout_scaling_2_workers": (">=", 1.8),
@@ -133,8 +133,8 @@ class Budget:
     rollout_task_s: float
     bare_rollout_batch: int
     bare_rollout_steps: int
-    memory_s: float  # closed-loop run measured for peak RSS (issue: 60 s)
-    memory_video_s: float  # video measured for peak RSS (issue: 60 s)
+    memory_s: float  # closed-loop run measured for peak RSS (60 s)
+    memory_video_s: float  # video measured for peak RSS (60 s)
     batch_runs: int  # ideal rollouts per batch
     batch_s: float  # simulated s of each batched rollout
     jit_s: float  # simulated s of the fig9 run timed for cold and warm start
