@@ -53,6 +53,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             height=args.height,
             fps=args.fps,
             camera=args.camera,
+            ghost_style=args.ghost,
             t_start=args.t_start,
             t_end=args.t_end,
             show_contacts=args.show_contacts,
@@ -127,7 +128,7 @@ def _cmd_preview(args: argparse.Namespace) -> int:
         t_start=args.t_start,
         t_end=args.t_end,
         msaa_samples=4,
-        caption_px=11,
+        caption_px=13,
     )
     stats = render_preview_gif(
         out / "preview.gif",
@@ -217,7 +218,15 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--width", type=int, default=640, help="video width [px] (even)")
     run.add_argument("--height", type=int, default=480, help="video height [px] (even)")
     run.add_argument("--fps", type=float, default=30.0, help="video frame rate [1/s]")
-    run.add_argument("--camera", default="track", help="video camera: track (follows the snake) or top")
+    run.add_argument(
+        "--camera", default="side", help="video camera: side (from the robot's right, default), track or top"
+    )
+    run.add_argument(
+        "--ghost",
+        choices=("line", "solid", "none"),
+        default="line",
+        help="the ideal snake in the MuJoCo video: its centre line on the ground (default), solid, or none",
+    )
     run.add_argument("--t-start", type=float, help="start of the rendered window [s]")
     run.add_argument("--t-end", type=float, help="end of the rendered window [s]")
     run.add_argument(
@@ -242,9 +251,11 @@ def build_parser() -> argparse.ArgumentParser:
     preview.add_argument("dir")
     preview.add_argument("--t-start", type=float, default=0.0)
     preview.add_argument("--t-end", type=float, default=12.0)
-    preview.add_argument("--fps", type=float, default=5.0)
-    preview.add_argument("--width", type=int, default=320)
-    preview.add_argument("--height", type=int, default=240)
+    preview.add_argument(
+        "--fps", type=float, default=10.0, help="frames/s (GIF delays are whole centiseconds: use 10, 20, 25, 50)"
+    )
+    preview.add_argument("--width", type=int, default=400)
+    preview.add_argument("--height", type=int, default=300)
     preview.set_defaults(func=_cmd_preview)
     convergence = sub.add_parser(
         "convergence", help="rerun DIR's MuJoCo side at half the timestep; how much each metric moves"

@@ -20,7 +20,7 @@ import imageio.v3 as iio
 import mujoco
 import numpy as np
 import pytest
-from PIL import Image
+from PIL import Image, ImageFont
 
 from snake.io.atomic import PARTIAL_MARK
 from snake.render import video
@@ -282,7 +282,7 @@ def test_mp4_has_ceil_window_fps_frames_of_the_asked_size(
 
 
 W_TOP, H_TOP = 320, 240  # small frames for the pixel tests
-TOP = video.VideoOptions(width=W_TOP, height=H_TOP, fps=10.0, camera="top")
+TOP = video.VideoOptions(width=W_TOP, height=H_TOP, fps=10.0, camera="top", ghost_rgba=(0.3, 0.7, 1.0, 0.3))
 
 
 @pytest.fixture(scope="module")
@@ -301,6 +301,12 @@ def top_renders(gl, model, tmp_path_factory) -> dict[str, np.ndarray]:
             qpos=body, ghost_qpos=ghost, options=replace(TOP, ghost_rgba=(0.3, 0.7, 1.0, 1.0))
         ),
         "path": dict(qpos=body, path_xy=path),
+        # a centre-line ghost straight across the view at GHOST_Y_M, the same at every sample
+        "ghost_line": dict(
+            qpos=body,
+            ghost_xy=np.repeat([[[-0.6, GHOST_Y_M], [0.6, GHOST_Y_M]]], times.size, axis=0),
+            options=replace(TOP, ghost_rgba=(0.2, 1.0, 0.3, 0.35)),
+        ),
         "caption": dict(qpos=body, caption=lambda k, t: f"test  mujoco  t = {t:4.2f} s"),
     }
     out = {}
@@ -352,6 +358,38 @@ def test_ghost_is_drawn_translucent_at_its_own_place(model, top_renders) -> None
     )
     # The body itself is unchanged by the ghost.
     assert patch_diff(with_ghost, without, *body_pixel(model)) < MAX_CODEC_NOISE
+
+
+@pytest.mark.render
+def test_centre_line_ghost_is_drawn_opaque_on_the_ground(model, top_renders) -> None:
+    """ghost_xy is drawn as a line on the ground in the ghost colour at full alpha; the body is untouched."""
+    _, qpos = trajectory(model, 0.0)
+    col, row = project(model, "top", np.array([0.3, GHOST_Y_M, 0.0]), W_TOP, H_TOP, qpos[0])
+    with_line, without = top_renders["ghost_line"], top_renders["body"]
+    assert patch_diff(with_line, without, col, row) > MIN_OBJECT_DIFF
+    rgb = with_line[row - 1 : row + 2, col - 1 : col + 2].reshape(-1, 3).mean(axis=0)
+    assert rgb[1] > rgb[0] + 40 and rgb[1] > rgb[2] + 40  # green
+    assert patch_diff(with_line, without, *body_pixel(model)) < MAX_CODEC_NOISE
+
+
+def test_ghost_xy_shape_is_checked(model) -> None:
+    times, qpos = trajectory(model, 0.5)
+    with pytest.raises(ValueError, match="ghost_xy"):
+        list(video.iter_frames(model, times, qpos, TOP, ghost_xy=np.zeros((times.size, 1, 2))))
+
+
+def test_caption_wraps_at_its_field_separators() -> None:
+    """A caption too wide for the frame breaks at its double spaces; no line is wider than the frame (less the
+    margins) unless it is a single field; nothing is lost."""
+    text = "fig9  mujoco  (green: ideal)  t = 12.34 s  joint 4 at bend limit: 39.6 deg"
+    font = ImageFont.load_default(size=16)
+    for width in (160, 400, 2000):
+        lines = video.caption_lines(text, width, 16)
+        assert "  ".join(lines) == text
+        margin = max(4, 16 // 2)
+        assert all(font.getlength(line) <= width - 2 * margin or "  " not in line for line in lines)
+    assert len(video.caption_lines(text, 160, 16)) > len(video.caption_lines(text, 400, 16)) >= 2
+    assert video.caption_lines(text, 2000, 16) == [text]
 
 
 @pytest.mark.render

@@ -41,6 +41,7 @@ __all__ = [
     "FILL_LIGHT",
     "TRACK_CAMERA",
     "TOP_CAMERA",
+    "SIDE_CAMERA",
     "RIG_BODY",
     "rig_slide",
     "RIG_ROLL_JOINT",
@@ -158,6 +159,7 @@ FILL_LIGHT = "fill_light"
 TRACK_CAMERA = "track"
 #: Camera looking straight down, following the centre of mass.
 TOP_CAMERA = "top"
+SIDE_CAMERA = "side"
 
 # --- single-unit test rig (see snake.model.builder.build_rig_spec) ---
 RIG_BODY = "rig_unit"

@@ -14,10 +14,11 @@ Solver and contact settings (every value a field of :class:`~snake.model.params.
   the supports by the robot builder because they are part of the mechanism; their solref comes from
   :func:`contact_solref`, the same as the floor's.
 
-Cameras: ``track`` (``names.TRACK_CAMERA``) and ``top`` (``names.TOP_CAMERA``) are world-body cameras in
+Cameras: ``side`` (``names.SIDE_CAMERA``, the videos' default), ``track`` (``names.TRACK_CAMERA``) and ``top``
+(``names.TOP_CAMERA``) are world-body cameras in
 ``trackcom`` mode: they keep their offset from the centre of mass of the world body's subtree, i.e. of the
-whole snake, so they follow it wherever it goes. ``track`` looks down at it obliquely from about 1.2 m,
-``top`` straight down.
+whole snake, so they follow it wherever it goes. ``side`` looks down at 55 deg from the robot's right (its
+zig-zag reads best), ``track`` obliquely from the front-right from about 1.2 m, ``top`` straight down.
 """
 
 from __future__ import annotations
@@ -137,6 +138,18 @@ def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
         mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
         pos=_rounded(com - dist * look),
         xyaxes=_rounded(np.concatenate([right, up])),
+    )
+    # side: from the robot's right (the paper's runs go along +x), steep enough that the units do not hide each
+    # other and the zig-zag of the shape reads at a glance
+    az, el = math.radians(90.0), math.radians(-55.0)
+    look = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    right = np.cross(look, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    world.add_camera(
+        name=names.SIDE_CAMERA,
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+        pos=_rounded(com - 1.1 * dist * look),
+        xyaxes=_rounded(np.concatenate([right, np.cross(right, look)])),
     )
     world.add_camera(
         name=names.TOP_CAMERA,

@@ -2,7 +2,8 @@
 
 * ``DIR/kinematic.mp4``: the model posed at the ideal state (qpos from the planar state by the chained
   decoupling, snake.model.pose), so both backends look alike; no physics is stepped.
-* ``DIR/mujoco.mp4``: the logged MuJoCo qpos, with the ideal snake of the same instant as a translucent ghost
+* ``DIR/mujoco.mp4``: the logged MuJoCo qpos, with the ideal snake of the same instant as a ghost (by default
+  its centre line on the ground, VideoOptions.ghost_style)
   (when the kinematic log exists) and the desired head path as a line on the ground.
 Both carry a caption with scenario, backend and simulated time, and a note while the shape sits at the
 geometry's collision-free bend limit (snake.model.bend_range) or past it (the ideal backend has no rings).
@@ -22,6 +23,7 @@ from snake.model.bend_range import collision_free_range
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
+from snake.render.figures import snake_polyline
 from snake.render.video import (
     RenderStats,
     VideoOptions,
@@ -69,31 +71,37 @@ def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices:
 def _frame_inputs(
     backend: str, logs: dict[str, dict], *, scenario_name: str, params: ModelParams, options: VideoOptions
 ):
-    """(model, times, qpos, ghost_qpos, path_xy, caption) for the frames of ``options``' window: only the
-    logged samples the frames show, plus the window's end so the frame count is ceil(window * fps)."""
+    """(model, times, qpos, ghost_qpos, ghost_xy, path_xy, caption) for the frames of ``options``' window: only
+    the logged samples the frames show, plus the window's end so the frame count is ceil(window * fps)."""
     model, _ = build_model(params)
     log = logs[backend]
     times = log["t"]
     t0 = times[0] if options.t_start is None else options.t_start
     t1 = times[-1] if options.t_end is None else options.t_end
-    end = int(np.searchsorted(times, t1, side="right") - 1)
+    end = int(sample_indices(times, np.array([t1]))[0])  # the same 1 ns tolerance as the frames
     idx = np.unique(np.append(sample_indices(times, frame_times(t0, t1, options.fps)), end))
     qpos = log["qpos"][idx] if backend == "mujoco" else planar_qpos(model, params, log, idx)
-    ghost = None
-    if backend == "mujoco" and "kinematic" in logs:
+    ghost = ghost_xy = None
+    if backend == "mujoco" and "kinematic" in logs and options.ghost_style != "none":
         kin = logs["kinematic"]
-        ghost = planar_qpos(model, params, kin, np.minimum(idx, kin["t"].size - 1))
+        at = np.minimum(idx, kin["t"].size - 1)
+        if options.ghost_style == "solid":
+            ghost = planar_qpos(model, params, kin, at)
+        else:  # the ideal snake's centre line (head point, joints 1 .. n + 1) on the ground
+            l = params.half_length
+            ghost_xy = np.stack([snake_polyline(kin["omega"][k], kin["phi"][k], l) for k in at])
 
     bend_limit = collision_free_range(params).bend_limit
     phi = log["phi"][idx]
     shown = times[idx]
 
     def caption(k: int, t: float) -> str:
-        text = f"{scenario_name}  {backend}{'  (ghost: ideal)' if ghost is not None else ''}  t = {t:5.2f} s"
+        shown_ghost = "  (green: ideal)" if ghost is not None or ghost_xy is not None else ""
+        text = f"{scenario_name}  {backend}{shown_ghost}  t = {t:5.2f} s"
         note = limit_note(phi[int(sample_indices(shown, np.array([t]))[0])], bend_limit)
         return f"{text}  {note}" if note else text
 
-    return model, times[idx], qpos, ghost, log["omega_d"][:, :2], caption
+    return model, times[idx], qpos, ghost, ghost_xy, log["omega_d"][:, :2], caption
 
 
 def render_run_video(
@@ -107,7 +115,7 @@ def render_run_video(
     progress: bool = True,
 ) -> RenderStats:
     """Write DIR/<backend>.mp4 from ``logs[backend]`` (ghost from ``logs["kinematic"]`` for MuJoCo)."""
-    model, times, qpos, ghost, path, caption = _frame_inputs(
+    model, times, qpos, ghost, ghost_xy, path, caption = _frame_inputs(
         backend, logs, scenario_name=scenario_name, params=params, options=options
     )
     return render_trajectory(
@@ -117,6 +125,7 @@ def render_run_video(
         Path(out_dir) / f"{backend}.mp4",
         options,
         ghost_qpos=ghost,
+        ghost_xy=ghost_xy,
         path_xy=path,
         caption=caption,
         progress=progress,
@@ -132,9 +141,10 @@ def render_preview_gif(
     options: VideoOptions,
 ) -> RenderStats:
     """A small looping GIF of the MuJoCo run with the ideal ghost (for the README)."""
-    model, times, qpos, ghost, path, caption = _frame_inputs(
+    model, times, qpos, ghost, ghost_xy, path, caption = _frame_inputs(
         "mujoco", logs, scenario_name=scenario_name, params=params, options=options
     )
     return save_preview_gif(
-        model, times, qpos, out_path, options, ghost_qpos=ghost, path_xy=path, caption=caption
+        model, times, qpos, out_path, options, ghost_qpos=ghost, ghost_xy=ghost_xy, path_xy=path,
+        caption=caption,
     )

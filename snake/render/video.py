@@ -1,8 +1,10 @@
 """Headless video of a logged trajectory: MuJoCo's offscreen renderer -> H.264 MP4.
 
 Rendering never steps physics. Each frame poses an ``MjData`` at a logged ``qpos`` and calls ``mj_forward``;
-the optional ghost (the ideal snake) is a second ``MjData`` whose geoms are appended to the same scene in one
-translucent colour, and the optional desired path is a polyline of GL lines just above the ground plane z = 0.
+the optional ghost (the ideal snake) is either its centre line drawn on the ground (``ghost_xy``, a polyline per
+sample: the real snake stays fully visible above it, even where both coincide) or a second ``MjData`` whose
+geoms are appended to the same scene in one translucent colour (``ghost_qpos``), and the optional desired path
+is a polyline of GL lines just above the ground plane z = 0.
 
 GL: every frame is drawn by ``mujoco.Renderer``, whose backend mujoco fixes from ``MUJOCO_GL`` when it is
 first imported. ``import snake`` sets ``MUJOCO_GL=egl`` when it is unset (Mesa's software renderer llvmpipe on
@@ -60,6 +62,7 @@ __all__ = [
     "iter_frames",
     "render_trajectory",
     "save_preview_gif",
+    "caption_lines",
 ]
 
 GL_FIX_HINT = (
@@ -89,6 +92,7 @@ X264_PRESETS = (
     "veryslow",
 )
 MAX_SIDE_PX = 4096
+GHOST_STYLES = ("line", "solid", "none")
 _ZERO3 = np.zeros(3)
 _EYE9 = np.eye(3).ravel()
 _GL_PROBE = (
@@ -173,7 +177,8 @@ class VideoOptions:
     width, height: px, even integers in [16, 4096]. H.264 yuv420p needs even sizes; the size is kept exactly
         (no padding to multiples of 16).
     fps: frames/s in (0, 240].
-    camera: a camera name in the model ("track" follows the snake, "top" looks down), or None for a free
+    camera: a camera name in the model ("side" follows the snake from its right, the default; "track" from the
+        front-right; "top" looks down), or None for a free
         camera looking at the model's centre (``mjv_defaultFreeCamera``).
     t_start, t_end: s, the rendered window; None means the start / end of the log. Inside the logged times.
     crf: libx264 constant rate factor, integer in [0, 51]; lower is better and bigger.
@@ -185,7 +190,12 @@ class VideoOptions:
         [4, 64], with numstacks = numslices // 2; None keeps the model's vis.quality (MuJoCo default 28 / 16).
         Default 16: llvmpipe's cost grows with triangles; 16 / 8 looks like 28 / 16 at 640x480 and halves
         the render time of the 10-unit snake (docs/video.md).
-    ghost_rgba: colour of the ghost, 4 values in [0, 1]; alpha < 1 makes it translucent.
+    ghost_rgba: colour of the ghost, 4 values in [0, 1]; alpha < 1 makes a solid ghost translucent (a ghost
+        drawn as a centre line on the ground uses the colour with alpha 1).
+    ghost_width_px: px in [1, 20], the width of a centre-line ghost (GL lines just above the ground).
+    ghost_style: how a scenario video draws the ideal snake over the MuJoCo one: "line" (its centre line on the
+        ground: both stay visible where they coincide; the default), "solid" (the whole robot, translucent) or
+        "none".
     path_rgba: colour of the desired path, 4 values in [0, 1].
     path_width_px: px in [1, 20]; the path is a GL line (constant width on screen) at z = PATH_Z_M.
     caption_px: px in [6, 200], the caption's font size.
@@ -202,7 +212,7 @@ class VideoOptions:
     width: int = 640
     height: int = 480
     fps: float = 30.0
-    camera: str | None = "track"
+    camera: str | None = "side"
     t_start: float | None = None
     t_end: float | None = None
     crf: int = 23
@@ -211,7 +221,9 @@ class VideoOptions:
     reflection: bool = False
     msaa_samples: int = 0
     numslices: int | None = 16
-    ghost_rgba: tuple[float, float, float, float] = (0.3, 0.7, 1.0, 0.3)
+    ghost_rgba: tuple[float, float, float, float] = (0.25, 1.0, 0.3, 0.35)
+    ghost_width_px: float = 6.0
+    ghost_style: str = "line"
     path_rgba: tuple[float, float, float, float] = (1.0, 0.35, 0.1, 1.0)
     path_width_px: float = 3.0
     caption_px: int = 16
@@ -251,11 +263,13 @@ class VideoOptions:
         ):
             raise ValueError(f"VideoOptions.numslices={self.numslices!r}: need an integer in [4, 64] or None")
         _check_rgba("ghost_rgba", self.ghost_rgba)
+        if self.ghost_style not in GHOST_STYLES:
+            raise ValueError(f"VideoOptions.ghost_style={self.ghost_style!r}: need one of {', '.join(GHOST_STYLES)}")
         _check_rgba("path_rgba", self.path_rgba)
-        if not (isinstance(self.path_width_px, (int, float)) and 1 <= self.path_width_px <= 20):
-            raise ValueError(
-                f"VideoOptions.path_width_px={self.path_width_px!r} px: need a number in [1, 20]"
-            )
+        for name in ("path_width_px", "ghost_width_px"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 1 <= v <= 20):
+                raise ValueError(f"VideoOptions.{name}={v!r} px: need a number in [1, 20]")
         if not isinstance(self.caption_px, int) or not 6 <= self.caption_px <= 200:
             raise ValueError(f"VideoOptions.caption_px={self.caption_px!r} px: need an integer in [6, 200]")
         if not isinstance(self.show_contacts, bool):
@@ -349,6 +363,7 @@ def _check_trajectory(
     qpos: np.ndarray,
     ghost_qpos: np.ndarray | None,
     path_xy: np.ndarray | None,
+    ghost_xy: np.ndarray | None = None,
 ) -> None:
     if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
         raise ValueError(f"times: need a non-empty finite (T,) array in s, got shape {times.shape}")
@@ -363,6 +378,11 @@ def _check_trajectory(
             raise ValueError(f"ghost_qpos: need the shape of qpos {qpos.shape}, got {ghost_qpos.shape}")
         if not np.all(np.isfinite(ghost_qpos)):
             raise ValueError("ghost_qpos: contains NaN or inf")
+    if ghost_xy is not None:
+        if ghost_xy.ndim != 3 or ghost_xy.shape[0] != times.size or ghost_xy.shape[2] != 2 or ghost_xy.shape[1] < 2:
+            raise ValueError(f"ghost_xy: need shape (T, P, 2) m with T = {times.size}, P >= 2, got {ghost_xy.shape}")
+        if not np.all(np.isfinite(ghost_xy)):
+            raise ValueError("ghost_xy: contains NaN or inf")
     if path_xy is not None:
         if path_xy.ndim != 2 or path_xy.shape[1] != 2 or path_xy.shape[0] < 2:
             raise ValueError(f"path_xy: need shape (P, 2) m with P >= 2, got {path_xy.shape}")
@@ -407,6 +427,24 @@ def _ghost_model(model: mujoco.MjModel, rgba: tuple[float, float, float, float])
     return ghost
 
 
+def _wrap(text: str, font: ImageFont.ImageFont, width_px: float) -> list[str]:
+    fields = [f for f in text.split("  ") if f]
+    lines: list[str] = []
+    for field in fields:
+        if lines and font.getlength(lines[-1] + "  " + field) <= width_px:
+            lines[-1] += "  " + field
+        else:
+            lines.append(field)
+    return lines
+
+
+def caption_lines(text: str, frame_width_px: int, size_px: int) -> list[str]:
+    """The lines a caption of ``size_px`` px is drawn in on a frame ``frame_width_px`` wide: ``text`` broken at
+    its double spaces (the caption's field separators) so that each line fits inside the margins."""
+    font = ImageFont.load_default(size=size_px)
+    return _wrap(text, font, frame_width_px - 2 * max(4, size_px // 2))
+
+
 class _Caption:
     """Draws text at the top-left of a frame: white with a dark outline, legible on sky and floor."""
 
@@ -417,9 +455,9 @@ class _Caption:
 
     def draw(self, frame: np.ndarray, text: str) -> np.ndarray:
         image = Image.fromarray(frame)
-        ImageDraw.Draw(image).text(
+        ImageDraw.Draw(image).multiline_text(
             (self.margin, self.margin),
-            text,
+            "\n".join(_wrap(text, self.font, frame.shape[1] - 2 * self.margin)),
             font=self.font,
             fill=(255, 255, 255),
             stroke_width=self.stroke,
@@ -435,6 +473,7 @@ def iter_frames(
     options: VideoOptions,
     *,
     ghost_qpos: np.ndarray | None = None,
+    ghost_xy: np.ndarray | None = None,
     path_xy: np.ndarray | None = None,
     caption: Callable[[int, float], str] | None = None,
 ) -> Iterator[tuple[int, float, np.ndarray]]:
@@ -442,7 +481,9 @@ def iter_frames(
 
     model: the model the trajectory was logged with (not modified: rendering works on a copy).
     times: (T,) s; qpos: (T, nq); ghost_qpos: (T, nq) or None, drawn translucent in options.ghost_rgba;
-    path_xy: (P, 2) m or None, drawn on the ground z = 0; caption(k, t_k) -> text drawn at the top-left.
+    ghost_xy: (T, P, 2) m or None, a polyline per sample (e.g. the ideal snake's centre line) drawn on the
+    ground in options.ghost_rgba at alpha 1, options.ghost_width_px wide; path_xy: (P, 2) m or None, drawn on
+    the ground z = 0; caption(k, t_k) -> text drawn at the top-left.
     frame: (height, width, 3) uint8 RGB, a fresh array each time.
     Raises ValueError for bad input (before any GL work) and GLUnavailableError without a GL context.
     Close the generator (or exhaust it) to free the GL context.
@@ -451,7 +492,8 @@ def iter_frames(
     qpos = np.asarray(qpos, dtype=float)
     ghost_qpos = None if ghost_qpos is None else np.asarray(ghost_qpos, dtype=float)
     path_xy = None if path_xy is None else np.asarray(path_xy, dtype=float)
-    _check_trajectory(model, times, qpos, ghost_qpos, path_xy)
+    ghost_xy = None if ghost_xy is None else np.asarray(ghost_xy, dtype=float)
+    _check_trajectory(model, times, qpos, ghost_qpos, path_xy, ghost_xy)
     t0, t1 = _window(times, options)
     t_frames = frame_times(t0, t1, options.fps)
     idx = sample_indices(times, t_frames)
@@ -475,7 +517,9 @@ def iter_frames(
     path_rgba = np.asarray(options.path_rgba, dtype=np.float32)
     text = None if caption is None else _Caption(options.caption_px)
     perturb = mujoco.MjvPerturb()
-    max_geom = 2 * model.ngeom + len(segments) + 200  # main + ghost + path + decor margin
+    ghost_line_rgba = np.array([*options.ghost_rgba[:3], 1.0], dtype=np.float32)
+    n_ghost_lines = 0 if ghost_xy is None else ghost_xy.shape[1] - 1
+    max_geom = 2 * model.ngeom + len(segments) + n_ghost_lines + 200  # main + ghost + path + decor margin
 
     with offscreen_renderer(render_model, options.width, options.height, max_geom) as renderer:
         scene = renderer.scene
@@ -492,17 +536,25 @@ def iter_frames(
                 mujoco.mjv_addGeoms(
                     ghost_model, ghost_data, scene_option, perturb, mujoco.mjtCatBit.mjCAT_DYNAMIC, scene
                 )
-            for a, b in segments[: max(0, scene.maxgeom - scene.ngeom)]:
-                geom = scene.geoms[scene.ngeom]
-                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, _ZERO3, _ZERO3, _EYE9, path_rgba)
-                mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, options.path_width_px, a, b)
-                geom.category = mujoco.mjtCatBit.mjCAT_DECOR
-                geom.castshadow = 0
-                scene.ngeom += 1
+            _add_lines(scene, segments, path_rgba, options.path_width_px)
+            if ghost_xy is not None:
+                line = np.column_stack([ghost_xy[i], np.full(ghost_xy.shape[1], 2 * PATH_Z_M)])
+                _add_lines(scene, np.stack([line[:-1], line[1:]], axis=1), ghost_line_rgba, options.ghost_width_px)
             frame = renderer.render()
             if text is not None:
                 frame = text.draw(frame, caption(k, float(t)))
             yield k, float(t), frame
+
+
+def _add_lines(scene: mujoco.MjvScene, segments: np.ndarray, rgba: np.ndarray, width_px: float) -> None:
+    """Append GL line segments (S, 2, 3) m to the scene as decor (no shadow), as many as it has room for."""
+    for a, b in segments[: max(0, scene.maxgeom - scene.ngeom)]:
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, _ZERO3, _ZERO3, _EYE9, rgba)
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, width_px, a, b)
+        geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+        geom.castshadow = 0
+        scene.ngeom += 1
 
 
 _CONTACT_POINT_RGBA = (1.0, 0.1, 0.1, 1.0)  # red discs at the contact points
@@ -538,13 +590,15 @@ def render_trajectory(
     options: VideoOptions,
     *,
     ghost_qpos: np.ndarray | None = None,
+    ghost_xy: np.ndarray | None = None,
     path_xy: np.ndarray | None = None,
     caption: Callable[[int, float], str] | None = None,
     progress: bool = True,
 ) -> RenderStats:
     """Render a logged trajectory to an H.264 MP4 (yuv420p, exactly options.width x options.height).
 
-    times: (T,) s, strictly increasing; qpos: (T, nq); ghost_qpos: (T, nq) or None (the ideal state at the
+    times: (T,) s, strictly increasing; qpos: (T, nq); ghost_xy: (T, P, 2) m or None (a centre line per sample
+    drawn on the ground, see iter_frames); ghost_qpos: (T, nq) or None (the ideal state at the
     same sample times, drawn translucent); path_xy: (P, 2) m or None (desired head path, drawn on z = 0);
     caption(k, t_k) -> str for frame k at simulated time t_k s (e.g. scenario, backend and time).
     Frames: ``ceil((t_end - t_start) * fps)`` of them, frame k at ``t_start + k / fps`` showing the logged
@@ -561,7 +615,7 @@ def render_trajectory(
     wall0 = time.perf_counter()
     render_s = encode_s = 0.0
     frames_iter = iter_frames(
-        model, times, qpos, options, ghost_qpos=ghost_qpos, path_xy=path_xy, caption=caption
+        model, times, qpos, options, ghost_qpos=ghost_qpos, ghost_xy=ghost_xy, path_xy=path_xy, caption=caption
     )
     with contextlib.closing(frames_iter), atomic_path(out_path) as tmp:
         # Pull the first frame before starting ffmpeg: input errors and GL errors surface without a child.
@@ -626,6 +680,7 @@ def save_preview_gif(
     options: VideoOptions | None = None,
     *,
     ghost_qpos: np.ndarray | None = None,
+    ghost_xy: np.ndarray | None = None,
     path_xy: np.ndarray | None = None,
     caption: Callable[[int, float], str] | None = None,
     max_frames: int = 120,
@@ -647,7 +702,7 @@ def save_preview_gif(
     wall0 = time.perf_counter()
     frames: list[np.ndarray] = []
     frames_iter = iter_frames(
-        model, times, qpos, options, ghost_qpos=ghost_qpos, path_xy=path_xy, caption=caption
+        model, times, qpos, options, ghost_qpos=ghost_qpos, ghost_xy=ghost_xy, path_xy=path_xy, caption=caption
     )
     with contextlib.closing(frames_iter):
         for _, _, frame in frames_iter:
