@@ -19,10 +19,11 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
-from snake.core.angles import wrap_angle_scalar
+from snake.core.angles import wrap_angle, wrap_angle_scalar
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import damped_pinv
@@ -30,6 +31,7 @@ from snake.core.linalg import damped_pinv
 __all__ = [
     "Geometry",
     "LinearTarget",
+    "TargetPath",
     "SolveSettings",
     "ControlInfo",
     "Controller",
@@ -107,17 +109,34 @@ def tracking_command_kernel(common: np.ndarray, t: float, omega: np.ndarray) -> 
     return v
 
 
-def tracking_command(target: LinearTarget, gain: np.ndarray, t: float, omega: np.ndarray) -> np.ndarray:
+class TargetPath(Protocol):
+    """What a control law needs of its target: LinearTarget here, every path of snake.scenarios.targets."""
+
+    def pose(self, t: float) -> np.ndarray:
+        """omega_d(t): (3,) [m, m, rad]."""
+
+    def rate(self, t: float) -> np.ndarray:
+        """omegadot_d(t): (3,) [m/s, m/s, rad/s]."""
+
+
+def tracking_command(target: TargetPath, gain: np.ndarray, t: float, omega: np.ndarray) -> np.ndarray:
     """The head-velocity command of eq. (8), (11), (13) and (15): v = omegadot_d - K (omega - omega_d).
 
     The heading error is wrapped to [-pi, pi) so a snake that turned a full circle is not driven back.
-    gain: (3,) diagonal of K [1/s]; omega: (3,) [m, m, rad]. Returns v: (3,) [m/s, m/s, rad/s].
+    gain: (3,) diagonal of K [1/s]; omega: (3,) [m, m, rad]. Returns v: (3,) [m/s, m/s, rad/s]. A LinearTarget
+    is evaluated by the compiled kernel (the laws' compiled loops do the same), any other TargetPath by its
+    pose(t) and rate(t).
     """
-    common = np.zeros(COMMON_SIZE)  # only the target and gain entries are read
-    common[C_START:C_START + 3] = target.start
-    common[C_VELOCITY:C_VELOCITY + 3] = target.velocity
-    common[C_GAIN:C_GAIN + 3] = gain
-    return tracking_command_kernel(common, float(t), np.asarray(omega, dtype=np.float64))
+    omega = np.asarray(omega, dtype=np.float64)
+    if isinstance(target, LinearTarget):
+        common = np.zeros(COMMON_SIZE)  # only the target and gain entries are read
+        common[C_START:C_START + 3] = target.start
+        common[C_VELOCITY:C_VELOCITY + 3] = target.velocity
+        common[C_GAIN:C_GAIN + 3] = gain
+        return tracking_command_kernel(common, float(t), omega)
+    error = omega - np.asarray(target.pose(t), dtype=np.float64)
+    error[2] = wrap_angle(error[2])
+    return np.asarray(target.rate(t), dtype=np.float64) - np.asarray(gain, dtype=np.float64) * error
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -132,13 +151,15 @@ class SolveSettings:
         require_positive("lambda_max", self.lambda_max, "m")
 
 
-def common_parameters(geometry: Geometry, target: LinearTarget, gain: np.ndarray,
+def common_parameters(geometry: Geometry, target: TargetPath, gain: np.ndarray,
                       solve: SolveSettings) -> np.ndarray:
     """Pack what every law kernel needs into one float64 array (COMMON_SIZE,): omega_d(0), omegadot_d, diag K,
-    l, R, sigma_threshold, lambda_max (indices C_*)."""
-    common = np.empty(COMMON_SIZE)
-    common[C_START:C_START + 3] = target.start
-    common[C_VELOCITY:C_VELOCITY + 3] = target.velocity
+    l, R, sigma_threshold, lambda_max (indices C_*). The compiled laws know the straight-line target only: for
+    any other TargetPath the target entries are 0 and the Python path evaluates the target (tracking_command)."""
+    common = np.zeros(COMMON_SIZE)
+    if isinstance(target, LinearTarget):
+        common[C_START:C_START + 3] = target.start
+        common[C_VELOCITY:C_VELOCITY + 3] = target.velocity
     common[C_GAIN:C_GAIN + 3] = gain
     common[C_HALF_LENGTH] = geometry.half_length
     common[C_ROLL_RADIUS] = geometry.roll_radius
@@ -168,7 +189,7 @@ class Controller(ABC):
     """Base class: holds geometry, target, gain and the solve settings; subclasses implement :meth:`compute`."""
 
     geometry: Geometry
-    target: LinearTarget = field(default_factory=LinearTarget)
+    target: TargetPath = field(default_factory=LinearTarget)
     gain: np.ndarray = field(default_factory=lambda: np.ones(3))  # diag(K), 1/s
     solve: SolveSettings = field(default_factory=SolveSettings)
     info: ControlInfo = field(default_factory=ControlInfo, init=False)
@@ -200,7 +221,10 @@ class Controller(ABC):
             raise ValueError(f"phi must have shape ({self.n_units},), got {phi.shape}")
         omega = np.ascontiguousarray(omega, dtype=np.float64)
         self.info = ControlInfo()
-        v = tracking_command_kernel(self.common(), float(t), omega)
+        if isinstance(self.target, LinearTarget):
+            v = tracking_command_kernel(self.common(), float(t), omega)
+        else:
+            v = tracking_command(self.target, self.gain, t, omega)
         A, B = constraint_matrices_kernel(float(omega[2]), phi, self.geometry.half_length)
         self.info.A, self.info.B = A, B
         u = self.compute(omega, phi, v, A, B)

@@ -20,18 +20,48 @@ __all__ = ["main"]
 
 def _cmd_list(args: argparse.Namespace) -> int:
     from snake.scenarios import SCENARIOS
+    from snake.scenarios.files import example_files, load_scenario_file
 
+    print("paper scenarios (python -m snake run NAME):")
     for name, scenario in SCENARIOS.items():
-        print(f"{name:7s} n={scenario.geometry.n_units}  {scenario.duration:4.0f} s  {scenario.title}")
+        print(f"  {name:14s} n={scenario.geometry.n_units}  {scenario.duration:4.0f} s  {scenario.title}")
+    print("example files (python -m snake run FILE.toml; shipped in snake/scenarios/examples/):")
+    for path in example_files():
+        scenario = load_scenario_file(path).scenario
+        print(f"  {path.name:14s} n={scenario.geometry.n_units}  {scenario.duration:4.0f} s  {scenario.title}")
     return 0
+
+
+def _scenario_and_model(scenario, source, geometry: str | None, overrides: dict):
+    """(scenario, ModelParams) for a run: the geometry preset is --geometry, else the scenario file's
+    [model] geometry, else paper; a file's own [model] fields win over the preset's."""
+    from snake.run.runner import model_params_for, scenario_for_geometry
+
+    if source is not None:  # the preset changes only the geometry (R); scenario may carry --duration etc.
+        resolved, model = source.resolve(geometry, **overrides)
+        return (scenario if resolved.geometry == scenario.geometry else scenario.replace(geometry=resolved.geometry),
+                model)
+    geometry = geometry or "paper"
+    scenario = scenario_for_geometry(scenario, geometry)
+    return scenario, model_params_for(scenario, geometry=geometry, **overrides)
+
+
+def _load_scenario(argument: str):
+    """(scenario, scenario file or None) for a catalog name or a FILE.toml (snake.scenarios.files)."""
+    from snake.scenarios import get_scenario
+    from snake.scenarios.files import is_scenario_file, load_scenario_file
+
+    if is_scenario_file(argument):
+        source = load_scenario_file(argument)
+        return source.scenario, source
+    return get_scenario(argument), None
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from snake.run.pipeline import PipelineSettings
-    from snake.run.runner import BACKENDS, model_params_for, run_scenario, scenario_for_geometry, summarize
-    from snake.scenarios import get_scenario
+    from snake.run.runner import BACKENDS, run_scenario, summarize
 
-    scenario = scenario_for_geometry(get_scenario(args.scenario), args.geometry)
+    scenario, source = _load_scenario(args.scenario)
     changes = {}
     if args.duration is not None:
         changes["duration"] = args.duration
@@ -43,7 +73,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("renders") / scenario.name
     command = "python -m snake " + shlex.join(sys.argv[1:]) if sys.argv[1:] else None
     overrides = {"timestep": args.timestep} if args.timestep is not None else {}
-    model = model_params_for(scenario, geometry=args.geometry, **overrides)
+    scenario, model = _scenario_and_model(scenario, source, args.geometry, overrides)
     video = None
     if not args.no_video:
         from snake.render.video import VideoOptions
@@ -72,6 +102,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         force=args.force,
         progress=not args.quiet,
         command=command,
+        scenario_file=source.to_dict() if source else None,
     )
     for name in backends:
         print(f"{scenario.name} {name}: " + json.dumps(summarize(results[name], scenario.geometry.n_units)))
@@ -84,6 +115,35 @@ def _cmd_run(args: argparse.Namespace) -> int:
             f"{stats.encode_ms_per_frame:.1f} ms per frame), {stats.file_bytes / 1e3:.0f} kB"
         )
     print(f"wrote {out}/")
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from snake.backends.mujoco_backend import check_rates
+    from snake.render.video import GLUnavailableError
+    from snake.render.viewer import ViewerOptions, view_live
+    from snake.run.live import LiveRun
+
+    scenario, source = _load_scenario(args.scenario)
+    if args.duration is not None:
+        scenario = scenario.replace(duration=args.duration)
+    overrides = {"timestep": args.timestep} if args.timestep is not None else {}
+    scenario, model = _scenario_and_model(scenario, source, args.geometry, overrides)
+    check_rates(scenario.control_dt, model.timestep)
+    options = ViewerOptions(
+        speed=args.speed, ghost=not args.no_ghost, path=not args.no_path, stop_after=args.seconds
+    )
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise GLUnavailableError(
+            "the live viewer needs a display (DISPLAY is unset); without one run it under a virtual X server: "
+            f"xvfb-run -a python -m snake view {args.scenario} --seconds 1"
+        )
+    report = view_live(LiveRun(scenario, model, ghost=options.ghost), options)
+    print(
+        f"{scenario.name} view: {report.steps} control steps, {report.sim_time:.2f} s simulated in "
+        f"{report.wall_time:.2f} s wall, {report.frames} frames ({report.paused_frames} paused), "
+        f"{report.restarts} restarts"
+    )
     return 0
 
 
@@ -111,7 +171,8 @@ def _cmd_preview(args: argparse.Namespace) -> int:
     from snake.run.runner import load_config, model_params_for
 
     out = Path(args.dir)
-    scenario, model, _, _ = load_config(out)
+    scenario, model, _, config = load_config(out)
+    runnable = (config.get("scenario_file") or {}).get("path", scenario.name)
     logs = {
         name: load_log(out / f"{name}.npz")
         for name in ("kinematic", "mujoco")
@@ -119,7 +180,7 @@ def _cmd_preview(args: argparse.Namespace) -> int:
     }
     if "mujoco" not in logs:
         raise ValueError(
-            f"{out} has no mujoco.npz: run `python -m snake run {scenario.name} --backend both` first"
+            f"{out} has no mujoco.npz: run `python -m snake run {runnable} --backend both` first"
         )
     options = VideoOptions(
         width=args.width,
@@ -127,6 +188,7 @@ def _cmd_preview(args: argparse.Namespace) -> int:
         fps=args.fps,
         t_start=args.t_start,
         t_end=args.t_end,
+        camera=args.camera,
         msaa_samples=4,
         caption_px=13,
     )
@@ -188,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=_cmd_list)
     run = sub.add_parser("run", help="run a scenario and write its log, config and figure")
-    run.add_argument("scenario", help="scenario name (see `list`)")
+    run.add_argument("scenario", help="scenario name or scenario file FILE.toml (see `list`, docs/scenarios.md)")
     run.add_argument("--backend", default="kinematic", help="kinematic, mujoco or both")
     run.add_argument("--out", help="output directory (default renders/SCENARIO)")
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's, 60 s)")
@@ -196,8 +258,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
     run.add_argument(
         "--geometry",
-        default="paper",
-        help="geometry preset: paper (R = 0.1 m, rings touch at 40 deg) or clear (R = 0.045 m, clear to 90 deg)",
+        help="geometry preset: paper (R = 0.1 m, rings touch at 40 deg) or clear (R = 0.045 m, clear to 90 deg); "
+        "default: a scenario file's [model] geometry, else paper",
     )
     run.add_argument(
         "--pipeline",
@@ -236,6 +298,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_cmd_run)
+    view = sub.add_parser(
+        "view", help="live MuJoCo viewer: the controller drives the snake in real time (space pauses, "
+        "backspace restarts)"
+    )
+    view.add_argument("scenario", help="scenario name or scenario file FILE.toml (see `list`)")
+    view.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second (default 1)")
+    view.add_argument("--seconds", type=float, help="close after this much simulated time [s] (default: stay open)")
+    view.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
+    view.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
+    view.add_argument("--geometry", help="geometry preset paper or clear (default: the file's, else paper)")
+    view.add_argument("--no-ghost", action="store_true", help="do not draw the ideal snake")
+    view.add_argument("--no-path", action="store_true", help="do not draw the desired head path")
+    view.set_defaults(func=_cmd_view)
     compare = sub.add_parser("compare", help="compare DIR/kinematic.npz with DIR/mujoco.npz")
     compare.add_argument("dir", help="output directory of a `run --backend both`")
     compare.add_argument(
@@ -256,6 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     preview.add_argument("--width", type=int, default=400)
     preview.add_argument("--height", type=int, default=300)
+    preview.add_argument(
+        "--camera", default="side", help="side (from the robot's right, default), track (oblique) or top"
+    )
     preview.set_defaults(func=_cmd_preview)
     convergence = sub.add_parser(
         "convergence", help="rerun DIR's MuJoCo side at half the timestep; how much each metric moves"

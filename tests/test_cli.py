@@ -8,8 +8,8 @@ import sys
 
 from snake.cli import TOOL_COMMANDS, build_parser
 
-COMMANDS = ("list", "run", "compare", "preview", "convergence", "export-model", "bench", "causes", "evidence",
-            "results", "endurance", "measure", "env-view")
+COMMANDS = ("list", "run", "view", "compare", "preview", "convergence", "export-model", "bench", "causes",
+            "evidence", "results", "endurance", "measure", "env-view")
 
 
 def test_one_help_lists_every_command() -> None:

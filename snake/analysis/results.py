@@ -1,7 +1,8 @@
 """Markdown results table of finished `run --backend both` directories: ``python -m snake results [ROOT]``.
 
-Reads ROOT/figN/comparison.json (default ROOT = renders) for every scenario present; this is how the tables in
-README.md and docs/comparison.md are made.
+Reads ROOT/NAME/comparison.json (default ROOT = renders) for every paper scenario and every shipped example file
+(NAME = the file's stem) present; this is how the tables in README.md, docs/comparison.md and docs/scenarios.md
+are made.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 
 from snake.io.tables import markdown_table
 from snake.scenarios import SCENARIOS
+from snake.scenarios.files import example_files
 
 __all__ = ["results_table"]
 
@@ -24,7 +26,7 @@ def results_table(root: Path) -> str:
         "joint 2 / 4 dev RMS [rad]", "max tilt [deg]",
     )
     rows = []
-    for name in SCENARIOS:
+    for name in [*SCENARIOS, *(p.stem for p in example_files())]:
         path = root / name / "comparison.json"
         if not path.exists():
             continue

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from controllers.base import Controller
+from controllers.base import Controller, LinearTarget
 from controllers.compiled import GROUPED, law_advance, law_command
 from snake.backends.kinematic import KinematicBackend, model_derivative, rk4_combine, rk4_stage_state
 from snake.core.jit import njit
@@ -223,9 +223,14 @@ def batched_ideal_rollouts(laws: Sequence[Controller], initial_states: Sequence[
                            workers: int | None = None) -> BatchedRollouts:
     """Run len(laws) ideal closed loops in parallel over ``workers`` threads (default: numba's), all with the
     same number of units n, n_samples samples, the backend's geometry, step and solve settings and one command
-    pipeline. laws: controllers (after their reset(); any law, options, gains, targets); initial_states: q0 =
+    pipeline. laws: controllers (after their reset(); any law, options, gains; straight-line targets, the ones
+    the compiled laws know: a LinearTarget each); initial_states: q0 =
     [omega, phi, gamma] (3 + 2n,) each. Each run is bit-identical to :func:`ideal_rollout` of the same inputs.
     """
+    curved = [k for k, law in enumerate(laws) if not isinstance(law.target, LinearTarget)]
+    if curved:
+        raise ValueError(f"batched_ideal_rollouts: laws {curved} have a target other than LinearTarget; the "
+                         "compiled loop knows straight lines only (run them with snake.run.simulate)")
     if len(laws) != len(initial_states) or not laws:
         raise ValueError(f"need as many initial states as laws (>= 1), got {len(laws)} and {len(initial_states)}")
     q0 = np.array([np.asarray(q, dtype=np.float64) for q in initial_states])

@@ -32,6 +32,7 @@ from snake.render.video import GLUnavailableError, VideoOptions, gl_unavailable_
 from snake.run.pipeline import CommandPipeline, PipelineSettings
 from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import SCENARIOS, Scenario, get_scenario
+from snake.scenarios.files import parse_scenario_text
 
 __all__ = [
     "BACKENDS",
@@ -138,12 +139,14 @@ def run_scenario(
     force: bool = False,
     progress: bool = True,
     command: str | None = None,
+    scenario_file: dict[str, str] | None = None,
 ) -> dict[str, dict]:
     """Run ``scenario`` on each backend and write the outputs; with both backends also the comparison, with
-    ``video`` an MP4 per backend. Returns {backend: log} (and "comparison": metrics when both ran).
-    Every backend gets its command through the same pipeline (``shaping``, default PipelineSettings(), for the
-    robot ``model``). Everything that can be checked (names, output directory, GL for video) is checked before
-    anything runs."""
+    ``video`` an MP4 per backend; ``scenario_file`` ({"path", "content"} of a scenario file) is recorded in
+    config.json, from which :func:`load_config` rebuilds the scenario.
+    Returns {backend: log} (and "comparison": metrics when both ran). Every backend gets its command through
+    the same pipeline (``shaping``, default PipelineSettings(), for the robot ``model``). Everything that can be
+    checked (names, output directory, GL for video) is checked before anything runs."""
     for name in backends:
         if name not in BACKENDS:
             raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
@@ -173,6 +176,7 @@ def run_scenario(
                 if catalog is None or getattr(scenario, f) != getattr(catalog, f)
             },
             "scenario": scenario.to_dict(),
+            "scenario_file": scenario_file,
             "geometry": model.geometry,
             "backends": list(backends),
             "model": model.as_dict(),
@@ -238,7 +242,13 @@ def load_config(out_dir: str | os.PathLike) -> tuple[Scenario, ModelParams | Non
     if not path.exists():
         raise ValueError(f"{path} not found: is {out_dir} the output directory of `python -m snake run`?")
     config = json.loads(path.read_text())
-    scenario = get_scenario(config["scenario_name"]).replace(**config.get("scenario_overrides", {}))
+    if config.get("scenario_file"):
+        recorded = config["scenario_file"]
+        base = parse_scenario_text(recorded["content"], source=recorded["path"], name=config["scenario_name"])
+        scenario = base.scenario
+    else:
+        scenario = get_scenario(config["scenario_name"])
+    scenario = scenario.replace(**config.get("scenario_overrides", {}))
     if config.get("geometry") in GEOMETRIES:
         scenario = scenario_for_geometry(scenario, config["geometry"])
     model = None

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from controllers.base import LinearTarget
 from snake.backends.base import Backend, PlanarState
 from snake.backends.kinematic import KinematicBackend
 from snake.io.progress import Progress
@@ -86,7 +87,8 @@ def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *
     controller.reset(0.0, omega0, phi0, gamma0)
     n_samples = scenario.n_steps + 1
     with Progress(n_samples, label or f"{scenario.name} {backend.name}", enabled=progress) as bar:
-        if isinstance(backend, KinematicBackend):  # the same loop, compiled (snake.run.ideal_rollout)
+        compiled = isinstance(backend, KinematicBackend) and isinstance(controller.law.target, LinearTarget)
+        if compiled:  # the same loop, compiled (snake.run.ideal_rollout; the laws' kernels know straight lines)
             log, failure = ideal_rollout(backend, controller, n_samples, bar.update)
         else:
             log, failure = _step_loop(scenario, backend, controller, n_samples, bar)

@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from controllers import LAWS, make_controller
-from controllers.base import Controller, Geometry, LinearTarget
+from controllers.base import Controller, Geometry, LinearTarget, TargetPath
+from snake.scenarios.targets import target_to_dict
 
 __all__ = ["ControllerSpec", "Scenario", "SCENARIOS", "get_scenario", "paper_initial_angles"]
 
@@ -52,7 +53,7 @@ class Scenario:
     phi0: tuple[float, ...]
     omega0: tuple[float, float, float] = (0.0, 0.0, 2.0 * math.pi / 3.0)
     gamma0: tuple[float, ...] | None = None  # world rolls, rad; None = all zero
-    target: LinearTarget = field(default_factory=LinearTarget)
+    target: TargetPath = field(default_factory=LinearTarget)  # snake.scenarios.targets or the paper's line
     gain: tuple[float, float, float] = (1.0, 1.0, 1.0)  # diag(K), 1/s
     duration: float = 60.0  # s
     control_dt: float = 0.01  # s
@@ -105,6 +106,7 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready description (saved as config.json beside every output)."""
         d = dataclasses.asdict(self)
+        d["target"] = target_to_dict(self.target)
         d["controller"] = {"law": self.controller.law, "options": self.controller.kwargs}
         return d
 
