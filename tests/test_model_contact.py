@@ -150,16 +150,6 @@ def test_without_self_collision_the_dropped_head_sinks_into_the_floor():
 
 
 @pytest.mark.parametrize("path", sorted(MODELS.glob("scene*.xml")), ids=lambda p: p.name)
-def test_every_committed_scene_runs_one_second_of_noise_without_warning(path):
+def test_every_committed_scene_runs_one_second_of_noise_without_warning(path, noise_test):
     """Menagerie's model test on the committed files: 1 s of seeded uniform random ctrl in ctrlrange."""
-    model = mujoco.MjModel.from_xml_path(str(path))
-    data = mujoco.MjData(model)
-    rng = np.random.default_rng(2004)
-    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
-    for _ in range(round(1.0 / model.opt.timestep)):
-        data.ctrl[:] = rng.uniform(lo, hi)
-        mujoco.mj_step(model, data)
-    for kind in mujoco.mjtWarning.__members__.values():
-        if kind != mujoco.mjtWarning.mjNWARNING:
-            assert data.warning[int(kind)].number == 0, kind
-    assert np.all(np.isfinite(data.qpos))
+    noise_test(mujoco.MjModel.from_xml_path(str(path)))

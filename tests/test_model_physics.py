@@ -190,20 +190,10 @@ def test_coupled_drive_joint_rate_targets_yield_those_joint_rates(layout, drive,
         (9, "shell", "intvelocity"),
     ],
 )
-def test_one_second_of_random_commands_raises_no_mujoco_warning(n_units, layout, actuator):
+def test_one_second_of_random_commands_raises_no_mujoco_warning(n_units, layout, actuator, noise_test):
     """Menagerie's model test: 1 s of seeded uniform random ctrl in ctrlrange, new each step."""
-    p = ModelParams(n_units=n_units, layout=layout, actuator=actuator)
-    model, _ = build_model(p)
-    data = mujoco.MjData(model)
-    rng = np.random.default_rng(2004)
-    lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
-    for _ in range(round(1.0 / model.opt.timestep)):
-        data.ctrl[:] = rng.uniform(lo, hi)
-        mujoco.mj_step(model, data)
-    for kind in mujoco.mjtWarning.__members__.values():
-        if kind != mujoco.mjtWarning.mjNWARNING:
-            assert data.warning[int(kind)].number == 0, kind
-    assert np.all(np.isfinite(data.qpos))
+    model, _ = build_model(ModelParams(n_units=n_units, layout=layout, actuator=actuator))
+    noise_test(model)
 
 
 def test_same_seed_gives_bit_identical_runs():

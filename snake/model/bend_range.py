@@ -167,14 +167,7 @@ def head_joint_range_by_search(params: ModelParams, *, phases: int = _PHASES) ->
         for sign in (1, -1):
             t = _search(params, axis, sign, phases, head=True)
             found[axis, sign] = math.pi if t is None else t
-    (p_lo, p_hi), (y_lo, y_hi) = params.pitch_range, params.yaw_range
-    return BendRange(
-        yaw_lo=max(y_lo, -found["yaw", -1]),
-        yaw_hi=min(y_hi, found["yaw", 1]),
-        pitch_lo=max(p_lo, -found["pitch", -1]),
-        pitch_hi=min(p_hi, found["pitch", 1]),
-        touch=min(found["yaw", 1], found["yaw", -1]),
-    )
+    return _clipped_to_joint_box(params, found, touch=min(found["yaw", 1], found["yaw", -1]))
 
 
 def _search(params: ModelParams, axis: str, sign: int, phases: int, *, head: bool) -> float | None:
@@ -233,11 +226,16 @@ def range_by_search(params: ModelParams, *, phases: int = _PHASES) -> BendRange:
         for sign in (1, -1):
             t = ring_touch_angle_by_search(params, axis, sign, phases=phases)
             found[axis, sign] = math.pi if t is None else t
+    return _clipped_to_joint_box(params, found, touch=min(found.values()))
+
+
+def _clipped_to_joint_box(params: ModelParams, found: dict, touch: float) -> BendRange:
+    """The bend range of touch angles ``found[(axis, sign)]`` [rad] inside the joints' own pitch and yaw ranges."""
     (p_lo, p_hi), (y_lo, y_hi) = params.pitch_range, params.yaw_range
     return BendRange(
         yaw_lo=max(y_lo, -found["yaw", -1]),
         yaw_hi=min(y_hi, found["yaw", 1]),
         pitch_lo=max(p_lo, -found["pitch", -1]),
         pitch_hi=min(p_hi, found["pitch", 1]),
-        touch=min(found.values()),
+        touch=touch,
     )
