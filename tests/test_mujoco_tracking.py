@@ -46,10 +46,18 @@ LOSS_FACTOR = 10.0
 AVOIDANCE_GAIN = 30.0
 AVOIDANCE_AFTER_S = 5.0
 DET_START_RTOL = 1e-3
-# Where both backends hold joints at the pipeline's joint range (fig10, fig11, ~95 % of the time), the laws'
-# rows no longer hold and the contraction argument fails (held joints are dragged sideways by the rolls, slip
-# 30-60 mm/s): no head-deviation bound is derived there; those runs are checked for upright units and for the
-# singularity avoidance the law is for.
+# Where both backends hold joints at the pipeline's joint range (fig10, fig11, ~90 % of the time), the laws'
+# rows no longer hold, the two heads do not contract onto each other, and the bound is on each head's tracking
+# error e = omega - omega_d instead. Every backend obeys e' = -K e + s, where s = omegadot - v is the shortfall
+# of the head velocity against the law's v = omegadot_d - K e (what the start ramp, the motor limit and the joint
+# range take from the command, plus what contact adds or loses). Hence |e(t)| <= |e(t0)| exp(-K (t - t0)) +
+# s_max / K. The ideal run measures what the pipeline takes (its shortfall, sup over t >= t0, computed from its
+# log); MuJoCo meets the same joint range on a nearby shape and adds the contact disturbance d_max of above, so its
+# error must stay below |e_mujoco(t0)| exp(-K (t - t0)) + (s_ideal + d_max) / K. t0 = RANGE_FROM_S, after the 0.5 s
+# start ramp (its shortfall is the whole command, not the range's). A snake that stops (stuck, servo fault)
+# falls behind the target at 0.1 m/s and crosses the bound within seconds. Heading: the same with K_theta, and a
+# yaw disturbance of d_max across one link (2l), the rate a lateral slip d_max at the link's end turns it.
+RANGE_FROM_S = 1.0
 
 
 @pytest.fixture(scope="module")
@@ -147,3 +155,39 @@ def test_fig12_mujoco_switches_through_the_same_motion_groups_as_the_ideal(runs)
         sequences[backend] = groups[np.concatenate([[True], np.diff(groups) != 0])].tolist()
     assert len(sequences["kinematic"]) >= 4
     assert sequences["mujoco"] == sequences["kinematic"]
+
+
+def tracking_shortfall(scenario, log):
+    """(tracking error e (T, 3) [m, m, rad], heading wrapped; shortfall s = omegadot - v (T, 3) [m/s, m/s, rad/s])
+    of one log, with v = omegadot_d - K e the law's eq. (8) command."""
+    t = log["t"]
+    e = log["omega"] - log["omega_d"]
+    e[:, 2] = (e[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
+    rate = np.array([scenario.target.rate(float(tk)) for tk in t])
+    v = rate - np.asarray(scenario.gain) * e
+    return e, log["omegadot"] - v
+
+
+@pytest.mark.parametrize("name", ["fig10", "fig11"])
+def test_mujoco_tracks_the_target_as_well_as_the_joint_range_lets_the_ideal(runs, name):
+    """Joints at the range (premise checked): each MuJoCo tracking error stays inside the contraction bound whose
+    shortfall is the ideal run's plus the contact disturbance (see RANGE_FROM_S)."""
+    scenario, logs = runs[name]
+    kin, mj = logs["kinematic"], logs["mujoco"]
+    assert kin["phi_at_limit"].any(axis=1).mean() > 0.5  # the premise: the range shapes most of the run
+    t = kin["t"]
+    k0 = int(np.searchsorted(t, RANGE_FROM_S))
+    K = np.asarray(scenario.gain, dtype=float)
+    half_length = scenario.geometry.half_length
+    _, s_kin = tracking_shortfall(scenario, kin)
+    e_mj, _ = tracking_shortfall(scenario, mj)
+    d_max = DISTURBANCE_SHARE * 0.1
+    for label, err, short, disturbance, gain in (
+        ("position", np.linalg.norm(e_mj[:, :2], axis=1), np.linalg.norm(s_kin[:, :2], axis=1), d_max, K[0]),
+        ("heading", np.abs(e_mj[:, 2]), np.abs(s_kin[:, 2]), d_max / (2.0 * half_length), K[2]),
+    ):
+        decay = np.exp(-gain * (t[k0:] - t[k0]))
+        bound = err[k0] * decay + (short[k0:].max() + disturbance) / gain
+        excess = err[k0:] - bound
+        worst = int(excess.argmax())
+        assert excess[worst] <= 0.0, (label, t[k0 + worst], err[k0 + worst], bound[worst])
