@@ -38,6 +38,7 @@ KERNEL_MODULES = (
     "controllers/compiled.py",
     "snake/model/coupling.py",
     "snake/backends/kinematic.py",
+    "snake/backends/mujoco_kernels.py",
     "snake/run/pipeline.py",
     "snake/run/ideal_rollout.py",
 )
