@@ -46,6 +46,11 @@ def _scenario_and_model(scenario, source, geometry: str | None, overrides: dict)
     return scenario, model_params_for(scenario, geometry=geometry, **overrides)
 
 
+def _robot_override(args: argparse.Namespace) -> dict:
+    """{"robot": --robot} when given (ModelParams validates it: one error line naming the allowed robots)."""
+    return {"robot": args.robot} if args.robot is not None else {}
+
+
 def _load_scenario(argument: str):
     """(scenario, scenario file or None) for a catalog name or a FILE.toml (snake.scenarios.files)."""
     from snake.scenarios import get_scenario
@@ -73,6 +78,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("renders") / scenario.name
     command = "python -m snake " + shlex.join(sys.argv[1:]) if sys.argv[1:] else None
     overrides = {"timestep": args.timestep} if args.timestep is not None else {}
+    overrides |= _robot_override(args)
     scenario, model = _scenario_and_model(scenario, source, args.geometry, overrides)
     video = None
     if not args.no_video:
@@ -128,6 +134,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if args.duration is not None:
         scenario = scenario.replace(duration=args.duration)
     overrides = {"timestep": args.timestep} if args.timestep is not None else {}
+    overrides |= _robot_override(args)
     scenario, model = _scenario_and_model(scenario, source, args.geometry, overrides)
     check_rates(scenario.control_dt, model.timestep)
     options = ViewerOptions(
@@ -257,6 +264,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--control-dt", type=float, help="control step [s] (default: the scenario's)")
     run.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
     run.add_argument(
+        "--robot", help="omni (the paper's snake) or wheeled (passive wheels, yaw joints only); default: a scenario "
+        "file's [model] robot, else omni",
+    )
+    run.add_argument(
         "--geometry",
         help="geometry preset: paper (R = 0.1 m, rings touch at 40 deg) or clear (R = 0.045 m, clear to 90 deg); "
         "default: a scenario file's [model] geometry, else paper",
@@ -307,6 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--seconds", type=float, help="close after this much simulated time [s] (default: stay open)")
     view.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
     view.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
+    view.add_argument("--robot", help="omni or wheeled (default: the file's [model] robot, else omni)")
     view.add_argument("--geometry", help="geometry preset paper or clear (default: the file's, else paper)")
     view.add_argument("--no-ghost", action="store_true", help="do not draw the ideal snake")
     view.add_argument("--no-path", action="store_true", help="do not draw the desired head path")

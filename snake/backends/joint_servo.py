@@ -15,6 +15,11 @@ when they collide): the command pipeline limits the command at the measured angl
 desired state, which runs ahead of the lagging joints, would press neighbouring rings together. The coupled drive
 (:mod:`snake.model.coupling`) maps the joint rates to motor (tendon) rates, the ctrl of the velocity actuators.
 Pure numpy: reading and writing MjData is the backend's job.
+
+The wheeled robot (``ModelParams.robot = "wheeled"``, snake.model.wheeled) has one yaw joint per unit with a
+direct motor: its joint target is phi_d itself (q columns: (yaw,)), the motor ctrl the joint rate, and the roll
+rates gammadot of u are ignored (its units cannot roll; the laws meant for it, eq. (8) with D = B and the
+serpenoid gait, command u2 = 0, and the log's u_applied shows what was received).
 """
 
 from __future__ import annotations
@@ -52,6 +57,7 @@ class JointServo:
             raise ValueError(f"phi_limit={phi_limit!r} rad: need a value > 0 (inf for none)")
         self.phi_limit = float(phi_limit)
         self.layout = params.layout
+        self.wheeled = params.robot == "wheeled"
         self.control_dt = float(control_dt)
         self.position_gain = float(position_gain)
         self._coupling = coupling_matrix(params)
@@ -64,24 +70,30 @@ class JointServo:
         self.rho_desired = np.array(rho, dtype=float)
 
     def joint_targets(self) -> np.ndarray:
-        """Desired joint angles (n, 3) rad (roll, pitch, yaw) of the current desired planar state."""
+        """Desired joint angles (n, 3) rad (roll, pitch, yaw) of the current desired planar state; wheeled
+        robot: (n, 1), the yaw angles phi_d."""
+        if self.wheeled:
+            return self.phi_desired[:, None].copy()
         return joint_angles_for_planar_state(self.phi_desired, self.rho_desired, self.layout)
 
-    def hold(self, q_measured: np.ndarray) -> np.ndarray:
-        """Motor ctrl (n, 3) rad/s that holds the desired joint angles: position correction only.
+    def _motor_ctrl(self, rates: np.ndarray) -> np.ndarray:
+        """Joint rates (n, k) rad/s -> motor ctrl: the coupled drive (omni), the rates themselves (wheeled)."""
+        return rates if self.wheeled else actuator_targets_from_joint_rates(rates, C=self._coupling)
 
-        q_measured: (n, 3) rad joint angles (roll, pitch, yaw)."""
-        rates = self.position_gain * (self.joint_targets() - q_measured)
-        return actuator_targets_from_joint_rates(rates, C=self._coupling)
+    def hold(self, q_measured: np.ndarray) -> np.ndarray:
+        """Motor ctrl (n, 3) rad/s ((n, 1) wheeled) that holds the desired joint angles: position correction
+        only. q_measured: (n, 3) rad joint angles (roll, pitch, yaw); wheeled: (n, 1) yaw."""
+        return self._motor_ctrl(self.position_gain * (self.joint_targets() - q_measured))
 
     def step(self, u: np.ndarray, q_measured: np.ndarray) -> np.ndarray:
         """Advance the desired state by one control step of u (2n,) rad/s and return the motor ctrl (n, 3)
-        rad/s for that step (module docstring). q_measured: (n, 3) rad joint angles (roll, pitch, yaw)."""
+        rad/s for that step (module docstring). q_measured: (n, 3) rad joint angles (roll, pitch, yaw); wheeled:
+        (n, 1) yaw, ctrl (n, 1), gammadot ignored."""
         n, h = self.phi_desired.size, self.control_dt
         u = np.asarray(u, dtype=float)
         now = self.joint_targets()
         self.phi_desired = np.clip(self.phi_desired + h * u[:n], -self.phi_limit, self.phi_limit)
-        self.rho_desired = self.rho_desired + h * u[n:]
+        if not self.wheeled:
+            self.rho_desired = self.rho_desired + h * u[n:]
         feedforward = (self.joint_targets() - now) / h
-        rates = feedforward + self.position_gain * (now - q_measured)
-        return actuator_targets_from_joint_rates(rates, C=self._coupling)
+        return self._motor_ctrl(feedforward + self.position_gain * (now - q_measured))

@@ -30,7 +30,7 @@ from snake.model import names
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
-from snake.model.query import actuator_ids
+from snake.model.query import actuator_ids, ground_geoms, servo_joints
 
 __all__ = [
     "MujocoSettings",
@@ -149,24 +149,27 @@ class MujocoBackend(Backend):
         n = params.n_units
         self.n = n
         m = self.model
-        roll_body = names.shell_body if params.layout == "shell" else names.unit_body
+        # the body whose world roll is gamma: the shell (shell layout), else the link (the wheeled robot's ~0)
+        roll_body = names.shell_body if params.layout == "shell" and params.robot == "omni" else names.unit_body
         self._head_body = m.body(names.HEAD_BODY).id
         self._link_bodies = np.array([m.body(names.unit_body(i)).id for i in range(n)])
         self._roll_bodies = np.array([m.body(roll_body(i)).id for i in range(n)])
         self._centre_sites = np.array([m.site(names.unit_centre_site(i)).id for i in range(n)])
         self._site_bodies = m.site_bodyid[self._centre_sites].copy()
         self._head_body_array = np.array([self._head_body])
-        joints = [[m.joint(j) for j in names.unit_joints(i)] for i in range(n)]
-        self._qpos_adr = np.array([[int(j.qposadr[0]) for j in row] for row in joints])  # (n, 3)
+        # the servoed joints (snake.model.query.servo_joints): (n, 3) roll, pitch, yaw; wheeled robot (n, 1) yaw
+        self._joint_names = [servo_joints(params, i) for i in range(n)]
+        joints = [[m.joint(j) for j in row] for row in self._joint_names]
+        self._qpos_adr = np.array([[int(j.qposadr[0]) for j in row] for row in joints])
         self._dof_adr = np.array([[int(j.dofadr[0]) for j in row] for row in joints])
-        self._actuators = actuator_ids(m, n)
+        self._actuators = actuator_ids(m, n, params)
         phi_limit = robot_joint_limit(params, self.settings.joint_limit)
         self.servo = JointServo(params, control_dt, self.settings.position_gain, phi_limit)
-        # unit index of every roller geom (-1 for other geoms), to sum ground-contact forces per ring
+        # unit index of every ground-contact geom (rollers or wheels; -1 for other geoms), to sum forces per unit
         self._geom_unit = np.full(m.ngeom, -1)
         for i in range(n):
-            for j in range(params.n_rollers):
-                self._geom_unit[m.geom(names.roller_geom(i, j)).id] = i
+            for g in ground_geoms(params, i):
+                self._geom_unit[m.geom(g).id] = i
         # link of every geom: 0 head, i + 1 unit i (its shell and rollers included), -1 world
         body_link = np.full(m.nbody, -1)
         link_of = {m.body(names.HEAD_BODY).id: 0} | {m.body(names.unit_body(i)).id: i + 1 for i in range(n)}
@@ -381,7 +384,7 @@ class MujocoBackend(Backend):
         if speeds.max() > self.settings.max_joint_speed:
             i, k = np.unravel_index(int(np.argmax(speeds)), speeds.shape)
             raise SimulationDiverged(
-                f"t = {t:.3f} s: runaway joint {names.unit_joints(int(i))[k]} at "
+                f"t = {t:.3f} s: runaway joint {self._joint_names[int(i)][k]} at "
                 f"{speeds[i, k]:.1f} rad/s (limit {self.settings.max_joint_speed})"
             )
         axes_z = d.xmat[self._link_bodies, 7]  # z component of each link's +y axis

@@ -38,6 +38,7 @@ import numpy as np
 
 from snake.model import names
 from snake.model import scene as scene_mod
+from snake.model import wheeled
 from snake.model.bend_range import BEND_RANGE_FIELDS, collision_free_range
 from snake.model.coupling import coupling_matrix
 from snake.model.params import ModelParams
@@ -114,14 +115,18 @@ _SUPPORT_RGBA = [0.6, 0.6, 0.6, 1.0]
 
 
 def build_spec(params: ModelParams) -> mujoco.MjSpec:
-    """The robot of ``params`` (no floor, no options) as an MjSpec; see the module docstring for frames."""
+    """The robot of ``params`` (no floor, no options) as an MjSpec; see the module docstring for frames.
+    ``params.robot == "wheeled"``: the passive-wheel snake of :mod:`snake.model.wheeled` (same head and links)."""
     spec = mujoco.MjSpec()
-    spec.modelname = f"{names.ROBOT_MODEL}{params.n_links}"
+    spec.modelname = f"{_robot_model_name(params)}{params.n_links}"
     _set_compiler(spec)
     ring = ring_geometry(params)
     parent = _add_head(spec, params)
     for i in range(params.n_units):
-        parent = _add_unit(parent, params, ring, i)
+        if params.robot == "wheeled":
+            parent = _add_wheeled_unit(parent, params, i)
+        else:
+            parent = _add_unit(parent, params, ring, i)
     _add_drive(spec, params)
     bend = collision_free_range(params)
     spec.add_numeric(name=names.BEND_RANGE_NUMERIC, data=[getattr(bend, f) for f in BEND_RANGE_FIELDS])
@@ -299,6 +304,31 @@ def _add_unit(parent: mujoco.MjsBody, params: ModelParams, ring: RingGeometry, i
     return body
 
 
+def _add_wheeled_unit(parent: mujoco.MjsBody, params: ModelParams, i: int) -> mujoco.MjsBody:
+    """Wheeled robot: unit i at the parent's distal end with its yaw hinge, body cylinder, centre site and the
+    two wheels of :func:`snake.model.wheeled.add_wheels` (world contacts only); returns the unit body."""
+    hl = params.half_length
+    body = parent.add_body(name=names.unit_body(i), pos=[0.0, 2 * hl, 0.0])
+    _joint(body, names.yaw_joint(i), [0.0, 0.0, 1.0], params, params.yaw_range)
+    body.add_geom(
+        name=names.unit_geom(i),
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        fromto=[0.0, 0.1 * hl, 0.0, 0.0, 1.9 * hl, 0.0],
+        size=[params.unit_radius, 0.0, 0.0],
+        mass=params.unit_mass,
+        rgba=_UNIT_RGBA,
+        **_contact_kw(params, i, contact=params.self_collision),
+    )
+    body.add_site(name=names.unit_centre_site(i), pos=[0.0, hl, 0.0], size=[0.005, 0.005, 0.005])
+    world_only = {"contype": 0, "conaffinity": WORLD_BIT, "solref": scene_mod.contact_solref(params)}
+    wheeled.add_wheels(body, params, i, [0.0, hl, 0.0], world_only)
+    return body
+
+
+def _robot_model_name(params: ModelParams) -> str:
+    return names.WHEELED_MODEL if params.robot == "wheeled" else names.ROBOT_MODEL
+
+
 def _add_ring(
     body: mujoco.MjsBody, params: ModelParams, ring: RingGeometry, i: int, centre: list[float]
 ) -> None:
@@ -328,6 +358,13 @@ def _add_ring(
 def _add_drive(spec: mujoco.MjSpec, params: ModelParams) -> None:
     """Per unit: ``drive="coupled"``: three fixed tendons s = C @ (roll, pitch, yaw) and a motor on each;
     ``drive="direct"``: a motor on each joint. Velocity semantics either way (ctrl = tendon or joint rate)."""
+    if params.robot == "wheeled":  # one direct motor per yaw joint
+        for i in range(params.n_units):
+            act = spec.add_actuator(
+                name=names.yaw_motor(i), target=names.yaw_joint(i), trntype=mujoco.mjtTrn.mjTRN_JOINT
+            )
+            _configure_motor(act, params, params.yaw_range)
+        return
     C = coupling_matrix(params)
     joint_ranges = (None, params.pitch_range, params.yaw_range)
     for i in range(params.n_units):
@@ -342,18 +379,23 @@ def _add_drive(spec: mujoco.MjSpec, params: ModelParams) -> None:
             else:
                 target, trn = joints[k], mujoco.mjtTrn.mjTRN_JOINT
             act = spec.add_actuator(name=names.actuator(i, k), target=target, trntype=trn)
-            if params.actuator == "velocity":
-                act.set_to_velocity(kv=params.kv)
-            else:
-                act.set_to_intvelocity(kp=params.kp, kv=params.intvelocity_kv)
-                act_range = _tendon_range(C[k], joint_ranges)
-                if act_range is not None:  # the integrated setpoint must not wind past the joint limits
-                    act.actlimited = True
-                    act.actrange = list(act_range)
-            act.ctrllimited = True
-            act.ctrlrange = [-params.ctrl_limit, params.ctrl_limit]
-            act.forcelimited = True
-            act.forcerange = [-params.force_limit, params.force_limit]
+            _configure_motor(act, params, _tendon_range(C[k], joint_ranges))
+
+
+def _configure_motor(act: mujoco.MjsActuator, params: ModelParams, act_range: tuple[float, float] | None) -> None:
+    """Velocity semantics, ctrl and force limits of one motor; ``act_range``: the setpoint range of an
+    intvelocity motor (None: unlimited)."""
+    if params.actuator == "velocity":
+        act.set_to_velocity(kv=params.kv)
+    else:
+        act.set_to_intvelocity(kp=params.kp, kv=params.intvelocity_kv)
+        if act_range is not None:  # the integrated setpoint must not wind past the joint limits
+            act.actlimited = True
+            act.actrange = list(act_range)
+    act.ctrllimited = True
+    act.ctrlrange = [-params.ctrl_limit, params.ctrl_limit]
+    act.forcelimited = True
+    act.forcerange = [-params.force_limit, params.force_limit]
 
 
 def _tendon_range(row: np.ndarray, joint_ranges: tuple) -> tuple[float, float] | None:

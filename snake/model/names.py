@@ -13,6 +13,7 @@ from __future__ import annotations
 
 __all__ = [
     "ROBOT_MODEL",
+    "WHEELED_MODEL",
     "SCENE_MODEL",
     "HEAD_BODY",
     "HEAD_JOINT",
@@ -35,6 +36,11 @@ __all__ = [
     "roller_geom",
     "drive_tendon",
     "actuator",
+    "yaw_motor",
+    "wheel_body",
+    "wheel_joint",
+    "wheel_geom",
+    "WHEEL_SIDES",
     "FLOOR_GEOM",
     "BEND_RANGE_NUMERIC",
     "TOP_LIGHT",
@@ -50,6 +56,8 @@ __all__ = [
 
 #: MuJoCo model name of the robot file for ``n`` units is ``f"{ROBOT_MODEL}{n + 1}"`` (links = head + n).
 ROBOT_MODEL = "omnisnake"
+#: MuJoCo model name of the passive-wheel snake (ModelParams.robot = "wheeled"), ``f"{WHEELED_MODEL}{n + 1}"``.
+WHEELED_MODEL = "wheeled"
 #: Scene model name prefix, ``f"{SCENE_MODEL}{n + 1}"``.
 SCENE_MODEL = "scene"
 
@@ -144,6 +152,31 @@ def drive_tendon(i: int, k: int) -> str:
 def actuator(i: int, k: int) -> str:
     """Motor ``k`` of unit ``i``, acting on :func:`drive_tendon` (coupled) or on joint k (direct)."""
     return f"unit{i}_motor{k}"
+
+
+# --- the passive-wheel snake (ModelParams.robot = "wheeled", snake.model.wheeled) ---
+#: Wheel side index ``s``: 0 at the unit's local -x, 1 at +x (x = y cross z: to the right of the link axis).
+WHEEL_SIDES = (0, 1)
+
+
+def yaw_motor(i: int) -> str:
+    """Wheeled robot: the velocity motor on :func:`yaw_joint` ``i`` (its only motor in unit ``i``)."""
+    return f"unit{i}_yaw_motor"
+
+
+def wheel_body(i: int, s: int) -> str:
+    """Wheeled robot: passive wheel on side ``s`` (:data:`WHEEL_SIDES`) of unit ``i``."""
+    return f"unit{i}_wheel{s}"
+
+
+def wheel_joint(i: int, s: int) -> str:
+    """Wheeled robot: free-spinning axle hinge (local x) of wheel ``s`` of unit ``i``."""
+    return f"unit{i}_wheel{s}_axle"
+
+
+def wheel_geom(i: int, s: int) -> str:
+    """Wheeled robot: contact cylinder of wheel ``s`` of unit ``i``."""
+    return f"unit{i}_wheel{s}_geom"
 
 
 # --- data stored with the robot ---

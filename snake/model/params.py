@@ -20,6 +20,7 @@ __all__ = [
     "ACTUATORS",
     "INTEGRATORS",
     "CONES",
+    "ROBOTS",
     "FIELD_DOCS",
     "GEOMETRIES",
     "CUSTOM_GEOMETRY",
@@ -31,6 +32,10 @@ DRIVES = ("coupled", "direct")
 ACTUATORS = ("velocity", "intvelocity")
 INTEGRATORS = ("implicitfast", "implicit", "RK4")
 CONES = ("elliptic", "pyramidal")
+#: The robot built from the parameters: ``omni`` the paper's snake (rings of rollers, roll-pitch-yaw joints),
+#: ``wheeled`` the classic passive-wheel snake of the paper's ref. [4] (snake.model.wheeled: yaw joints, two plain
+#: wheels per unit).
+ROBOTS = ("omni", "wheeled")
 
 #: Named geometry presets: the fields each one fixes (every other field keeps its own value).
 #:
@@ -105,6 +110,7 @@ FIELD_DOCS: dict[str, tuple[str, str]] = {
     "friction": ("-, m, m", "floor friction (sliding, torsional, rolling) for roller contacts"),
     "self_collision": ("-", "True: rings, links and head collide with each other and the floor"),
     "self_friction": ("-, m, m", "friction of robot-robot contacts (rubber rollers on rubber rollers)"),
+    "robot": ("-", "'omni': the paper's snake; 'wheeled': passive wheels and yaw joints only (ref. [4])"),
 }
 
 
@@ -155,6 +161,8 @@ class ModelParams:
     # self-collision (snake.model.builder: collision bits; docs/model.md: which pairs, friction, cost)
     self_collision: bool = True
     self_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+    # which robot (snake.model.wheeled for "wheeled")
+    robot: str = "omni"
 
     def __post_init__(self) -> None:
         _int_at_least("n_units", self.n_units, 3)
@@ -233,6 +241,7 @@ class ModelParams:
         _choice("actuator", self.actuator, ACTUATORS)
         _choice("integrator", self.integrator, INTEGRATORS)
         _choice("cone", self.cone, CONES)
+        _choice("robot", self.robot, ROBOTS)
 
     @property
     def n_links(self) -> int:

@@ -3,7 +3,8 @@
 Chain layout: the roll joints follow from the world rolls by the chained decoupling of
 :mod:`snake.core.kinematics` (g_i = rho_{i-1} + gamma_joint_i, rho_{-1} = 0 for the head), and pitch/yaw from
 eq. (2)-(3) for the total roll g_i: (alpha_i, beta_i) = decouple(g_i, phi_i). Shell layout: the spine is
-upright, so pitch = 0, yaw = phi_i and the shell's roll joint is the world roll rho_i itself.
+upright, so pitch = 0, yaw = phi_i and the shell's roll joint is the world roll rho_i itself. The wheeled robot
+(``ModelParams.robot = "wheeled"``) has yaw joints only: yaw = phi_i, and its units cannot roll (rho is ignored).
 """
 
 from __future__ import annotations
@@ -47,6 +48,9 @@ def qpos_for_planar_state(
     adr = int(model.joint(names.HEAD_JOINT).qposadr[0])
     half = 0.5 * (omega[2] - math.pi / 2)  # head orientation Rz(theta_h - pi/2)
     qpos[adr : adr + 7] = [omega[0], omega[1], params.roll_radius, math.cos(half), 0.0, 0.0, math.sin(half)]
+    if params.robot == "wheeled":
+        _set_wheeled_joints(model, params, qpos, phi)
+        return qpos
     angles = joint_angles_for_planar_state(phi, rho, params.layout)
     for i in range(n):
         for joint, value in zip(names.unit_joints(i), angles[i], strict=True):
@@ -54,6 +58,14 @@ def qpos_for_planar_state(
         for j in range(params.n_rollers):
             qpos[int(model.joint(names.roller_joint(i, j)).qposadr[0])] = 0.0
     return qpos
+
+
+def _set_wheeled_joints(model: mujoco.MjModel, params: ModelParams, qpos: np.ndarray, phi: np.ndarray) -> None:
+    """Wheeled robot: yaw joint i = phi_i, wheel axles 0 (in place)."""
+    for i in range(params.n_units):
+        qpos[int(model.joint(names.yaw_joint(i)).qposadr[0])] = phi[i]
+        for s in names.WHEEL_SIDES:
+            qpos[int(model.joint(names.wheel_joint(i, s)).qposadr[0])] = 0.0
 
 
 def unit_centres(model: mujoco.MjModel, data: mujoco.MjData, params: ModelParams) -> np.ndarray:
