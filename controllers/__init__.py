@@ -8,6 +8,8 @@ law             class                                  paper
 ``composite``   composite.CompositeController          eq. (11)-(14), Fig. 9-10
 ``null_space``  null_space.NullSpaceController         eq. (15), Fig. 11
 ``grouped``     grouped.GroupedAlternationController   section 5, Fig. 12
+``serpenoid``   serpenoid.SerpenoidController          not in the paper: the passive-wheel
+                                                       snake's gait (Hirose's serpenoid)
 ==============  =====================================  ==================================
 """
 
@@ -21,6 +23,7 @@ from controllers.grouped import GroupedAlternationController
 from controllers.null_space import NullSpaceController
 from controllers.resolved_rate import ResolvedRateController
 from controllers.roll_only import RollOnlyController
+from controllers.serpenoid import SerpenoidController
 
 __all__ = ["LAWS", "make_controller"]
 
@@ -30,6 +33,7 @@ LAWS: dict[str, type[Controller]] = {
     "composite": CompositeController,
     "null_space": NullSpaceController,
     "grouped": GroupedAlternationController,
+    "serpenoid": SerpenoidController,
 }
 
 

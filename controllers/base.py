@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 
@@ -193,6 +193,9 @@ class Controller(ABC):
     gain: np.ndarray = field(default_factory=lambda: np.ones(3))  # diag(K), 1/s
     solve: SolveSettings = field(default_factory=SolveSettings)
     info: ControlInfo = field(default_factory=ControlInfo, init=False)
+    #: Whether :meth:`compiled_law` describes the law for controllers.compiled (the paper's laws); a law without
+    #: a kernel (the serpenoid gait) runs through snake.run.simulate's Python loop on every backend.
+    has_compiled_law: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         self.gain = np.asarray(self.gain, dtype=float).reshape(-1)

@@ -87,8 +87,10 @@ def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *
     controller.reset(0.0, omega0, phi0, gamma0)
     n_samples = scenario.n_steps + 1
     with Progress(n_samples, label or f"{scenario.name} {backend.name}", enabled=progress) as bar:
-        compiled = isinstance(backend, KinematicBackend) and isinstance(controller.law.target, LinearTarget)
-        if compiled:  # the same loop, compiled (snake.run.ideal_rollout; the laws' kernels know straight lines)
+        compiled = (isinstance(backend, KinematicBackend) and isinstance(controller.law.target, LinearTarget)
+                    and controller.law.has_compiled_law)
+        if compiled:  # the same loop, compiled (snake.run.ideal_rollout; the laws' kernels know straight lines;
+            # a law without a kernel, the serpenoid gait, takes the Python loop below)
             log, failure = ideal_rollout(backend, controller, n_samples, bar.update)
         else:
             log, failure = _step_loop(scenario, backend, controller, n_samples, bar)
