@@ -73,6 +73,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("renders") / scenario.name
     command = "python -m snake " + shlex.join(sys.argv[1:]) if sys.argv[1:] else None
     overrides = {"timestep": args.timestep} if args.timestep is not None else {}
+    if args.terrain is not None:
+        overrides["terrain"] = args.terrain
     scenario, model = _scenario_and_model(scenario, source, args.geometry, overrides)
     video = None
     if not args.no_video:
@@ -128,6 +130,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     if args.duration is not None:
         scenario = scenario.replace(duration=args.duration)
     overrides = {"timestep": args.timestep} if args.timestep is not None else {}
+    if args.terrain is not None:
+        overrides["terrain"] = args.terrain
     scenario, model = _scenario_and_model(scenario, source, args.geometry, overrides)
     check_rates(scenario.control_dt, model.timestep)
     options = ViewerOptions(
@@ -262,6 +266,12 @@ def build_parser() -> argparse.ArgumentParser:
         "default: a scenario file's [model] geometry, else paper",
     )
     run.add_argument(
+        "--terrain",
+        help="ground (docs/terrain.md): flat (default), slope:DEG, rough:AMPLITUDE[:WAVELENGTH[:SEED]], "
+        "steps:HEIGHT or pegs:SPACING; anything but flat needs --backend mujoco; default: a scenario file's "
+        "[model] terrain, else flat",
+    )
+    run.add_argument(
         "--pipeline",
         choices=("default", "bare"),
         default="default",
@@ -308,6 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
     view.add_argument("--timestep", type=float, help="MuJoCo physics timestep [s] (default 0.002)")
     view.add_argument("--geometry", help="geometry preset paper or clear (default: the file's, else paper)")
+    view.add_argument("--terrain", help="ground: flat (default), slope:DEG, rough:A[:WAVELENGTH[:SEED]], "
+                      "steps:HEIGHT, pegs:SPACING (docs/terrain.md)")
     view.add_argument("--no-ghost", action="store_true", help="do not draw the ideal snake")
     view.add_argument("--no-path", action="store_true", help="do not draw the desired head path")
     view.set_defaults(func=_cmd_view)

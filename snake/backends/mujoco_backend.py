@@ -11,6 +11,12 @@ Per control step (``control_dt``, several physics steps of ``params.timestep``):
    is given).
 3. **Actuate** (:meth:`MujocoBackend.step`): the joint servo (:mod:`snake.backends.joint_servo`, the robot's
    low-level actuation) turns the command, held over the control step, into motor ctrl.
+
+Terrain (``params.terrain``, :mod:`snake.model.terrain`): the readout projects onto the terrain's reference
+ground plane (R, o) of :func:`snake.model.terrain.ground_frame`: positions R^T (p - o), orientations R^T xmat,
+velocities R^T v (:meth:`MujocoBackend._ground_arrays`, the one place), so heading, phi, roll and tilt are
+measured relative to the plane and the paper's controllers run unchanged on a slope. Where the plane is the
+world's z = 0 (flat, rough, steps, pegs) the MuJoCo arrays are read as they are, without a transform.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
 from snake.model.query import actuator_ids
+from snake.model.terrain import ground_frame, parse_terrain
 
 __all__ = [
     "MujocoSettings",
@@ -179,6 +186,9 @@ class MujocoBackend(Backend):
         self._rolls = np.zeros(n)
         self._readout: PlanarReadout | None = None
         self._axes = np.zeros((n, 3))
+        R, origin = ground_frame(parse_terrain(params.terrain))
+        # None: the ground frame is the world's, read MjData as it is (bit for bit the flat readout)
+        self._ground = None if (np.array_equal(R, np.eye(3)) and not origin.any()) else (R, origin)
 
     # ----------------------------------------------------------------------------------------- set-up
     def reset(self, state: PlanarState) -> None:
@@ -204,38 +214,52 @@ class MujocoBackend(Backend):
     # ------------------------------------------------------------------------------------------ reading
     def _track_angles(self) -> None:
         """Advance the unwrapped heading and rolls by their wrapped change since the last call."""
-        d = self.data
-        head = d.xmat[self._head_body].reshape(3, 3)
+        xmat = self._ground_arrays()[1]
+        head = xmat[self._head_body].reshape(3, 3)
         heading = math.atan2(head[1, 1], head[0, 1])
         self._heading += float(wrap_angle(heading - self._heading))
-        frames = d.xmat[self._roll_bodies].reshape(-1, 3, 3)
+        frames = xmat[self._roll_bodies].reshape(-1, 3, 3)
         rolls = np.arctan2(-frames[:, 2, 0], frames[:, 2, 2])  # z-components of the body x and z axes
         self._rolls = self._rolls + wrap_angle(rolls - self._rolls)
 
-    def _read(self) -> PlanarReadout:
+    def _ground_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(xpos (nbody, 3) m, xmat (nbody, 9), site_xpos (nsite, 3) m, cvel (nbody, 6) [rad/s, m/s],
+        subtree_com (nbody, 3) m) in the terrain's ground frame (module docstring): MjData's own arrays when
+        the ground frame is the world's, else transformed copies."""
         d = self.data
+        if self._ground is None:
+            return d.xpos, d.xmat, d.site_xpos, d.cvel, d.subtree_com
+        R, o = self._ground
+        xmat = np.einsum("ji,bjk->bik", R, d.xmat.reshape(-1, 3, 3)).reshape(-1, 9)  # R^T xmat
+        cvel = (d.cvel.reshape(-1, 2, 3) @ R).reshape(-1, 6)  # rows v -> (R^T v)^T
+        return (d.xpos - o) @ R, xmat, (d.site_xpos - o) @ R, cvel, (d.subtree_com - o) @ R
+
+    def _read(self) -> PlanarReadout:
         self._track_angles()
-        head = d.xmat[self._head_body].reshape(3, 3)
-        links = d.xmat[self._link_bodies].reshape(-1, 3, 3)
+        xpos, xmat, site_xpos, cvel, subtree_com = self._ground_arrays()
+        head = xmat[self._head_body].reshape(3, 3)
+        links = xmat[self._link_bodies].reshape(-1, 3, 3)
         axes = links[:, :, 1]  # (n, 3) link axes (+y) in world
         psi_wrapped = np.arctan2(axes[:, 1], axes[:, 0])
         prev = np.concatenate([[math.atan2(head[1, 1], head[0, 1])], psi_wrapped[:-1]])
         phi = wrap_angle(psi_wrapped - prev)
         psi = self._heading + np.cumsum(phi)
         tilt = np.arcsin(np.clip(axes[:, 2], -1.0, 1.0))
-        unit_xy = d.site_xpos[self._centre_sites, :2].copy()
+        unit_xy = site_xpos[self._centre_sites, :2].copy()
         # Velocities from cvel (spatial velocity [rot; lin] about the subtree com of each body's root), the
         # computation of mj_objectVelocity done for all objects at once.
-        unit_vel = self._point_velocity(self._site_bodies, d.site_xpos[self._centre_sites])[:, :2]
+        centres = site_xpos[self._centre_sites]
+        unit_vel = self._point_velocity(self._site_bodies, centres, cvel, subtree_com)[:, :2]
         head = self._head_body_array
-        head_lin = self._point_velocity(head, d.xpos[head])[0]
-        head_velocity = np.array([head_lin[0], head_lin[1], d.cvel[self._head_body, 2]])
-        psi_rate = d.cvel[self._link_bodies, 2].copy()
-        roll_frames = d.xmat[self._roll_bodies].reshape(-1, 3, 3)
-        roll_rate = np.einsum("ij,ij->i", d.cvel[self._roll_bodies, :3], roll_frames[:, :, 1])
-        self._axes = axes
+        head_lin = self._point_velocity(head, xpos[head], cvel, subtree_com)[0]
+        head_velocity = np.array([head_lin[0], head_lin[1], cvel[self._head_body, 2]])
+        psi_rate = cvel[self._link_bodies, 2].copy()
+        roll_frames = xmat[self._roll_bodies].reshape(-1, 3, 3)
+        roll_rate = np.einsum("ij,ij->i", cvel[self._roll_bodies, :3], roll_frames[:, :, 1])
+        # world link axes for the contact forces (MjData's contact frames are in world)
+        self._axes = axes if self._ground is None else axes @ self._ground[0].T
         return PlanarReadout(
-            omega=np.array([d.xpos[self._head_body, 0], d.xpos[self._head_body, 1], self._heading]),
+            omega=np.array([xpos[self._head_body, 0], xpos[self._head_body, 1], self._heading]),
             phi=phi,
             gamma=self._rolls.copy(),
             psi=psi,
@@ -247,12 +271,14 @@ class MujocoBackend(Backend):
             roll_rate=roll_rate,
         )
 
-    def _point_velocity(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """World linear velocity (k, 3) m/s of world points (k, 3) fixed to bodies (k,)."""
-        d = self.data
-        cvel = d.cvel[bodies]
+    def _point_velocity(
+        self, bodies: np.ndarray, points: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray
+    ) -> np.ndarray:
+        """Linear velocity (k, 3) m/s of points (k, 3) fixed to bodies (k,), from cvel (nbody, 6) and
+        subtree_com (nbody, 3), all in one frame (:meth:`_ground_arrays`)."""
+        cvel = cvel[bodies]
         w = cvel[:, :3]
-        r = points - d.subtree_com[self.model.body_rootid[bodies]]
+        r = points - subtree_com[self.model.body_rootid[bodies]]
         v = cvel[:, 3:].copy()  # + w x r, written out: np.cross costs ~50 us on these small arrays
         v[:, 0] += w[:, 1] * r[:, 2] - w[:, 2] * r[:, 1]
         v[:, 1] += w[:, 2] * r[:, 0] - w[:, 0] * r[:, 2]
@@ -384,7 +410,7 @@ class MujocoBackend(Backend):
                 f"t = {t:.3f} s: runaway joint {names.unit_joints(int(i))[k]} at "
                 f"{speeds[i, k]:.1f} rad/s (limit {self.settings.max_joint_speed})"
             )
-        axes_z = d.xmat[self._link_bodies, 7]  # z component of each link's +y axis
+        axes_z = self._ground_arrays()[1][self._link_bodies, 7]  # normal component of each link's +y axis
         tilt = np.abs(np.arcsin(np.clip(axes_z, -1.0, 1.0)))
         if tilt.max() > self.settings.max_tilt:
             i = int(np.argmax(tilt))

@@ -49,7 +49,15 @@ class SnakePhysics(dm_mujoco.Physics):
 
     @classmethod
     def from_params(cls, params: ModelParams) -> SnakePhysics:
-        """The model of ``params`` compiled by snake.model.builder.build_model (robot in its scene)."""
+        """The model of ``params`` compiled by snake.model.builder.build_model (robot in its scene).
+
+        The accessors read the world frame, so a terrain whose reference ground plane is tilted (slope) is
+        refused; on the others (flat, rough, steps, pegs) the plane is the world's z = 0."""
+        if params.terrain.startswith("slope"):
+            raise ValueError(
+                f"the dm_control environment reads the planar state in the world frame; terrain "
+                f"{params.terrain!r} has a tilted ground plane: use the MuJoCo backend (python -m snake run)"
+            )
         model, _ = build_model(params)
         return cls.from_model(wrapper.MjModel(model))
 

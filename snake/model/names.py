@@ -36,6 +36,9 @@ __all__ = [
     "drive_tendon",
     "actuator",
     "FLOOR_GEOM",
+    "TERRAIN_HFIELD",
+    "TERRAIN_GEOM",
+    "terrain_part",
     "BEND_RANGE_NUMERIC",
     "TOP_LIGHT",
     "FILL_LIGHT",
@@ -153,6 +156,9 @@ BEND_RANGE_NUMERIC = "collision_free_bend_range"
 
 # --- scene ---
 FLOOR_GEOM = "floor"
+#: Terrain (snake.model.terrain): the rough kind's height field asset and geom, the steps' and posts' geoms.
+TERRAIN_HFIELD = "terrain_hfield"
+TERRAIN_GEOM = "terrain"
 TOP_LIGHT = "top_light"
 FILL_LIGHT = "fill_light"
 #: Camera that follows the snake's centre of mass (trackcom on the world body = whole-model COM).
@@ -160,6 +166,11 @@ TRACK_CAMERA = "track"
 #: Camera looking straight down, following the centre of mass.
 TOP_CAMERA = "top"
 SIDE_CAMERA = "side"
+
+def terrain_part(i: int) -> str:
+    """Geom ``i`` (0-based, along +x) of a terrain built of parts: a step's box or a post's cylinder."""
+    return f"terrain{i}"
+
 
 # --- single-unit test rig (see snake.model.builder.build_rig_spec) ---
 RIG_BODY = "rig_unit"

@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from snake.model.terrain import parse_terrain
+
 __all__ = [
     "ModelParams",
     "LAYOUTS",
@@ -105,6 +107,7 @@ FIELD_DOCS: dict[str, tuple[str, str]] = {
     "friction": ("-, m, m", "floor friction (sliding, torsional, rolling) for roller contacts"),
     "self_collision": ("-", "True: rings, links and head collide with each other and the floor"),
     "self_friction": ("-, m, m", "friction of robot-robot contacts (rubber rollers on rubber rollers)"),
+    "terrain": ("-", "ground: flat, slope:DEG, rough:AMPLITUDE[:WAVELENGTH[:SEED]], steps:HEIGHT, pegs:SPACING"),
 }
 
 
@@ -155,6 +158,8 @@ class ModelParams:
     # self-collision (snake.model.builder: collision bits; docs/model.md: which pairs, friction, cost)
     self_collision: bool = True
     self_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+    # terrain (snake.model.terrain: the spec string, stored canonical so config.json round-trips)
+    terrain: str = "flat"
 
     def __post_init__(self) -> None:
         _int_at_least("n_units", self.n_units, 3)
@@ -233,6 +238,11 @@ class ModelParams:
         _choice("actuator", self.actuator, ACTUATORS)
         _choice("integrator", self.integrator, INTEGRATORS)
         _choice("cone", self.cone, CONES)
+        try:
+            canonical = parse_terrain(self.terrain).spec
+        except ValueError as exc:  # its message names the part, its unit and range
+            raise ValueError(f"ModelParams.terrain = {self.terrain!r} is invalid: {exc}") from None
+        object.__setattr__(self, "terrain", canonical)
 
     @property
     def n_links(self) -> int:

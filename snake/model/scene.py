@@ -14,6 +14,10 @@ Solver and contact settings (every value a field of :class:`~snake.model.params.
   the supports by the robot builder because they are part of the mechanism; their solref comes from
   :func:`contact_solref`, the same as the floor's.
 
+Terrain (``params.terrain``, :mod:`snake.model.terrain`): the floor plane is always added; ``flat`` (default)
+leaves it as it is, the other kinds tilt it (slope), lower it under a height field (rough) or add boxes (steps)
+and posts (pegs) on it, all with the floor's contact parameters.
+
 Cameras: ``side`` (``names.SIDE_CAMERA``, the videos' default), ``track`` (``names.TRACK_CAMERA``) and ``top``
 (``names.TOP_CAMERA``) are world-body cameras in
 ``trackcom`` mode: they keep their offset from the centre of mass of the world body's subtree, i.e. of the
@@ -30,6 +34,7 @@ import numpy as np
 
 from snake.model import names
 from snake.model.params import ModelParams
+from snake.model.terrain import add_terrain, parse_terrain
 
 __all__ = ["add_scene", "apply_options", "contact_solref", "build_scene_only_spec", "FLOOR_PRIORITY"]
 
@@ -63,7 +68,8 @@ def apply_options(spec: mujoco.MjSpec, params: ModelParams) -> None:
 
 
 def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
-    """Add options, visual settings, floor, lights and cameras to ``spec`` (in place; also returned)."""
+    """Add options, visual settings, floor, the terrain of ``params.terrain`` (:func:`snake.model.terrain.
+    add_terrain`: nothing for flat), lights and cameras to ``spec`` (in place; also returned)."""
     apply_options(spec, params)
     vis = spec.visual
     vis.global_.offwidth = 1280
@@ -124,6 +130,7 @@ def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
         friction=list(params.friction),
         solref=contact_solref(params),
     )
+    add_terrain(spec, parse_terrain(params.terrain), params)
 
     com = _straight_com(params)
     span = 2.0 * params.half_length * params.n_links

@@ -153,6 +153,10 @@ def run_scenario(
     model = model or model_params_for(scenario)
     settings = settings or MujocoSettings()
     shaping = shaping or PipelineSettings()
+    if "kinematic" in backends and model.terrain != "flat":
+        raise ValueError(
+            f"the kinematic backend models flat ground only; terrain {model.terrain!r} needs --backend mujoco"
+        )
     if "mujoco" in backends:
         check_rates(scenario.control_dt, model.timestep)
         g = scenario.geometry
