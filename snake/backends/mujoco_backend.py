@@ -62,7 +62,8 @@ MUJOCO_LOG_FIELDS = {
     "roll_velocity": "(T, n) m/s R times the measured roll rate about the unit axis",
     "slip": "(T, n) m/s lateral_velocity - roll_velocity (eq. (5) on the measured motion)",
     "tilt": "(T, n) rad unit axis out of the ground plane",
-    "actuator_force": "(T, 3n) N m motor forces",
+    "actuator_force": "(T, n_motors) N m motor forces (3n omni, n wheeled)",
+    "actuator_power": "(T,) W sum over the motors of |force * velocity| (mechanical power drawn, no recovery)",
     "axial_force": "(T, n) N ground-contact force on each ring along its unit axis",
     "qpos": "(T, nq) MuJoCo qpos (for rendering)",
     "ring_contact_force": "(T, n) N normal force between the parts of links k - 1 and k (paper joint k; link 0 "
@@ -359,6 +360,7 @@ class MujocoBackend(Backend):
             "slip": lateral - roll_velocity,
             "tilt": r.tilt,
             "actuator_force": self.data.actuator_force.copy(),
+            "actuator_power": np.array(float(np.abs(self.data.actuator_force * self.data.actuator_velocity).sum())),
             "axial_force": self._axial_contact_force(self._axes),
             "phi_desired": self.servo.phi_desired.copy(),
             "gamma_desired": self.servo.rho_desired.copy(),
