@@ -139,14 +139,34 @@ def test_readout_in_a_rigidly_moved_ground_frame_equals_the_flat_readout(snake):
     np.testing.assert_allclose(moved[-1], flat[-1] @ Q.T, atol=FRAME_TOL)  # world axes turn with the snake
 
 
-def test_unit_motion_splits_the_velocity_into_lateral_and_axial():
+def test_eq5_eq7_measured_motion_splits_the_velocity_and_measures_the_constraint_residual():
+    """Lateral/axial split of hand-made velocities; the eq. (7) residual of a motion built to satisfy it is 0 and
+    that of a motion off it by a known roll-velocity error is that error; det(A^T A) and the motors' power by
+    numpy."""
+    from snake.core.kinematics import constraint_matrices
+
     psi = np.array([0.0, 0.5 * math.pi, 1.0])
     vel = np.array([[0.0, -1.0], [1.0, 0.0], [math.cos(1.0), math.sin(1.0)]])  # lateral, lateral, axial
-    lateral, axial, roll_v, slip = mk.unit_motion(psi, vel, np.array([2.0, 0.0, 0.0]), 0.5)
-    np.testing.assert_allclose(lateral, [1.0, 1.0, 0.0], atol=1e-15)
-    np.testing.assert_allclose(axial, [0.0, 0.0, 1.0], atol=1e-15)
-    np.testing.assert_allclose(roll_v, [1.0, 0.0, 0.0])
-    np.testing.assert_allclose(slip, lateral - roll_v)
+    R = 0.5
+    omega, phi = np.array([0.1, -0.2, 0.7]), np.array([0.3, -0.4, 0.2])
+    A, B = constraint_matrices(omega, phi, 0.05)
+    head_velocity, phidot = np.array([0.03, -0.01, 0.2]), np.array([0.1, -0.3, 0.05])
+    psi_rate = head_velocity[2] + np.cumsum(phidot)
+    consistent = (A @ head_velocity - B @ phidot) / R  # eq. (7) solved for the roll rates
+    force, speed = np.array([0.5, -2.0, 1.5]), np.array([-1.0, 0.25, 2.0])
+    motion, residual, det, power = mk.measured_motion(psi, vel, consistent, R, A, B, head_velocity, psi_rate,
+                                                      force, speed)
+    np.testing.assert_allclose(motion[0], [1.0, 1.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(motion[1], [0.0, 0.0, 1.0], atol=1e-15)
+    np.testing.assert_allclose(motion[2], R * consistent)
+    np.testing.assert_allclose(motion[3], motion[0] - motion[2])
+    assert residual == pytest.approx(0.0, abs=1e-15)
+    assert det == pytest.approx(np.linalg.det(A.T @ A), rel=1e-12)
+    assert power == pytest.approx(np.abs(force * speed).sum())
+    error = np.array([0.0, 0.003, -0.004])  # m/s of roll velocity off the constraint
+    _, residual, _, _ = mk.measured_motion(psi, vel, consistent + error / R, R, A, B, head_velocity, psi_rate,
+                                           force, speed)
+    assert residual == pytest.approx(0.005, rel=1e-9)
 
 
 def reference_contact_forces(snake, axes):
@@ -193,13 +213,18 @@ def test_contact_forces_equal_mj_contact_force():
 
 def test_check_state_reports_the_first_failure():
     dof = np.array([[0, 1], [2, 3]])
-    ok = mk.check_state(np.zeros(4), np.zeros(4), dof, 10.0, np.zeros(2), 0.5)
-    assert ok[0] == mk.CHECK_OK
-    assert mk.check_state(np.array([0.0, np.nan, 0, 0]), np.zeros(4), dof, 10.0, np.zeros(2), 0.5)[:2] == (
-        mk.CHECK_NONFINITE_QPOS, 1)
-    assert mk.check_state(np.zeros(4), np.array([0, 0, np.inf, 0]), dof, 10.0, np.zeros(2), 0.5)[:2] == (
-        mk.CHECK_NONFINITE_QVEL, 2)
-    code, i, k, value = mk.check_state(np.zeros(4), np.array([0, 0, 0, -12.0]), dof, 10.0, np.zeros(2), 0.5)
-    assert (code, i, k, value) == (mk.CHECK_RUNAWAY, 1, 1, 12.0)
-    code, i, _, value = mk.check_state(np.zeros(4), np.zeros(4), dof, 10.0, np.array([0.1, -0.6]), 0.5)
+    quiet, watched = np.zeros(8, dtype=np.int32), np.array([1, 5])
+
+    def check(qpos=np.zeros(4), qvel=np.zeros(4), warnings=quiet, tilt=np.zeros(2)):
+        return mk.check_state(qpos, qvel, warnings, watched, dof, 10.0, tilt, 0.5)
+
+    assert check()[0] == mk.CHECK_OK
+    assert check(qpos=np.array([0.0, np.nan, 0, 0]))[:2] == (mk.CHECK_NONFINITE_QPOS, 1)
+    assert check(qvel=np.array([0, 0, np.inf, 0]))[:2] == (mk.CHECK_NONFINITE_QVEL, 2)
+    fired = quiet.copy()
+    fired[5] = 3
+    fired[2] = 9  # not watched
+    assert check(warnings=fired) == (mk.CHECK_WARNING, 1, 0, 3.0)
+    assert check(qvel=np.array([0, 0, 0, -12.0])) == (mk.CHECK_RUNAWAY, 1, 1, 12.0)
+    code, i, _, value = check(tilt=np.array([0.1, -0.6]))
     assert (code, i, value) == (mk.CHECK_TILT, 1, 0.6)

@@ -283,13 +283,14 @@ def test_start_pose_is_lifted_clear_of_rough_ground():
     assert lowest < max_height_in(terrain, [-1.0, -1.0], [1.0, 1.0]) + 0.01  # not thrown into the air
 
 
-def test_flat_and_horizontal_terrains_read_mujoco_arrays_untransformed():
-    """The readout transform is skipped where the ground frame is the world's (flat stays bit for bit)."""
+def test_flat_and_horizontal_terrains_have_the_world_as_ground_frame():
+    """Where the ground frame is the world's, the readout reads MjData as it is (snake.backends.mujoco_kernels'
+    flat path): flat stays bit for bit the readout before terrain existed."""
     for spec in ("flat", "rough:0.01", "steps:0.01", "pegs:0.3"):
-        backend = MujocoBackend(params=ModelParams(terrain=spec), control_dt=0.01)
-        assert backend._ground is None  # noqa: SLF001
-        assert backend._ground_arrays()[1] is backend.data.xmat  # noqa: SLF001
-    assert MujocoBackend(params=ModelParams(terrain="slope:5"), control_dt=0.01)._ground is not None  # noqa: SLF001
+        R, origin = ground_frame(parse_terrain(spec))
+        assert np.array_equal(R, np.eye(3)) and not origin.any(), spec
+    R, _ = ground_frame(parse_terrain("slope:5"))
+    assert not np.array_equal(R, np.eye(3))
 
 
 def test_flat_terrain_builds_the_same_model_xml():

@@ -45,6 +45,16 @@ class PlanarState:
         object.__setattr__(self, "phi", phi)
         object.__setattr__(self, "gamma", gamma)
 
+    @classmethod
+    def trusted(cls, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> PlanarState:
+        """A state from arrays a backend already holds as float (3,), (n,), (n,) copies, without the checks of
+        the constructor (they cost ~10 us per control step); a backend's own readout is the only caller."""
+        state = object.__new__(cls)
+        object.__setattr__(state, "omega", omega)
+        object.__setattr__(state, "phi", phi)
+        object.__setattr__(state, "gamma", gamma)
+        return state
+
 
 @dataclass
 class StepRecord:

@@ -14,7 +14,7 @@ angles stop at the robot's joint limit ``phi_limit`` (its software limit: the co
 when they collide): the command pipeline limits the command at the measured angles, and without this the
 desired state, which runs ahead of the lagging joints, would press neighbouring rings together. The coupled drive
 (:mod:`snake.model.coupling`) maps the joint rates to motor (tendon) rates, the ctrl of the velocity actuators.
-Pure numpy: reading and writing MjData is the backend's job.
+Compiled (:func:`servo_step_kernel`, :func:`hold_kernel`); reading and writing MjData is the backend's job.
 
 The wheeled robot (``ModelParams.robot = "wheeled"``, snake.model.wheeled) has one yaw joint per unit with a
 direct motor: its joint target is phi_d itself (q columns: (yaw,)), the motor ctrl the joint rate, and the roll
@@ -28,12 +28,13 @@ import math
 
 import numpy as np
 
+from snake.core.jit import njit
+from snake.core.kinematics import joint_angles_kernel
 from snake.model.bend_range import collision_free_range
-from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
+from snake.model.coupling import actuator_targets_kernel, coupling_matrix
 from snake.model.params import ModelParams
-from snake.model.pose import joint_angles_for_planar_state
 
-__all__ = ["JointServo", "robot_joint_limit"]
+__all__ = ["JointServo", "robot_joint_limit", "servo_step_kernel", "hold_kernel", "joint_targets_kernel"]
 
 
 def robot_joint_limit(params: ModelParams, enabled: bool = True) -> float:
@@ -42,6 +43,51 @@ def robot_joint_limit(params: ModelParams, enabled: bool = True) -> float:
     if not (enabled and params.self_collision):
         return math.inf
     return collision_free_range(params).bend_limit
+
+
+@njit
+def joint_targets_kernel(phi_d: np.ndarray, rho_d: np.ndarray, shell: bool, wheeled: bool) -> np.ndarray:
+    """Eq. (1)-(3): desired joint angles (n, 3) rad (roll, pitch, yaw) of the desired planar state phi_d, rho_d
+    (n,) rad (snake.core.kinematics.joint_angles_kernel); wheeled robot: (n, 1), the yaw angles phi_d."""
+    if wheeled:
+        out = np.empty((phi_d.shape[0], 1))
+        for i in range(phi_d.shape[0]):
+            out[i, 0] = phi_d[i]
+        return out
+    return joint_angles_kernel(phi_d, rho_d, shell)
+
+
+@njit
+def _motor_ctrl(rates: np.ndarray, wheeled: bool, C: np.ndarray) -> np.ndarray:
+    """Joint rates (n, k) rad/s -> motor ctrl: the coupled drive C (omni), the rates themselves (wheeled)."""
+    return rates if wheeled else actuator_targets_kernel(rates, C)
+
+
+@njit
+def hold_kernel(targets: np.ndarray, q_measured: np.ndarray, gain: float, wheeled: bool,
+                C: np.ndarray) -> np.ndarray:
+    """Motor ctrl that holds the joint angles targets (n, k) rad: gain (1/s) * (targets - q_measured (n, k))."""
+    return _motor_ctrl(gain * (targets - q_measured), wheeled, C)
+
+
+@njit
+def servo_step_kernel(phi_d: np.ndarray, rho_d: np.ndarray, u: np.ndarray, q_measured: np.ndarray, h: float,
+                      gain: float, phi_limit: float, shell: bool, wheeled: bool, C: np.ndarray):
+    """One control step of the servo (module docstring): phi_d <- clip(phi_d + h u1, +-phi_limit), rho_d <- rho_d
+    + h u2 (omni), and the motor ctrl (q_d(t + h) - q_d(t)) / h + gain (q_d(t) - q_measured).
+
+    phi_d, rho_d: (n,) rad; u: (2n,) rad/s; q_measured: (n, 3) rad ((n, 1) wheeled); h: s; gain: 1/s; phi_limit:
+    rad; C: (3, 3) coupling. Returns (phi_d (n,), rho_d (n,), ctrl (n, 3) rad/s ((n, 1) wheeled)), new arrays."""
+    n = phi_d.shape[0]
+    now = joint_targets_kernel(phi_d, rho_d, shell, wheeled)
+    new_phi = np.empty(n)
+    new_rho = rho_d.copy()
+    for i in range(n):
+        new_phi[i] = min(max(phi_d[i] + h * u[i], -phi_limit), phi_limit)
+        if not wheeled:
+            new_rho[i] = rho_d[i] + h * u[n + i]
+    feedforward = (joint_targets_kernel(new_phi, new_rho, shell, wheeled) - now) / h
+    return new_phi, new_rho, _motor_ctrl(feedforward + gain * (now - q_measured), wheeled, C)
 
 
 class JointServo:
@@ -72,28 +118,22 @@ class JointServo:
     def joint_targets(self) -> np.ndarray:
         """Desired joint angles (n, 3) rad (roll, pitch, yaw) of the current desired planar state; wheeled
         robot: (n, 1), the yaw angles phi_d."""
-        if self.wheeled:
-            return self.phi_desired[:, None].copy()
-        return joint_angles_for_planar_state(self.phi_desired, self.rho_desired, self.layout)
+        return joint_targets_kernel(self.phi_desired, self.rho_desired, self.layout == "shell", self.wheeled)
 
-    def _motor_ctrl(self, rates: np.ndarray) -> np.ndarray:
-        """Joint rates (n, k) rad/s -> motor ctrl: the coupled drive (omni), the rates themselves (wheeled)."""
-        return rates if self.wheeled else actuator_targets_from_joint_rates(rates, C=self._coupling)
-
-    def hold(self, q_measured: np.ndarray) -> np.ndarray:
+    def hold(self, q_measured: np.ndarray, targets: np.ndarray | None = None) -> np.ndarray:
         """Motor ctrl (n, 3) rad/s ((n, 1) wheeled) that holds the desired joint angles: position correction
-        only. q_measured: (n, 3) rad joint angles (roll, pitch, yaw); wheeled: (n, 1) yaw."""
-        return self._motor_ctrl(self.position_gain * (self.joint_targets() - q_measured))
+        only. q_measured: (n, 3) rad joint angles (roll, pitch, yaw); wheeled: (n, 1) yaw. targets: the
+        :meth:`joint_targets` of the current desired state, if the caller holds them already."""
+        targets = self.joint_targets() if targets is None else targets
+        return hold_kernel(targets, np.ascontiguousarray(q_measured, dtype=np.float64), self.position_gain,
+                           self.wheeled, self._coupling)
 
     def step(self, u: np.ndarray, q_measured: np.ndarray) -> np.ndarray:
         """Advance the desired state by one control step of u (2n,) rad/s and return the motor ctrl (n, 3)
         rad/s for that step (module docstring). q_measured: (n, 3) rad joint angles (roll, pitch, yaw); wheeled:
         (n, 1) yaw, ctrl (n, 1), gammadot ignored."""
-        n, h = self.phi_desired.size, self.control_dt
-        u = np.asarray(u, dtype=float)
-        now = self.joint_targets()
-        self.phi_desired = np.clip(self.phi_desired + h * u[:n], -self.phi_limit, self.phi_limit)
-        if not self.wheeled:
-            self.rho_desired = self.rho_desired + h * u[n:]
-        feedforward = (self.joint_targets() - now) / h
-        return self._motor_ctrl(feedforward + self.position_gain * (now - q_measured))
+        self.phi_desired, self.rho_desired, ctrl = servo_step_kernel(
+            self.phi_desired, self.rho_desired, np.ascontiguousarray(u, dtype=np.float64),
+            np.ascontiguousarray(q_measured, dtype=np.float64), self.control_dt, self.position_gain,
+            self.phi_limit, self.layout == "shell", self.wheeled, self._coupling)
+        return ctrl

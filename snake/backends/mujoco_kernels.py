@@ -19,16 +19,18 @@ import numpy as np
 
 from snake.core.angles import wrap_angle_scalar
 from snake.core.jit import njit
+from snake.core.linalg import gram_det3
 
 __all__ = [
     "track_angles",
     "planar_readout",
-    "unit_motion",
+    "measured_motion",
     "contact_forces",
     "check_state",
     "CHECK_OK",
     "CHECK_NONFINITE_QPOS",
     "CHECK_NONFINITE_QVEL",
+    "CHECK_WARNING",
     "CHECK_RUNAWAY",
     "CHECK_TILT",
 ]
@@ -37,8 +39,9 @@ __all__ = [
 CHECK_OK = 0
 CHECK_NONFINITE_QPOS = 1
 CHECK_NONFINITE_QVEL = 2
-CHECK_RUNAWAY = 3
-CHECK_TILT = 4
+CHECK_WARNING = 3
+CHECK_RUNAWAY = 4
+CHECK_TILT = 5
 
 
 @njit
@@ -161,24 +164,39 @@ def planar_readout(xmat: np.ndarray, xpos: np.ndarray, cvel: np.ndarray, subtree
 
 
 @njit
-def unit_motion(psi: np.ndarray, unit_velocity: np.ndarray, roll_rate: np.ndarray, roll_radius: float):
-    """Eq. (5) on the measured motion, per unit: the centre velocity split into the lateral direction
-    x_local = (sin psi, -cos psi) and the axial direction (cos psi, sin psi), and R times the roll rate.
+def measured_motion(psi: np.ndarray, unit_velocity: np.ndarray, roll_rate: np.ndarray, roll_radius: float,
+                    A: np.ndarray, B: np.ndarray, head_velocity: np.ndarray, psi_rate: np.ndarray,
+                    actuator_force: np.ndarray, actuator_velocity: np.ndarray):
+    """Eq. (5)-(7) on the measured motion, and the motors' power.
 
-    psi: (n,) rad; unit_velocity: (n, 2) m/s; roll_rate: (n,) rad/s; roll_radius: m.
-    Returns (lateral (n,), axial (n,), roll_velocity (n,), slip = lateral - roll_velocity (n,)), all m/s."""
+    Per unit: the centre velocity split into the lateral direction x_local = (sin psi, -cos psi) and the axial
+    direction (cos psi, sin psi), R times the roll rate, and the slip lateral - R rollrate (eq. (5)). For the
+    snake: |A omegadot - B phidot - R gammadot| (eq. (7)) with phidot_i = psi_rate_i - psi_rate_{i-1}
+    (psi_rate_{-1} = the head's yaw rate), det(A^T A), and sum_k |f_k v_k| over the motors.
+
+    psi: (n,) rad; unit_velocity: (n, 2) m/s; roll_rate: (n,) rad/s; roll_radius: m; A: (n, 3) [1, 1, m];
+    B: (n, n) m; head_velocity: (3,) [m/s, m/s, rad/s]; psi_rate: (n,) rad/s; actuator_force, actuator_velocity:
+    (nu,) N m, rad/s. Returns (motion (4, n) m/s, rows lateral, axial, roll velocity, slip; residual m/s;
+    det(A^T A) m^2; power W)."""
     n = psi.shape[0]
-    lateral = np.empty(n)
-    axial = np.empty(n)
-    roll_velocity = np.empty(n)
-    slip = np.empty(n)
+    motion = np.empty((4, n))
     for i in range(n):
         s, c = math.sin(psi[i]), math.cos(psi[i])
-        lateral[i] = unit_velocity[i, 0] * s - unit_velocity[i, 1] * c
-        axial[i] = unit_velocity[i, 0] * c + unit_velocity[i, 1] * s
-        roll_velocity[i] = roll_radius * roll_rate[i]
-        slip[i] = lateral[i] - roll_velocity[i]
-    return lateral, axial, roll_velocity, slip
+        motion[0, i] = unit_velocity[i, 0] * s - unit_velocity[i, 1] * c
+        motion[1, i] = unit_velocity[i, 0] * c + unit_velocity[i, 1] * s
+        motion[2, i] = roll_radius * roll_rate[i]
+        motion[3, i] = motion[0, i] - motion[2, i]
+    total = 0.0
+    for i in range(n):
+        r = A[i, 0] * head_velocity[0] + A[i, 1] * head_velocity[1] + A[i, 2] * head_velocity[2] - motion[2, i]
+        for j in range(n):
+            phidot = psi_rate[j] - (head_velocity[2] if j == 0 else psi_rate[j - 1])
+            r -= B[i, j] * phidot
+        total += r * r
+    power = 0.0
+    for k in range(actuator_force.shape[0]):
+        power += abs(actuator_force[k] * actuator_velocity[k])
+    return motion, math.sqrt(total), gram_det3(A), power
 
 
 @njit
@@ -231,19 +249,24 @@ def contact_forces(ncon: int, contact_geom: np.ndarray, efc_address: np.ndarray,
 
 
 @njit
-def check_state(qpos: np.ndarray, qvel: np.ndarray, dof_adr: np.ndarray, max_joint_speed: float,
-                tilt: np.ndarray, max_tilt: float) -> tuple[int, int, int, float]:
-    """Divergence checks of one state: (code, index, sub-index, value).
+def check_state(qpos: np.ndarray, qvel: np.ndarray, warnings: np.ndarray, watched: np.ndarray, dof_adr: np.ndarray,
+                max_joint_speed: float, tilt: np.ndarray, max_tilt: float) -> tuple[int, int, int, float]:
+    """Divergence checks of one state, in this order: (code, index, sub-index, value).
 
-    CHECK_NONFINITE_QPOS / _QVEL: the first non-finite qpos / qvel entry (index); CHECK_RUNAWAY: the fastest
-    joint of dof_adr (n, k) above max_joint_speed rad/s (unit index, joint index, |qvel|); CHECK_TILT: the unit
-    of largest |tilt| (n,) rad above max_tilt rad (unit index, 0, |tilt|); CHECK_OK otherwise."""
+    CHECK_NONFINITE_QPOS / _QVEL: the first non-finite qpos / qvel entry (index); CHECK_WARNING: the first
+    warning of ``watched`` (k,) (indices into MjData.warning.number, ``warnings`` (mjNWARNING,)) that has fired
+    (its position in watched, 0, its count); CHECK_RUNAWAY: the fastest joint of dof_adr (n, k) above
+    max_joint_speed rad/s (unit index, joint index, |qvel|); CHECK_TILT: the unit of largest |tilt| (n,) rad
+    above max_tilt rad (unit index, 0, |tilt|); CHECK_OK otherwise."""
     for i in range(qpos.shape[0]):
         if not math.isfinite(qpos[i]):
             return CHECK_NONFINITE_QPOS, i, 0, qpos[i]
     for i in range(qvel.shape[0]):
         if not math.isfinite(qvel[i]):
             return CHECK_NONFINITE_QVEL, i, 0, qvel[i]
+    for i in range(watched.shape[0]):
+        if warnings[watched[i]] > 0:
+            return CHECK_WARNING, i, 0, float(warnings[watched[i]])
     best, bi, bk = -1.0, 0, 0
     for i in range(dof_adr.shape[0]):
         for k in range(dof_adr.shape[1]):

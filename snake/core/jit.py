@@ -39,6 +39,7 @@ KERNEL_MODULES = (
     "snake/model/coupling.py",
     "snake/backends/kinematic.py",
     "snake/backends/mujoco_kernels.py",
+    "snake/backends/joint_servo.py",
     "snake/run/pipeline.py",
     "snake/run/ideal_rollout.py",
 )

@@ -7,8 +7,10 @@ u_applied_k, the command after the command pipeline (snake.run.pipeline), which 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from controllers.base import LinearTarget
 from snake.backends.base import Backend, PlanarState
@@ -71,8 +73,14 @@ def simulate(scenario: Scenario, backend: Backend, *, pipeline: CommandPipeline 
     BLAS runs single-threaded during the run (threadpoolctl): OpenBLAS threads matrices from ~48 x 48, and on two
     shared cores that made a 50 x 50 SVD 34 ms instead of 0.39 ms (docs/bench.md); the paper's n = 6, 9 never
     thread, so their results are unchanged to the bit."""
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_threads().limit(limits=1, user_api="blas"):
         return _simulate(scenario, backend, pipeline or pipeline_for(scenario), progress=progress, label=label)
+
+
+@functools.cache
+def _blas_threads() -> ThreadpoolController:
+    """The process's thread pools, found once (threadpoolctl scans the loaded libraries: ~2.6 ms a time)."""
+    return ThreadpoolController()
 
 
 def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *, progress: bool,
