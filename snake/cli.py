@@ -240,6 +240,7 @@ TOOL_COMMANDS = {
     "env-view": ("snake.tools.env_view", "the dm_control viewer on snake.env with the baseline policy (or --headless)"),
     "sweep": ("snake.tools.sweep", "a parameter sweep from a TOML spec, one Ray task per point, results.csv"),
     "sweep-report": ("snake.tools.sweep_report", "redraw a sweep's plots and print its table"),
+    "terrain-study": ("snake.tools.terrain_study", "both robots on every terrain kind: progress, slip, energy, stalls"),
 }
 
 
