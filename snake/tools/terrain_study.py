@@ -56,6 +56,7 @@ __all__ = [
     "run_metrics",
     "terrain_slug",
     "study_outputs",
+    "run_one",
     "terrain_study",
     "plot_study",
     "add_arguments",
@@ -245,7 +246,7 @@ def study_outputs(out: Path, cases: list[str], terrains: list[str], videos: set[
     return files
 
 
-def _one_run(case_name: str, terrain: str, *, out: str, duration: float, geometry: str, video: bool,
+def run_one(case_name: str, terrain: str, *, out: str | Path, duration: float, geometry: str, video: bool,
              force: bool, progress_bar: bool, command: str | None) -> dict[str, Any]:
     """Run one (case, terrain) and score it; returns the row of study.json with its progress curve."""
     from snake.backends.mujoco_backend import MujocoSettings
@@ -332,10 +333,10 @@ def terrain_study(out: str | Path, *, cases: list[str], terrains: list[str], dur
 
     if workers == 1:
         for c, t in jobs:
-            report(_one_run(c, t, video=(c, t) in videos, progress_bar=progress_bar, **kwargs))
+            report(run_one(c, t, video=(c, t) in videos, progress_bar=progress_bar, **kwargs))
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(_one_run, c, t, video=(c, t) in videos, progress_bar=False, **kwargs)
+            futures = [pool.submit(run_one, c, t, video=(c, t) in videos, progress_bar=False, **kwargs)
                        for c, t in jobs]
             for future in as_completed(futures):
                 report(future.result())
