@@ -43,6 +43,7 @@ __all__ = [
     "MujocoSettings",
     "MujocoBackend",
     "SimulationDiverged",
+    "UnitTipped",
     "check_rates",
 ]
 
@@ -79,6 +80,15 @@ _WARNING_TEXT = list(_WARNINGS.values())
 
 class SimulationDiverged(RuntimeError):
     """The MuJoCo simulation became invalid; the message says when, where and what."""
+
+
+class UnitTipped(SimulationDiverged):
+    """A unit's axis left the ground plane by more than MujocoSettings.max_tilt. t: s, the time of the check;
+    unit: 0-based unit index; tilt: rad."""
+
+    def __init__(self, message: str, *, t: float, unit: int, tilt: float) -> None:
+        super().__init__(message)
+        self.t, self.unit, self.tilt = t, unit, tilt
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -327,7 +337,8 @@ class MujocoBackend(Backend):
                 f"{value:.1f} rad/s (limit {self.settings.max_joint_speed})"
             )
         if code == kernels.CHECK_TILT:
-            raise SimulationDiverged(
+            raise UnitTipped(
                 f"t = {t:.3f} s: unit {i + 1} (paper numbering) left the ground plane: "
-                f"tilt {math.degrees(value):.1f} deg > {math.degrees(self.settings.max_tilt):.1f}"
+                f"tilt {math.degrees(value):.1f} deg > {math.degrees(self.settings.max_tilt):.1f}",
+                t=t, unit=i, tilt=value,
             )

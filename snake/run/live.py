@@ -108,7 +108,7 @@ class LiveRun:
                 backend.step(controller, t, record.u)
             except (RuntimeError, FloatingPointError) as exc:
                 raise RunAborted(f"{self.scenario.name} on {backend.name} stopped at t = {t:.3f} s: {exc}",
-                                 {"t": np.zeros(0)}) from exc
+                                 {"t": np.zeros(0)}, exc) from exc
         self.steps += 1
 
     def ideal_state(self) -> PlanarState | None:

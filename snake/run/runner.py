@@ -208,7 +208,7 @@ def run_scenario(
         except RunAborted as exc:
             partial = write_npz(out / f"{name}.incomplete.npz", exc.log)
             t_last = f"t = {exc.log['t'][-1]:.3f} s" if exc.log["t"].size else "the start (no samples)"
-            raise RunAborted(f"{exc}; the log up to {t_last} is in {partial}", exc.log) from None
+            raise RunAborted(f"{exc}; the log up to {t_last} is in {partial}", exc.log, exc.cause) from None
         write_npz(out / f"{name}.npz", log)
         plot_run(
             log,

@@ -25,11 +25,13 @@ __all__ = ["simulate", "pipeline_for", "LOG_FIELDS", "RunAborted"]
 
 
 class RunAborted(RuntimeError):
-    """A backend stopped the run (divergence); ``log`` holds every sample up to the failure."""
+    """A backend stopped the run (divergence); ``log`` holds every sample up to the failure and ``cause`` the
+    backend's exception (e.g. snake.backends.mujoco_backend.UnitTipped, with its time and unit)."""
 
-    def __init__(self, message: str, log: dict[str, np.ndarray]) -> None:
+    def __init__(self, message: str, log: dict[str, np.ndarray], cause: BaseException | None = None) -> None:
         super().__init__(message)
         self.log = log
+        self.cause = cause
 
 LOG_FIELDS = {
     "t": "(T,) s",
@@ -90,7 +92,7 @@ def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *
         backend.reset(PlanarState(omega0, phi0, gamma0))
     except RuntimeError as exc:  # diverged while settling: nothing to log yet
         raise RunAborted(f"{scenario.name} on {backend.name} stopped before t = 0: {exc}",
-                         {"t": np.zeros(0)}) from exc
+                         {"t": np.zeros(0)}, exc) from exc
     controller = ShapedController(scenario.make_controller(), pipeline)
     controller.reset(0.0, omega0, phi0, gamma0)
     n_samples = scenario.n_steps + 1
@@ -105,7 +107,7 @@ def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *
     log.setdefault("t", np.zeros(0))
     log["switch_times"] = np.asarray(getattr(controller.law, "switch_times", []), dtype=float)
     if failure is not None:
-        raise RunAborted(f"{scenario.name} on {backend.name} stopped: {failure}", log) from failure
+        raise RunAborted(f"{scenario.name} on {backend.name} stopped: {failure}", log, failure) from failure
     return log
 
 

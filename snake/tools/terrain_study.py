@@ -71,8 +71,6 @@ STALL_THRESHOLD = 0.01
 #: rad, the study's tilt limit (MujocoSettings.max_tilt): a unit axis more than 30 deg out of the ground plane
 #: stops the run, and that stop is the tip-over.
 TIP_OVER_TILT = math.radians(30.0)
-#: The text of the MuJoCo backend's tilt-check message that tells a tip-over from other divergences.
-TIP_OVER_TEXT = "left the ground plane"
 #: One of each terrain kind, with values that separate the robots (docs/terrain.md, "Study").
 DEFAULT_TERRAINS = ("flat", "slope:5", "rough:0.01", "steps:0.01", "pegs:0.3")
 #: s, spacing of the progress curves kept in study.json for the plot.
@@ -249,7 +247,7 @@ def study_outputs(out: Path, cases: list[str], terrains: list[str], videos: set[
 def run_one(case_name: str, terrain: str, *, out: str | Path, duration: float, geometry: str, video: bool,
              force: bool, progress_bar: bool, command: str | None) -> dict[str, Any]:
     """Run one (case, terrain) and score it; returns the row of study.json with its progress curve."""
-    from snake.backends.mujoco_backend import MujocoSettings
+    from snake.backends.mujoco_backend import MujocoSettings, UnitTipped
 
     case = CASES[case_name]
     source = parse_scenario_text(case.text, source=f"terrain-study:{case.name}", name=case.name)
@@ -267,10 +265,8 @@ def run_one(case_name: str, terrain: str, *, out: str | Path, duration: float, g
                            progress=progress_bar, command=command, scenario_file=source.to_dict())["mujoco"]
     except RunAborted as exc:
         log, failure = exc.log, str(exc)
-        if TIP_OVER_TEXT in failure:
-            status = "tipped"
-            # the check runs after the control step that starts at the last logged sample
-            tip_time = float(log["t"][-1]) + scenario.control_dt if log["t"].size else 0.0
+        if isinstance(exc.cause, UnitTipped):
+            status, tip_time = "tipped", float(exc.cause.t)
         else:
             status = "failed"
     wall = time.perf_counter() - wall
