@@ -8,10 +8,11 @@ evaluated at every stage of an integrator); discrete decisions (the group switch
 :meth:`Controller.advance`, which a backend calls once per control step. After each call ``controller.info``
 describes the solve that produced u (damping, singular values, motion group) and holds the A, B it used.
 
-The per-call math of every law is a numba kernel in the law's module (``<law>_u``: u from v, A, B; ``<law>_law``:
-the same from the state), called with the packed ``common`` parameters of :func:`common_parameters`; the classes
-are thin wrappers that validate options, hold the discrete state and fill ``info`` (``compute`` calls
-``<law>_u``). The compiled ideal rollout calls ``<law>_law`` through :mod:`controllers.compiled`.
+The per-call math of every law is a numba kernel in the law's module (``<law>_u``: u from v, A, B), called with
+the packed ``common`` parameters of :func:`common_parameters`; the classes are thin wrappers that validate
+options, hold the discrete state and fill ``info`` (``compute`` calls ``<law>_u``). The compiled ideal rollout
+calls ``<law>_u`` through :func:`controllers.compiled.law_command`, which builds v, A and B from the state as
+:meth:`Controller.__call__` does.
 """
 
 from __future__ import annotations

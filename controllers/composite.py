@@ -27,14 +27,12 @@ from controllers.base import (
     C_ROLL_RADIUS,
     C_SIGMA_THRESHOLD,
     Controller,
-    tracking_command_kernel,
 )
 from controllers.manipulability import PotentialWeights, potential_gradient_kernel
 from snake.core.jit import njit
-from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import damped_pinv_kernel
+from snake.core.linalg import damped_pinv_kernel, matvec, take_rows
 
-__all__ = ["CompositeController", "split_rows", "composite_law", "composite_u", "LAW_CODE"]
+__all__ = ["CompositeController", "split_rows", "composite_u", "LAW_CODE"]
 
 LAW_CODE = 2  # controllers.compiled.law_command
 
@@ -62,22 +60,6 @@ def split_rows(n_units: int, configuration_rows: tuple[int, ...]) -> tuple[np.nd
 
 
 @njit
-def composite_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, rows_s: np.ndarray,
-                  rows_m: np.ndarray, eps: float, joint_share: float, roll_share: float, a: float, b: float):
-    """Eq. (11)-(14) compiled for configuration rows rows_s and motion rows rows_m (0-based, sorted).
-
-    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters; eps: rad/s per
-    unit of eta; (joint_share, roll_share): the shares of v (CompositeController.shares); a, b: weights of V.
-    Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], nan, A (n, 3), B (n, n)).
-    """
-    v = tracking_command_kernel(common, t, omega)
-    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-    u, damped, sigma_min, det_motion = composite_u(omega, phi, v, A, B, common, rows_s, rows_m, eps, joint_share,
-                                                   roll_share, a, b)
-    return u, damped, sigma_min, det_motion, A, B
-
-
-@njit
 def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
                 common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float, joint_share: float,
                 roll_share: float, a: float, b: float):
@@ -86,24 +68,34 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
     l = common[C_HALF_LENGTH]
     R = common[C_ROLL_RADIUS]
     n = phi.size
-    Am = A[rows_m]
-    Bm = B[rows_m]
+    Am = take_rows(A, rows_m)
+    Bm = take_rows(B, rows_m)
     Bm_pinv, sigma_min, damped = damped_pinv_kernel(Bm, common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
-    u1 = Bm_pinv @ (joint_share * (Am @ v))  # eq. (11), range part
+    Amv = matvec(Am, v)
+    target = np.empty(rows_m.size)
+    for k in range(rows_m.size):
+        target[k] = joint_share * Amv[k]
+    u1 = matvec(Bm_pinv, target)  # eq. (11), range part
     if eps != 0.0:
-        eta = potential_gradient_kernel(omega[2], phi, l, A, B, np.arange(n), rows_m, a, b)
-        null = eta - Bm_pinv @ (Bm @ eta)  # (I - B_m^+ B_m) eta
-        u1 = u1 + eps * null
+        all_rows = np.empty(n, dtype=np.int64)
+        for k in range(n):
+            all_rows[k] = k
+        eta = potential_gradient_kernel(omega[2], phi, l, A, B, all_rows, rows_m, a, b)
+        back = matvec(Bm_pinv, matvec(Bm, eta))
+        for k in range(n):
+            u1[k] = u1[k] + eps * (eta[k] - back[k])  # (I - B_m^+ B_m) eta
     u = np.empty(2 * n)
     for k in range(n):
         u[k] = u1[k]
-    omegadot = (joint_share + roll_share) * v  # what the motion rows make the head do
-    u2s = (A[rows_s] @ omegadot - B[rows_s] @ u1) / R  # eq. (12)
-    u2m = roll_share * (Am @ v) / R  # eq. (13)
+    omegadot = np.empty(3)
+    for x in range(3):
+        omegadot[x] = (joint_share + roll_share) * v[x]  # what the motion rows make the head do
+    As_w = matvec(take_rows(A, rows_s), omegadot)
+    Bs_u1 = matvec(take_rows(B, rows_s), u1)
     for k in range(rows_s.size):
-        u[n + rows_s[k]] = u2s[k]
+        u[n + rows_s[k]] = (As_w[k] - Bs_u1[k]) / R  # eq. (12)
     for k in range(rows_m.size):
-        u[n + rows_m[k]] = u2m[k]
+        u[n + rows_m[k]] = roll_share * Amv[k] / R  # eq. (13)
     return u, damped, sigma_min, np.nan  # eq. (14)
 
 

@@ -23,18 +23,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import (
-    C_HALF_LENGTH,
     C_LAMBDA_MAX,
     C_ROLL_RADIUS,
     C_SIGMA_THRESHOLD,
     Controller,
-    tracking_command_kernel,
 )
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import damped_pinv_kernel, gram_det3
 
-__all__ = ["GroupedAlternationController", "validate_groups", "group_dets", "grouped_law", "grouped_u",
+__all__ = ["GroupedAlternationController", "validate_groups", "group_dets", "grouped_u",
            "grouped_switch", "LAW_CODE"]
 
 TAKEOVERS = ("best", "next")
@@ -93,20 +91,6 @@ def grouped_switch(A: np.ndarray, group_of: np.ndarray, motion_group: int, thres
     if takeover_next:
         return (motion_group + 1) % dets.size
     return np.argmax(dets)  # == motion_group where every other group is even closer to singular
-
-
-@njit
-def grouped_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, group_of: np.ndarray,
-                motion_group: int):
-    """Section 5 compiled: u1 = B_m^+ A_m v, u2m = 0, R u2s = A_s v - B_s u1 for motion group motion_group.
-
-    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters.
-    Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], det(A_m^T A_m) [m^2], A (n, 3), B (n, n)).
-    """
-    v = tracking_command_kernel(common, t, omega)
-    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-    u, damped, sigma_min, det_motion = grouped_u(v, A, B, common, group_of, motion_group)
-    return u, damped, sigma_min, det_motion, A, B
 
 
 @njit

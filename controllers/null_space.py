@@ -17,30 +17,15 @@ from controllers.base import (
     C_ROLL_RADIUS,
     C_SIGMA_THRESHOLD,
     Controller,
-    tracking_command_kernel,
 )
 from controllers.manipulability import PotentialWeights, potential_gradient_kernel
 from snake.core.jit import njit
-from snake.core.kinematics import constraint_matrices_kernel, drive_matrix_kernel
+from snake.core.kinematics import drive_matrix_kernel
 from snake.core.linalg import damped_pinv_kernel
 
-__all__ = ["NullSpaceController", "null_space_law", "null_space_u", "LAW_CODE"]
+__all__ = ["NullSpaceController", "null_space_u", "LAW_CODE"]
 
 LAW_CODE = 3  # controllers.compiled.law_command
-
-
-@njit
-def null_space_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, eps: float, a: float,
-                   b: float):
-    """Eq. (15) compiled: u = D^+ A v + eps (I - D^+ D) [eta; 0], eta over all rows.
-
-    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters; eps: rad/s per
-    unit of eta; a, b: weights of V. Returns (u (2n,) rad/s, damped, sigma_min of D [m], nan, A, B).
-    """
-    v = tracking_command_kernel(common, t, omega)
-    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-    u, damped, sigma_min, det_motion = null_space_u(omega, phi, v, A, B, common, eps, a, b)
-    return u, damped, sigma_min, det_motion, A, B
 
 
 @njit

@@ -11,34 +11,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import (
-    C_HALF_LENGTH,
     C_LAMBDA_MAX,
     C_ROLL_RADIUS,
     C_SIGMA_THRESHOLD,
     Controller,
-    tracking_command_kernel,
 )
 from snake.core.jit import njit
-from snake.core.kinematics import constraint_matrices_kernel, drive_matrix_kernel
+from snake.core.kinematics import drive_matrix_kernel
 from snake.core.linalg import damped_pinv_kernel
 
-__all__ = ["ResolvedRateController", "resolved_rate_law", "resolved_rate_u", "LAW_CODE"]
+__all__ = ["ResolvedRateController", "resolved_rate_u", "LAW_CODE"]
 
 DRIVES = ("joints", "full")
 LAW_CODE = 0  # controllers.compiled.law_command
-
-
-@njit
-def resolved_rate_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, full_drive: bool):
-    """Eq. (8) from the state: v, eq. (6)'s A and B, then :func:`resolved_rate_u`.
-
-    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters.
-    Returns (u (2n,) rad/s, damped, sigma_min of D [m], nan, A (n, 3), B (n, n)).
-    """
-    v = tracking_command_kernel(common, t, omega)
-    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-    u, damped, sigma_min, det_motion = resolved_rate_u(v, A, B, common, full_drive)
-    return u, damped, sigma_min, det_motion, A, B
 
 
 @njit

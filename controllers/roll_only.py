@@ -11,26 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import C_HALF_LENGTH, C_ROLL_RADIUS, Controller, tracking_command_kernel
+from controllers.base import C_ROLL_RADIUS, Controller
 from snake.core.jit import njit
-from snake.core.kinematics import constraint_matrices_kernel
 
-__all__ = ["RollOnlyController", "roll_only_law", "roll_only_u", "LAW_CODE"]
+__all__ = ["RollOnlyController", "roll_only_u", "LAW_CODE"]
 
 LAW_CODE = 1  # controllers.compiled.law_command
-
-
-@njit
-def roll_only_law(t: float, omega: np.ndarray, phi: np.ndarray, common: np.ndarray, xi: float):
-    """Eq. (13) with u1 = 0, compiled: u2 = xi A v / R.
-
-    t: s; omega: (3,) [m, m, rad]; phi: (n,) rad; common: see controllers.base.common_parameters; xi: 1.
-    Returns (u (2n,) rad/s, False, nan, nan, A (n, 3), B (n, n)): no matrix is inverted.
-    """
-    v = tracking_command_kernel(common, t, omega)
-    A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-    u, damped, sigma_min, det_motion = roll_only_u(v, A, common, xi)
-    return u, damped, sigma_min, det_motion, A, B
 
 
 @njit

@@ -26,7 +26,7 @@ from controllers.base import Controller, SolveSettings
 from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import damped_pinv_kernel, gram_det3
+from snake.core.linalg import damped_pinv_kernel, gram_det3, matvec
 
 __all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "model_derivative", "rk4_stage_state",
            "rk4_combine"]
@@ -37,11 +37,17 @@ def head_velocity_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray, 
                          lambda_max: float) -> tuple[np.ndarray, float, bool]:
     """Compiled :func:`head_velocity`: (omegadot (3,), residual m/s, damped)."""
     n = B.shape[0]
-    Du = B @ u[:n] + R * u[n:]
+    Du = matvec(B, u[:n])
+    for i in range(n):
+        Du[i] = Du[i] + R * u[n + i]
     pinv, _, damped = damped_pinv_kernel(A, sigma_threshold, lambda_max)
-    omegadot = pinv @ Du
-    r = A @ omegadot - Du
-    return omegadot, math.sqrt(r @ r), damped
+    omegadot = matvec(pinv, Du)
+    r = matvec(A, omegadot)
+    rr = 0.0
+    for i in range(n):
+        e = r[i] - Du[i]
+        rr += e * e
+    return omegadot, math.sqrt(rr), damped
 
 
 def head_velocity(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray,
@@ -83,14 +89,21 @@ def model_derivative(q: np.ndarray, u: np.ndarray, A: np.ndarray, B: np.ndarray,
 @njit
 def rk4_stage_state(q: np.ndarray, k: np.ndarray, c: float) -> np.ndarray:
     """The state q + c k at which an RK4 stage is evaluated (c = h/2 or h, s)."""
-    return q + c * k
+    out = np.empty(q.size)
+    for i in range(q.size):
+        out[i] = q[i] + c * k[i]
+    return out
 
 
 @njit
 def rk4_combine(q: np.ndarray, h: float, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
                 k4: np.ndarray) -> np.ndarray:
     """Classical RK4 update q + h/6 (k1 + 2 k2 + 2 k3 + k4) over a step of h s."""
-    return q + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    w = h / 6.0
+    out = np.empty(q.size)
+    for i in range(q.size):
+        out[i] = q[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    return out
 
 
 class KinematicBackend(Backend):

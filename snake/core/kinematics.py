@@ -65,9 +65,11 @@ def absolute_angles_kernel(theta_h: float, phi: np.ndarray) -> np.ndarray:
 
     theta_h: rad; phi: (n,) float64 rad. Returns psi: (n,) rad.
     """
-    psi = np.cumsum(phi)
-    for i in range(psi.size):
-        psi[i] = theta_h + psi[i]
+    psi = np.empty(phi.size)
+    acc = 0.0
+    for i in range(phi.size):
+        acc += phi[i]
+        psi[i] = theta_h + acc
     return psi
 
 

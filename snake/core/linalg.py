@@ -17,7 +17,8 @@ import numpy as np
 
 from snake.core.jit import njit
 
-__all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS"]
+__all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
+           "matvec", "take_rows", "transpose"]
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,44 @@ class DampedSolve:
     pinv: np.ndarray  # (cols, rows)
     sigma_min: float  # smallest singular value of M, units of M
     damped: bool  # True where lambda > 0
+
+
+# Small dense helpers for the compiled laws. Element loops, not numpy's ``@``, fancy indexing or ``.T`` copies:
+# at these sizes (n = 3..50) a loop is faster than a BLAS call, and numba compiles each numpy construct into every
+# caller at a cost of about 0.4-0.5 s per construct and caller (docs/compiled.md).
+@njit
+def matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """M @ x for M (r, c) and x (c,): (r,), summed over the columns in order."""
+    r, c = M.shape
+    out = np.empty(r)
+    for i in range(r):
+        acc = 0.0
+        for j in range(c):
+            acc += M[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@njit
+def take_rows(M: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """M[rows] for M (r, c) and int64 rows (k,): a (k, c) copy."""
+    c = M.shape[1]
+    out = np.empty((rows.size, c))
+    for i in range(rows.size):
+        for j in range(c):
+            out[i, j] = M[rows[i], j]
+    return out
+
+
+@njit
+def transpose(M: np.ndarray) -> np.ndarray:
+    """M.T as a C-contiguous copy: (c, r) for M (r, c)."""
+    r, c = M.shape
+    out = np.empty((c, r))
+    for i in range(r):
+        for j in range(c):
+            out[j, i] = M[i, j]
+    return out
 
 
 @njit
@@ -57,7 +96,9 @@ def jacobi_rows(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     k, L = M.shape
     W = M.copy()
-    J = np.eye(k)
+    J = np.zeros((k, k))
+    for i in range(k):
+        J[i, i] = 1.0
     for _ in range(_JACOBI_SWEEPS):
         rotated = False
         for i in range(k - 1):
@@ -127,9 +168,12 @@ def damped_pinv_kernel(M: np.ndarray, sigma_threshold: float, lambda_max: float)
     """
     r, c = M.shape
     tall = r > c
-    W, J, s = row_svd(np.ascontiguousarray(M.T) if tall else M)
+    W, J, s = row_svd(transpose(M) if tall else M)
     k = s.size
-    sigma_min = s.min() if k > 0 else 0.0
+    sigma_min = s[0] if k > 0 else 0.0
+    for i in range(1, k):
+        if s[i] < sigma_min or s[i] != s[i]:  # a nan propagates, as in numpy's min
+            sigma_min = s[i]
     if sigma_min >= sigma_threshold:
         lam2 = 0.0
     else:
@@ -147,7 +191,7 @@ def damped_pinv_kernel(M: np.ndarray, sigma_threshold: float, lambda_max: float)
             for i in range(k):
                 acc += W[i, x] * weight[i] * J[y, i]
             P[x, y] = acc
-    return (np.ascontiguousarray(P.T) if tall else P), sigma_min, lam2 > 0.0
+    return (transpose(P) if tall else P), sigma_min, lam2 > 0.0
 
 
 def damped_pinv(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> DampedSolve:

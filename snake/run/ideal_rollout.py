@@ -22,7 +22,7 @@ import numpy as np
 from numba import prange
 
 from controllers.base import Controller, LinearTarget
-from controllers.compiled import GROUPED, law_advance, law_command
+from controllers.compiled import GROUPED, law_advance, law_command, law_tag
 from snake.backends.kinematic import KinematicBackend, model_derivative, rk4_combine, rk4_stage_state
 from snake.core.jit import njit
 from snake.run.pipeline import CommandPipeline, ShapedController, shape_kernel
@@ -36,29 +36,7 @@ LOG_KEYS = ("t", "omega", "omega_d", "phi", "gamma", "u", "u_applied", "command_
 
 
 @njit
-def closed_loop_stage(code, common, options, index_a, index_b, motion_group, h, start_ramp, lo, hi, limit,
-                      shell, C, reuse, l, R, sigma_threshold, lambda_max, t, q):
-    """Law, pipeline and eq. (7) at one RK4 stage (t s, state q). Returns (qdot, u, u_applied, ramp, scale,
-    at_limit, residual, det_ATA, damped, det_ATA_motion, finite); finite is False where the law's u was not."""
-    n = (q.size - 3) // 2
-    phi = q[3:3 + n]
-    gamma = q[3 + n:]
-    u, law_damped, _, det_motion, A, B = law_command(code, common, options, index_a, index_b, motion_group, t,
-                                                     q[:3], phi)
-    finite = True
-    for x in u:
-        finite = finite and math.isfinite(x)
-    if not finite:
-        return (np.empty(q.size), u, u, 1.0, 1.0, np.zeros(n, dtype=np.bool_), np.nan, np.nan, law_damped,
-                det_motion, False)
-    u_applied, ramp, scale, at_limit = shape_kernel(t, phi, gamma, u, h, start_ramp, lo, hi, limit, shell, C)
-    qdot, residual, det, head_damped = model_derivative(q, u_applied, A, B, reuse, l, R, sigma_threshold,
-                                                        lambda_max)
-    return qdot, u, u_applied, ramp, scale, at_limit, residual, det, head_damped or law_damped, det_motion, True
-
-
-@njit
-def rollout_steps(code, common, options, index_a, index_b, motion_group, h, start_ramp, lo, hi, limit, shell, C,
+def rollout_steps(tag, common, options, index_a, index_b, motion_group, h, start_ramp, lo, hi, limit, shell, C,
                   reuse, l, R, sigma_threshold, lambda_max, q, k_begin, k_end, n_samples, dt, log_t, log_omega,
                   log_omega_d, log_phi, log_gamma, log_u, log_u_applied, log_ramp, log_scale, log_at_limit,
                   log_omegadot, log_det, log_residual, log_damped, log_group, log_det_motion, switch_times,
@@ -66,55 +44,69 @@ def rollout_steps(code, common, options, index_a, index_b, motion_group, h, star
     """Samples k_begin..k_end - 1 of a run of n_samples: advance, observe (log row k), RK4 step (not after the
     last sample). Rows go into the log_* arrays (first axis: sample), switch times into switch_times.
 
+    Each RK4 stage s = 0..3 (stage 0 is the logged observation) runs the law of ``tag``
+    (controllers.compiled.law_command), the pipeline (shape_kernel) and eq. (7) (model_derivative) at (t_s, q_s);
+    the stages share one call site, so numba compiles the stage once (docs/compiled.md).
+
     Returns (status, rows filled, q, motion group, n_switches, t of a failure): status OK, FAILED_OBSERVE
     (row k not written) or FAILED_STEP (row k written, a later stage's u was non-finite).
     """
-    n = (q.size - 3) // 2
+    size = q.size
+    n = (size - 3) // 2
+    ks = np.empty((4, size))  # RK4 stage derivatives
+    stage_dt = (0.0, dt / 2, dt / 2, dt)  # t_s - t and the c of q_s = q + c k_{s-1}
     for k in range(k_begin, k_end):
         t = k * dt
-        if code == GROUPED:
-            new_group = law_advance(code, common, options, index_a, motion_group, q[:3], q[3:3 + n])
-            if new_group != motion_group:
-                motion_group = new_group
-                switch_times[n_switches] = t
-                n_switches += 1
-        k1, u, u_applied, ramp, scale, at_limit, residual, det, damped, det_motion, ok = closed_loop_stage(
-            code, common, options, index_a, index_b, motion_group, h, start_ramp, lo, hi, limit, shell, C, reuse,
-            l, R, sigma_threshold, lambda_max, t, q)
-        if not ok:
-            return FAILED_OBSERVE, k, q, motion_group, n_switches, t
-        # element loops: numba's array-setitem shape checks cost seconds of compilation
-        log_t[k] = t
-        for x in range(3):
-            log_omega[k, x] = q[x]
-            log_omega_d[k, x] = common[x] + t * common[3 + x]  # omega_d(t) = start + t velocity
-            log_omegadot[k, x] = k1[x]
-        for x in range(n):
-            log_phi[k, x] = q[3 + x]
-            log_gamma[k, x] = q[3 + n + x]
-            log_at_limit[k, x] = at_limit[x]
-        for x in range(2 * n):
-            log_u[k, x] = u[x]
-            log_u_applied[k, x] = u_applied[x]
-        log_ramp[k] = ramp
-        log_scale[k] = scale
-        log_det[k] = det
-        log_residual[k] = residual
-        log_damped[k] = damped
-        log_group[k] = motion_group
-        log_det_motion[k] = det_motion
-        if k == n_samples - 1:
-            break
-        stage_t = (t + dt / 2, t + dt / 2, t + dt)
-        stage_c = (dt / 2, dt / 2, dt)
-        ks = [k1]
-        for s in range(3):
-            ks_s, _, _, _, _, _, _, _, _, _, ok = closed_loop_stage(
-                code, common, options, index_a, index_b, motion_group, h, start_ramp, lo, hi, limit, shell, C,
-                reuse, l, R, sigma_threshold, lambda_max, stage_t[s], rk4_stage_state(q, ks[s], stage_c[s]))
-            if not ok:
-                return FAILED_STEP, k + 1, q, motion_group, n_switches, stage_t[s]
-            ks.append(ks_s)
+        new_group = law_advance(tag, common, options, index_a, motion_group, q[:3], q[3:3 + n])
+        if new_group != motion_group:  # only a law with a discrete state switches
+            motion_group = new_group
+            switch_times[n_switches] = t
+            n_switches += 1
+        for s in range(4):
+            ts = t + stage_dt[s]
+            qs = q if s == 0 else rk4_stage_state(q, ks[s - 1], stage_dt[s])
+            phi = qs[3:3 + n]
+            gamma = qs[3 + n:]
+            u, law_damped, _, det_motion, A, B = law_command(tag, common, options, index_a, index_b, motion_group,
+                                                             ts, qs[:3], phi)
+            finite = True
+            for x in range(2 * n):
+                finite = finite and math.isfinite(u[x])
+            if not finite:
+                if s == 0:
+                    return FAILED_OBSERVE, k, q, motion_group, n_switches, t
+                return FAILED_STEP, k + 1, q, motion_group, n_switches, ts
+            u_applied, ramp, scale, at_limit = shape_kernel(ts, phi, gamma, u, h, start_ramp, lo, hi, limit, shell,
+                                                            C)
+            qdot, residual, det, head_damped = model_derivative(qs, u_applied, A, B, reuse, l, R, sigma_threshold,
+                                                                lambda_max)
+            for x in range(size):
+                ks[s, x] = qdot[x]
+            if s > 0:
+                continue
+            # the observation: log row k (element loops: numba's array-setitem shape checks cost seconds of
+            # compilation)
+            log_t[k] = t
+            for x in range(3):
+                log_omega[k, x] = q[x]
+                log_omega_d[k, x] = common[x] + t * common[3 + x]  # omega_d(t) = start + t velocity
+                log_omegadot[k, x] = qdot[x]
+            for x in range(n):
+                log_phi[k, x] = q[3 + x]
+                log_gamma[k, x] = q[3 + n + x]
+                log_at_limit[k, x] = at_limit[x]
+            for x in range(2 * n):
+                log_u[k, x] = u[x]
+                log_u_applied[k, x] = u_applied[x]
+            log_ramp[k] = ramp
+            log_scale[k] = scale
+            log_det[k] = det
+            log_residual[k] = residual
+            log_damped[k] = head_damped or law_damped
+            log_group[k] = motion_group
+            log_det_motion[k] = det_motion
+            if k == n_samples - 1:
+                return OK, k_end, q, motion_group, n_switches, np.nan
         q = rk4_combine(q, dt, ks[0], ks[1], ks[2], ks[3])
     return OK, k_end, q, motion_group, n_switches, np.nan
 
@@ -122,8 +114,8 @@ def rollout_steps(code, common, options, index_a, index_b, motion_group, h, star
 def _law_arguments(law: Controller) -> tuple:
     code, options, index_a, index_b = law.compiled_law()
     group = int(getattr(law, "motion_group", -1)) if code == GROUPED else -1
-    return (int(code), law.common(), np.asarray(options, dtype=np.float64), np.asarray(index_a, dtype=np.int64),
-            np.asarray(index_b, dtype=np.int64), group)
+    return (law_tag(int(code)), law.common(), np.asarray(options, dtype=np.float64),
+            np.asarray(index_a, dtype=np.int64), np.asarray(index_b, dtype=np.int64), group)
 
 
 def _model_arguments(backend: KinematicBackend, law: Controller) -> tuple:
@@ -171,7 +163,7 @@ def ideal_rollout(backend: KinematicBackend, controller: ShapedController, n_sam
         if status != OK:
             break
     backend.set_q(q)
-    if law_args[0] == GROUPED:
+    if law_args[0].code == GROUPED:
         law.motion_group = int(group)
         law.switch_times = [float(x) for x in switch_times[:n_switches]]
     if filled < n_samples:
@@ -192,14 +184,16 @@ class BatchedRollouts:
 
 
 @njit(parallel=True)
-def _batch_kernel(codes, common, options, n_options, index_a, n_a, index_b, n_b, groups, h, start_ramp, lo, hi,
-                  limit, shell, C, reuse, l, R, sigma_threshold, lambda_max, q0, n_samples, dt, log_t, log_omega,
-                  log_omega_d, log_phi, log_gamma, log_u, log_u_applied, log_ramp, log_scale, log_at_limit,
-                  log_omegadot, log_det, log_residual, log_damped, log_group, log_det_motion, switch_times,
-                  n_switches, status, filled):
-    for b in prange(codes.size):
+def _batch_kernel(tag, members, common, options, n_options, index_a, n_a, index_b, n_b, groups, h, start_ramp,
+                  lo, hi, limit, shell, C, reuse, l, R, sigma_threshold, lambda_max, q0, n_samples, dt, log_t,
+                  log_omega, log_omega_d, log_phi, log_gamma, log_u, log_u_applied, log_ramp, log_scale,
+                  log_at_limit, log_omegadot, log_det, log_residual, log_damped, log_group, log_det_motion,
+                  switch_times, n_switches, status, filled):
+    """Runs members (int64 indices into the first axis of every other array) of the law of ``tag``."""
+    for j in prange(members.size):
+        b = members[j]
         st, fi, _, _, ns, _ = rollout_steps(
-            codes[b], common[b].copy(), options[b, :n_options[b]].copy(), index_a[b, :n_a[b]].copy(),
+            tag, common[b].copy(), options[b, :n_options[b]].copy(), index_a[b, :n_a[b]].copy(),
             index_b[b, :n_b[b]].copy(), groups[b], h, start_ramp, lo, hi, limit, shell, C, reuse[b], l, R,
             sigma_threshold, lambda_max, q0[b].copy(), 0, n_samples, n_samples, dt, log_t[b], log_omega[b],
             log_omega_d[b], log_phi[b], log_gamma[b], log_u[b], log_u_applied[b], log_ramp[b], log_scale[b],
@@ -238,7 +232,7 @@ def batched_ideal_rollouts(laws: Sequence[Controller], initial_states: Sequence[
     if q0.shape[1] != 3 + 2 * n or any(law.n_units != n for law in laws):
         raise ValueError(f"every law and initial state must have the same n units, got state size {q0.shape[1]}")
     args = [_law_arguments(law) for law in laws]
-    codes = np.array([a[0] for a in args], dtype=np.int64)
+    codes = np.array([a[0].code for a in args], dtype=np.int64)
     common = np.array([a[1] for a in args])
     options, n_options = _pad([a[2] for a in args], np.float64)
     index_a, n_a = _pad([a[3] for a in args], np.int64)
@@ -255,9 +249,11 @@ def batched_ideal_rollouts(laws: Sequence[Controller], initial_states: Sequence[
     if workers is not None:
         numba.set_num_threads(int(workers))
     try:
-        _batch_kernel(codes, common, options, n_options, index_a, n_a, index_b, n_b, groups, *pipeline.compiled(),
-                      reuse, backend.l, backend.R, backend.solve.sigma_threshold, backend.solve.lambda_max, q0,
-                      n_samples, backend.control_dt, *log.values(), switch_times, n_switches, status, filled)
+        for code in np.unique(codes):  # one compiled loop per law (controllers.compiled)
+            _batch_kernel(law_tag(int(code)), np.flatnonzero(codes == code), common, options, n_options, index_a,
+                          n_a, index_b, n_b, groups, *pipeline.compiled(), reuse, backend.l, backend.R,
+                          backend.solve.sigma_threshold, backend.solve.lambda_max, q0, n_samples,
+                          backend.control_dt, *log.values(), switch_times, n_switches, status, filled)
     finally:
         numba.set_num_threads(previous)
     return BatchedRollouts(log=log, status=status, filled=filled,

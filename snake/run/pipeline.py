@@ -99,8 +99,16 @@ def motor_rates_from(now: np.ndarray, phi: np.ndarray, gamma: np.ndarray, u: np.
     """:func:`motor_rates_kernel` with the joint angles now = joint_angles_kernel(phi, gamma) (n, 3) rad given
     (the motor limit's fixed-point steps share them)."""
     n = phi.size
-    nxt = joint_angles_kernel(phi + h * u[:n], gamma + h * u[n:], shell)
-    return actuator_targets_kernel((nxt - now) / h, C)
+    phi_next = np.empty(n)
+    gamma_next = np.empty(n)
+    for i in range(n):
+        phi_next[i] = phi[i] + h * u[i]
+        gamma_next[i] = gamma[i] + h * u[n + i]
+    rates = joint_angles_kernel(phi_next, gamma_next, shell)
+    for i in range(n):
+        for j in range(3):
+            rates[i, j] = (rates[i, j] - now[i, j]) / h
+    return actuator_targets_kernel(rates, C)
 
 
 @njit
@@ -109,6 +117,18 @@ def motor_rates_kernel(phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: flo
     """Motor rates (n, 3) rad/s that follow u (2n,) rad/s over one control step h s from the planar shape
     phi (n,) rad, world rolls gamma (n,) rad: eq. (1)-(3) at both ends, differenced, then the coupled drive C."""
     return motor_rates_from(joint_angles_kernel(phi, gamma, shell), phi, gamma, u, h, shell, C)
+
+
+@njit
+def _abs_max(M: np.ndarray) -> float:
+    """max |M_ij| of a 2-d array (nan if any entry is nan, as numpy's max)."""
+    peak = abs(M[0, 0])
+    for i in range(M.shape[0]):
+        for j in range(M.shape[1]):
+            x = abs(M[i, j])
+            if x > peak or x != x:
+                peak = x
+    return peak
 
 
 @njit
@@ -122,7 +142,9 @@ def shape_kernel(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h:
     """
     n = phi.size
     ramp = start_ramp_factor(t, start_ramp)
-    shaped = ramp * u
+    shaped = np.empty(u.size)
+    for i in range(u.size):
+        shaped[i] = ramp * u[i]
     at_limit = np.zeros(n, dtype=np.bool_)
     if math.isfinite(lo) or math.isfinite(hi):
         for i in range(n):
@@ -137,12 +159,16 @@ def shape_kernel(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h:
         moving = moving or x != 0.0
     if math.isfinite(limit) and moving:
         now = joint_angles_kernel(phi, gamma, shell)
+        trial = np.empty(u.size)
         for _ in range(SCALE_ITERATIONS):
-            peak = np.abs(motor_rates_from(now, phi, gamma, scale * shaped, h, shell, C)).max()
+            for i in range(u.size):
+                trial[i] = scale * shaped[i]
+            peak = _abs_max(motor_rates_from(now, phi, gamma, trial, h, shell, C))
             if peak <= limit:
                 break
             scale *= limit / peak
-        shaped = scale * shaped
+        for i in range(u.size):
+            shaped[i] = scale * shaped[i]
     return shaped, ramp, scale, at_limit
 
 
