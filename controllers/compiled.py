@@ -88,7 +88,7 @@ def law_command(tag, common: np.ndarray, options: np.ndarray, index_a: np.ndarra
     raise NotImplementedError("law_command is called from compiled code only")
 
 
-@overload(law_command)
+@overload(law_command, inline="always")
 def _law_command(tag, common, options, index_a, index_b, motion_group, t, omega, phi):
     # one level of dispatch: v of eq. (8), A and B of eq. (6), then the law's kernel <law>_u
     cls = _tag_class(tag)
@@ -142,7 +142,7 @@ def law_advance(tag, common: np.ndarray, options: np.ndarray, index_a: np.ndarra
     raise NotImplementedError("law_advance is called from compiled code only")
 
 
-@overload(law_advance)
+@overload(law_advance, inline="always")
 def _law_advance(tag, common, options, index_a, motion_group, omega, phi):
     if _tag_class(tag) is GroupedTag:
         def impl(tag, common, options, index_a, motion_group, omega, phi):

@@ -28,9 +28,9 @@ from controllers.base import (
     C_SIGMA_THRESHOLD,
     Controller,
 )
-from controllers.manipulability import PotentialWeights, potential_gradient_kernel
+from controllers.manipulability import PotentialWeights, potential_gradient_svd
 from snake.core.jit import njit
-from snake.core.linalg import damped_pinv_kernel, matvec, take_rows
+from snake.core.linalg import damped_pinv_from_svd, matvec, row_svd, take_rows
 
 __all__ = ["CompositeController", "split_rows", "composite_u", "LAW_CODE"]
 
@@ -70,7 +70,9 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
     n = phi.size
     Am = take_rows(A, rows_m)
     Bm = take_rows(B, rows_m)
-    Bm_pinv, sigma_min, damped = damped_pinv_kernel(Bm, common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
+    W, J, s = row_svd(Bm)  # B_m is wide ((n - 3) x n): one SVD for its pseudo-inverse and for eta's det(B_m B_m^T)
+    Bm_pinv, sigma_min, damped = damped_pinv_from_svd(W, J, s, False, common[C_SIGMA_THRESHOLD],
+                                                      common[C_LAMBDA_MAX])
     Amv = matvec(Am, v)
     target = np.empty(rows_m.size)
     for k in range(rows_m.size):
@@ -80,7 +82,7 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
         all_rows = np.empty(n, dtype=np.int64)
         for k in range(n):
             all_rows[k] = k
-        eta = potential_gradient_kernel(omega[2], phi, l, A, B, all_rows, rows_m, a, b)
+        eta = potential_gradient_svd(omega[2], phi, l, A, all_rows, rows_m, a, b, W, J, s)
         back = matvec(Bm_pinv, matvec(Bm, eta))
         for k in range(n):
             u1[k] = u1[k] + eps * (eta[k] - back[k])  # (I - B_m^+ B_m) eta

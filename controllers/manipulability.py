@@ -18,9 +18,10 @@ import numpy as np
 
 from snake.core.jit import njit
 from snake.core.kinematics import absolute_angles_kernel, sine_prefix_kernel
-from snake.core.linalg import row_svd
+from snake.core.linalg import row_svd, take_rows
 
-__all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel"]
+__all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel",
+           "potential_gradient_svd"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,11 +62,26 @@ def potential(A: np.ndarray, B: np.ndarray, rows_A: np.ndarray, rows_B: np.ndarr
     return float(weights.a * np.linalg.det(Ar.T @ Ar) + weights.b * np.linalg.det(Br @ Br.T))
 
 
-@njit
+@njit(inline="always")
 def potential_gradient_kernel(theta_h: float, phi: np.ndarray, half_length: float, A: np.ndarray, B: np.ndarray,
                               rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float) -> np.ndarray:
     """Compiled :func:`potential_gradient`: theta_h rad, phi (n,) rad, l m, A (n, 3), B (n, n), rows int64
-    0-based, weights a [1/m^2] and b [1/m^(2m)]. Returns eta: (n,) [1/rad].
+    0-based, weights a [1/m^2] and b [1/m^(2m)]. Returns eta: (n,) [1/rad]. The SVD of B_r
+    (snake.core.linalg.row_svd), then :func:`potential_gradient_svd`."""
+    if b > 0.0:
+        W, J, s = row_svd(take_rows(B, rows_B))
+    else:  # the B term is off: no SVD needed
+        W, J, s = np.empty((0, phi.size)), np.empty((0, 0)), np.empty(0)
+    return potential_gradient_svd(theta_h, phi, half_length, A, rows_A, rows_B, a, b, W, J, s)
+
+
+@njit
+def potential_gradient_svd(theta_h: float, phi: np.ndarray, half_length: float, A: np.ndarray,
+                           rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float, W: np.ndarray,
+                           J: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """eta = dV/dphi (n,) [1/rad] given the SVD B_r = J W, s = row norms of W (snake.core.linalg.row_svd) of the
+    rows rows_B of B (a law that inverts the same B_r computes it once); other arguments as
+    :func:`potential_gradient_kernel`.
 
     The contractions with dA/dphi and dB/dphi use their structure (snake.core.kinematics.
     constraint_matrix_derivatives) instead of the (n, 3, n) and (n, n, n) arrays: with P_i(q) of
@@ -100,11 +116,6 @@ def potential_gradient_kernel(theta_h: float, phi: np.ndarray, half_length: floa
             eta[p] += 2.0 * a * (base + g2 * 2.0 * l * P[ri, p])
     if b > 0.0:
         rb = rows_B.size
-        Br = np.empty((rb, n))
-        for i in range(rb):
-            for x in range(n):
-                Br[i, x] = B[rows_B[i], x]
-        W, J, s = row_svd(Br)
         det_N = 1.0
         for i in range(rb):
             det_N *= s[i] * s[i]

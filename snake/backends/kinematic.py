@@ -65,7 +65,7 @@ def head_velocity(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray,
     return omegadot, float(residual), bool(damped)
 
 
-@njit
+@njit(inline="always")
 def model_derivative(q: np.ndarray, u: np.ndarray, A: np.ndarray, B: np.ndarray, reuse: bool, l: float, R: float,
                      sigma_threshold: float, lambda_max: float):
     """One RK4 stage of the ideal model: qdot = [omegadot, u] (3 + 2n,) at state q (3 + 2n,) under u (2n,) rad/s.

@@ -18,7 +18,7 @@ import numpy as np
 from snake.core.jit import njit
 
 __all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
-           "matvec", "take_rows", "transpose"]
+           "damped_pinv_from_svd", "matvec", "take_rows", "transpose"]
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,7 @@ def jacobi_rows(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 JACOBI_MAX_ROWS = 8  # row_svd: Jacobi up to this many rows (no LAPACK call overhead), LAPACK gesdd above
 
 
-@njit
+@njit(inline="always")
 def row_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """SVD of M (k, L), k <= L, in the form of :func:`jacobi_rows`: (W (k, L), J (k, k), s (k,)) with M = J W,
     J orthogonal, the rows of W orthogonal with norms s. Jacobi for k <= JACOBI_MAX_ROWS (a few hundred flops,
@@ -157,18 +157,27 @@ def row_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return W, U, s
 
 
-@njit
+@njit(inline="always")
 def damped_pinv_kernel(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> tuple[np.ndarray, float, bool]:
     """Compiled variable-damping pseudo-inverse: M (r, c) float64 -> (M^+ (c, r), sigma_min, damped).
 
     sigma_min is the smallest singular value of M (units of M; 0 for an empty M); damped is True where
-    lambda > 0. With the SVD M = J diag(s) Q^T of :func:`row_svd` (on M for a wide M, on M^T for a tall
-    one), W = diag(s) Q^T and M^+ = Q diag(s / (s^2 + lambda^2)) J^T = W^T diag(1 / (s^2 + lambda^2)) J^T.
-    See :func:`damped_pinv`.
+    lambda > 0. The SVD of :func:`row_svd` (on M for a wide M, on M^T for a tall one), then
+    :func:`damped_pinv_from_svd`. See :func:`damped_pinv`.
     """
     r, c = M.shape
     tall = r > c
     W, J, s = row_svd(transpose(M) if tall else M)
+    return damped_pinv_from_svd(W, J, s, tall, sigma_threshold, lambda_max)
+
+
+@njit
+def damped_pinv_from_svd(W: np.ndarray, J: np.ndarray, s: np.ndarray, tall: bool, sigma_threshold: float,
+                         lambda_max: float) -> tuple[np.ndarray, float, bool]:
+    """The variable-damping pseudo-inverse from the SVD (W (k, L), J (k, k), s (k,)) of :func:`row_svd` of M
+    (wide, k <= L) or of M^T (``tall``): (M^+, sigma_min, damped) as :func:`damped_pinv_kernel`. With
+    M = J diag(s) Q^T, W = diag(s) Q^T: M^+ = Q diag(s / (s^2 + lambda^2)) J^T = W^T diag(1 / (s^2 + lambda^2)) J^T
+    (a law that needs the same SVD for something else, as eq. (11)'s B_m, computes it once)."""
     k = s.size
     sigma_min = s[0] if k > 0 else 0.0
     for i in range(1, k):

@@ -93,7 +93,7 @@ def start_ramp_factor(t: float, start_ramp: float) -> float:
     return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / start_ramp))
 
 
-@njit
+@njit(inline="always")
 def motor_rates_from(now: np.ndarray, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: float, shell: bool,
                      C: np.ndarray) -> np.ndarray:
     """:func:`motor_rates_kernel` with the joint angles now = joint_angles_kernel(phi, gamma) (n, 3) rad given
