@@ -248,6 +248,9 @@ def batched_ideal_rollouts(laws: Sequence[Controller], initial_states: Sequence[
     previous = numba.get_num_threads()
     if workers is not None:
         numba.set_num_threads(int(workers))
+    # hand out runs one at a time (not in equal static blocks): a thread that starts late on a busy machine, or
+    # runs that stop early, leave the others to the threads that are free
+    previous_chunk = numba.set_parallel_chunksize(1)
     try:
         for code in np.unique(codes):  # one compiled loop per law (controllers.compiled)
             _batch_kernel(law_tag(int(code)), np.flatnonzero(codes == code), common, options, n_options, index_a,
@@ -255,6 +258,7 @@ def batched_ideal_rollouts(laws: Sequence[Controller], initial_states: Sequence[
                           backend.solve.sigma_threshold, backend.solve.lambda_max, q0, n_samples,
                           backend.control_dt, *log.values(), switch_times, n_switches, status, filled)
     finally:
+        numba.set_parallel_chunksize(previous_chunk)
         numba.set_num_threads(previous)
     return BatchedRollouts(log=log, status=status, filled=filled,
                            switch_times=[switch_times[b, :n_switches[b]].copy() for b in range(runs)])

@@ -144,7 +144,7 @@ BUDGETS = {
     "quick": Budget(repeats=3, bare_rollers=(8, 16), bare_steps=100, closed_loop_s=1.0, ideal_s=2.0,
                     controller_calls=100, render_s=0.5, rollout_tasks=4, rollout_task_s=0.5,
                     bare_rollout_batch=4,
-                    bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5, batch_runs=4, batch_s=2.0,
+                    bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5, batch_runs=8, batch_s=5.0,
                     jit_s=1.0),
     "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=10.0, controller_calls=1000,
                    render_s=4.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
@@ -420,16 +420,21 @@ def bench_ideal_batch(budget: Budget) -> tuple[list[dict], float]:
     pipeline = pipeline_for(base)
     batched_ideal_rollouts(laws[:2], states[:2], backend, pipeline, 3, workers=2)  # untimed: compilation
     throughput: dict[int, list[float]] = {1: [], 2: []}
+    cores: dict[int, list[float]] = {1: [], 2: []}  # process CPU time / wall: < 2 with 2 threads = no free core
     for _ in range(budget.repeats):
         for w in (1, 2):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             out = batched_ideal_rollouts(laws, states, backend, pipeline, base.n_steps + 1, workers=w)
-            throughput[w].append(len(laws) * base.duration / (time.perf_counter() - t0))
+            wall = time.perf_counter() - t0
+            throughput[w].append(len(laws) * base.duration / wall)
+            cores[w].append((time.process_time() - c0) / wall)
             assert np.all(out.status == 0)
     scaling = [b / a for a, b in zip(throughput[1], throughput[2], strict=True)]
     case = f"{len(laws)} fig9 ideal rollouts x {base.duration:g} s (initial shapes 0.8-1.2 x phi0), prange"
     rows = [make_row("ideal_batch", case, f"throughput, {w} thread{'s' * (w > 1)}", "sim s/s", throughput[w],
                      threads=w) for w in (1, 2)]
+    rows += [make_row("ideal_batch", case, f"cores used (CPU time / wall), {w} thread{'s' * (w > 1)}", "-",
+                      cores[w], threads=w) for w in (1, 2)]
     rows.append(make_row("ideal_batch", case, "scaling 2 threads / 1", "x", scaling))
     return rows, statistics.median(scaling)
 
