@@ -111,3 +111,37 @@ def test_jit_cache_lives_in_the_clone_not_in_home():
     expected = Path(base).resolve() if base else (ROOT / ".jit-cache").resolve()
     assert cache.parent == expected
     assert not cache.is_relative_to(Path.home()) or ROOT.is_relative_to(Path.home())
+
+
+def test_law_tags_cover_every_compiled_law():
+    """Every law's compiled_law() code has a tag of the same code; an unknown code is refused."""
+    from controllers.compiled import LAW_TAGS, law_tag
+
+    codes = {get_scenario(name).make_controller().compiled_law()[0] for name in sorted(SCENARIOS)}
+    assert codes <= set(LAW_TAGS)
+    assert all(law_tag(code).code == code for code in LAW_TAGS)
+    with pytest.raises(ValueError, match="unknown law code 99"):
+        law_tag(99)
+
+
+@pytest.mark.slow
+def test_a_closed_loop_compiles_only_its_own_law(tmp_path):
+    """With an empty JIT cache, a fig9 (composite) ideal run compiles the composite law and none of the others:
+    the law is resolved when the loop is compiled (controllers.compiled), not dispatched at run time."""
+    import subprocess
+    import sys
+
+    code = (
+        "from snake.run.runner import make_backend\n"
+        "from snake.run.simulate import simulate\n"
+        "from snake.scenarios import get_scenario\n"
+        "from controllers import composite, grouped, null_space, resolved_rate, roll_only\n"
+        "sc = get_scenario('fig9').replace(duration=0.05)\n"
+        "simulate(sc, make_backend('kinematic', sc), progress=False)\n"
+        "print([len(k.signatures) for k in (composite.composite_u, resolved_rate.resolved_rate_u,\n"
+        "       roll_only.roll_only_u, null_space.null_space_u, grouped.grouped_u)])\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR_BASE": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
+                         check=True, timeout=600)
+    assert out.stdout.strip().splitlines()[-1] == "[1, 0, 0, 0, 0]"

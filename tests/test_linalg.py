@@ -116,3 +116,34 @@ def test_gram_det3_matches_numpy_det():
         M = rng.normal(size=(r, 3))
         expected = np.linalg.det(M.T @ M)
         assert abs(gram_det3(M) - expected) <= PINV_FACTOR * EPS * max(1.0, np.abs(M.T @ M).max() ** 3)
+
+
+# matvec and take_rows sum in a different order than BLAS; the entries are O(1), so 1e-14 bounds the rounding
+LOOP_TOL = 1e-14
+
+
+def test_dense_loops_match_numpy():
+    """The element-loop helpers the compiled laws use against numpy's @, fancy indexing and .T."""
+    from snake.core.linalg import matvec, take_rows, transpose
+
+    rng = np.random.default_rng(7)
+    M = rng.normal(size=(5, 7))
+    x = rng.normal(size=7)
+    rows = np.array([4, 0, 2], dtype=np.int64)
+    np.testing.assert_allclose(matvec(M, x), M @ x, rtol=0, atol=LOOP_TOL)
+    np.testing.assert_array_equal(take_rows(M, rows), M[rows])
+    np.testing.assert_array_equal(transpose(M), M.T)
+    assert transpose(M).flags.c_contiguous
+
+
+def test_damped_pinv_from_a_shared_svd_equals_the_direct_solve():
+    """A law that reuses one SVD (eq. (11)'s B_m) gets the same pseudo-inverse as damped_pinv of the matrix."""
+    from snake.core.linalg import damped_pinv_from_svd, row_svd
+
+    for rows, cols, tall in ((3, 6, False), (6, 3, True)):
+        M, _, _ = with_singular_values([0.5 * S0, 0.2, 1.0], rows, cols, seed=3)
+        W, J, s = row_svd(np.ascontiguousarray(M.T) if tall else M)
+        pinv, sigma_min, damped = damped_pinv_from_svd(W, J, s, tall, S0, LAMBDA_MAX)
+        direct = damped_pinv(M, S0, LAMBDA_MAX)
+        np.testing.assert_array_equal(pinv, direct.pinv)
+        assert sigma_min == direct.sigma_min and damped == direct.damped and direct.damped  # s_min < s_0: damped
