@@ -27,7 +27,7 @@ import numpy as np
 from snake.core.angles import wrap_angle, wrap_angle_scalar
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import damped_pinv
+from snake.core.linalg import all_finite, damped_pinv
 
 __all__ = [
     "Geometry",
@@ -194,6 +194,9 @@ class Controller(ABC):
     gain: np.ndarray = field(default_factory=lambda: np.ones(3))  # diag(K), 1/s
     solve: SolveSettings = field(default_factory=SolveSettings)
     info: ControlInfo = field(default_factory=ControlInfo, init=False)
+    # (geometry, target, solve, gain bytes, packed array) of the last common() call: the packing costs ~5 us,
+    # twice per law call, and its inputs change only when a field is replaced
+    _common_cache: tuple | None = field(default=None, init=False, repr=False, compare=False)
     #: Whether :meth:`compiled_law` describes the law for controllers.compiled (the paper's laws); a law without
     #: a kernel (the serpenoid gait) runs through snake.run.simulate's Python loop on every backend.
     has_compiled_law: ClassVar[bool] = True
@@ -215,8 +218,16 @@ class Controller(ABC):
         """Discrete update at the start of a control step (no-op unless the law has discrete state)."""
 
     def common(self) -> np.ndarray:
-        """This controller's packed target, gain, geometry and solve settings (see common_parameters)."""
-        return common_parameters(self.geometry, self.target, self.gain, self.solve)
+        """This controller's packed target, gain, geometry and solve settings (see common_parameters). The array
+        is shared between calls while those fields stay the same objects (and gain the same values): read it,
+        do not write it."""
+        gain = self.gain.tobytes()
+        cached = self._common_cache
+        if (cached is None or cached[0] is not self.geometry or cached[1] is not self.target
+                or cached[2] is not self.solve or cached[3] != gain):
+            packed = common_parameters(self.geometry, self.target, self.gain, self.solve)
+            cached = self._common_cache = (self.geometry, self.target, self.solve, gain, packed)
+        return cached[4]
 
     def __call__(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> np.ndarray:
         """u = [thetadot; gammadot]: (2n,) rad/s for the state at time t (s)."""
@@ -232,7 +243,7 @@ class Controller(ABC):
         A, B = constraint_matrices_kernel(float(omega[2]), phi, self.geometry.half_length)
         self.info.A, self.info.B = A, B
         u = self.compute(omega, phi, v, A, B)
-        if not np.all(np.isfinite(u)):
+        if not all_finite(u):
             raise FloatingPointError(f"{type(self).__name__} produced a non-finite u at t = {t:.6g} s")
         return u
 

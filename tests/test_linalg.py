@@ -147,3 +147,17 @@ def test_damped_pinv_from_a_shared_svd_equals_the_direct_solve():
         direct = damped_pinv(M, S0, LAMBDA_MAX)
         np.testing.assert_array_equal(pinv, direct.pinv)
         assert sigma_min == direct.sigma_min and damped == direct.damped and direct.damped  # s_min < s_0: damped
+
+
+def test_all_finite_matches_numpy():
+    from snake.core.linalg import all_finite
+
+    rng = np.random.default_rng(8)
+    x = rng.normal(size=12)
+    assert all_finite(x)
+    for bad in (np.nan, np.inf, -np.inf):
+        for k in (0, 5, 11):
+            y = x.copy()
+            y[k] = bad
+            assert all_finite(y) == bool(np.isfinite(y).all()) is False
+    assert all_finite(np.zeros(0))

@@ -11,6 +11,7 @@ the weakest direction is bounded by 1 / (2 lambda) otherwise. ``s_0`` and ``lamb
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +19,16 @@ import numpy as np
 from snake.core.jit import njit
 
 __all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
-           "damped_pinv_from_svd", "matvec", "take_rows", "transpose"]
+           "damped_pinv_from_svd", "matvec", "take_rows", "transpose", "all_finite"]
+
+
+@njit
+def all_finite(x: np.ndarray) -> bool:
+    """Whether every entry of the 1-d array x is finite (np.isfinite(x).all() without its two temporaries)."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
 
 
 @dataclass(frozen=True)

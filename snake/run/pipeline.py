@@ -195,6 +195,7 @@ class CommandPipeline:
         self.params = params
         self.control_dt = float(control_dt)
         self._coupling = coupling_matrix(params)
+        self._compiled: tuple | None = None
         margin = settings.joint_limit_margin
         if margin is None:
             self.joint_range = (-math.inf, math.inf)
@@ -207,12 +208,14 @@ class CommandPipeline:
 
     def compiled(self) -> tuple:
         """The arguments after (t, phi, gamma, u) of :func:`shape_kernel`: (h, start_ramp, lo, hi, limit,
-        shell, C)."""
-        budget = self.settings.motor_rate_budget
-        limit = math.inf if budget is None else budget * self.params.ctrl_limit
-        lo, hi = self.joint_range
-        return (self.control_dt, float(self.settings.start_ramp), float(lo), float(hi), float(limit),
-                self.params.layout == "shell", np.ascontiguousarray(self._coupling, dtype=np.float64))
+        shell, C) (made once: settings and params are frozen)."""
+        if self._compiled is None:
+            budget = self.settings.motor_rate_budget
+            limit = math.inf if budget is None else budget * self.params.ctrl_limit
+            lo, hi = self.joint_range
+            self._compiled = (self.control_dt, float(self.settings.start_ramp), float(lo), float(hi), float(limit),
+                              self.params.layout == "shell", np.ascontiguousarray(self._coupling, dtype=np.float64))
+        return self._compiled
 
     def ramp(self, t: float) -> float:
         """Start-ramp factor r(t) in [0, 1] at time t s (1 without a ramp)."""
