@@ -16,6 +16,9 @@ Sections (``rows[i]["section"]``):
   bare run replays the closed loop's own ctrl sequence from its own post-settle state (``mj_setState``), so it
   follows the same trajectory (same contacts, same solver work); ``replay_exact`` says the final qpos matched.
   The settle phase (``MujocoSettings.settle_time``) is in both.
+* ``cli``: the same closed loop end to end through ``python -m snake run fig9 --backend mujoco`` (new processes):
+  the wall time of the extra simulated seconds of a long run over a short one, against bare ``mj_step`` of
+  ``models/scene7.xml`` at rest over the same simulated time and against the replayed fig9 physics.
 * ``env``: the dm_control environment (snake.env, fig9 track, baseline policy) against the bare closed loop
   (``snake.run.simulate``) over the same simulated time: environment steps/s and the wall and CPU-time
   ratios (process CPU time is the steadier one on a shared machine).
@@ -138,6 +141,8 @@ class Budget:
     batch_runs: int  # ideal rollouts per batch
     batch_s: float  # simulated s of each batched rollout
     jit_s: float  # simulated s of the fig9 run timed for cold and warm start
+    cli_s: tuple[float, float]  # simulated s of the short and long `run fig9` timed end to end through the CLI
+    cli_repeats: int
 
 
 BUDGETS = {
@@ -145,11 +150,11 @@ BUDGETS = {
                     controller_calls=100, render_s=0.5, rollout_tasks=4, rollout_task_s=0.5,
                     bare_rollout_batch=4,
                     bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5, batch_runs=8, batch_s=5.0,
-                    jit_s=1.0),
+                    jit_s=1.0, cli_s=(1.0, 16.0), cli_repeats=2),
     "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=10.0, controller_calls=1000,
                    render_s=4.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
                    bare_rollout_steps=1000, memory_s=60.0, memory_video_s=60.0, batch_runs=8, batch_s=20.0,
-                   jit_s=60.0),
+                   jit_s=60.0, cli_s=(5.0, 25.0), cli_repeats=3),
 }
 
 
@@ -310,6 +315,62 @@ def bench_closed_loop(budget: Budget) -> tuple[list[dict], dict[str, dict]]:
                              [1e6 * (a - b) / n_ctrl for a, b in zip(cl[name], bare[name], strict=True)],
                              **common))
     return rows, logs
+
+
+# ------------------------------------------------------------------------------------------ end to end
+#: models/scene7.xml of the clone (absent in a non-editable install: the end-to-end section is skipped)
+SCENE7 = Path(__file__).resolve().parents[2] / "models" / "scene7.xml"
+
+
+def _cli_run_wall(duration: float) -> float:
+    """Wall s of `python -m snake run fig9 --backend mujoco --no-video --duration DURATION` in a new process."""
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [sys.executable, "-m", "snake", "run", "fig9", "--backend", "mujoco", "--no-video", "--duration",
+               f"{duration:g}", "--out", out, "--quiet", "--force"]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, timeout=900)
+        return time.perf_counter() - t0
+
+
+def bench_cli_end_to_end(budget: Budget, physics_per_control_step_us: float | None) -> tuple[list[dict], dict]:
+    """The closed loop end to end through the CLI: the wall time of the extra simulated seconds of a long
+    `run fig9 --backend mujoco` over a short one (start-up, settle and output writing cancel), against bare
+    mj_step of models/scene7.xml (the same robot and scene) over the same simulated time, the snake at rest
+    from the file's pose with ctrl 0; and against the closed-loop section's replay of the same fig9 physics
+    (physics_per_control_step_us), since a resting snake costs the solver less than a moving one.
+
+    Returns (rows, {"vs_scene7_at_rest": x, "vs_replayed_physics": x})."""
+    if not SCENE7.exists():
+        return [], {}
+    short, long = budget.cli_s
+    _cli_run_wall(0.1)  # untimed: the JIT cache and the OS file cache warm, as for every later run
+    walls: dict[float, list[float]] = {short: [], long: []}
+    for _ in range(budget.cli_repeats):  # interleaved
+        for d in (short, long):
+            walls[d].append(_cli_run_wall(d))
+    model = mujoco.MjModel.from_xml_path(str(SCENE7))
+    data = mujoco.MjData(model)
+    n_steps = int(round((long - short) / model.opt.timestep))
+    bare = []
+    for _ in range(budget.cli_repeats):
+        mujoco.mj_resetData(model, data)
+        mujoco.mj_forward(model, data)
+        t0 = time.perf_counter()
+        mujoco.mj_step(model, data, nstep=n_steps)
+        bare.append(time.perf_counter() - t0)
+    # medians first: a start-up that happens to be slow in one process must not make a pair's difference < 0
+    extra = [statistics.median(walls[long]) - statistics.median(walls[short])]
+    case = f"fig9 mujoco, {long:g} s - {short:g} s through `python -m snake run`"
+    rows = [make_row("cli", case, "extra simulated time, wall", "s", extra),
+            make_row("cli", case, "bare mj_step of models/scene7.xml at rest, same simulated time", "s", bare),
+            make_row("cli", case, "end to end / bare scene7 at rest", "x",
+                     [e / statistics.median(bare) for e in extra])]
+    ratios = {"vs_scene7_at_rest": statistics.median(extra) / statistics.median(bare)}
+    if physics_per_control_step_us:
+        replayed = physics_per_control_step_us * 1e-6 * (long - short) / get_scenario("fig9").control_dt
+        rows.append(make_row("cli", case, "end to end / replayed fig9 physics", "x", [e / replayed for e in extra]))
+        ratios["vs_replayed_physics"] = statistics.median(extra) / replayed
+    return rows, ratios
 
 
 # ---------------------------------------------------------------------------------------------- env
@@ -748,6 +809,10 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     rows += cl_rows
     closed_loop_over_bare = {r["scenario"]: r["median"] for r in cl_rows
                              if r["metric"].startswith("closed loop /")}
+    physics_us = next((r["median"] for r in cl_rows if r["scenario"] == "fig9"
+                       and r["metric"] == "bare physics per control step"), None)
+    cli_rows, cli_ratios = timed("cli", bench_cli_end_to_end, budget, physics_us)
+    rows += cli_rows
     rows += timed("env", bench_env, budget)
     ideal_rows, exponent, rtf6 = timed("ideal", bench_ideal, budget)
     rows += ideal_rows
@@ -765,6 +830,7 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     video_peak = next((r["median"] for r in mem_rows if r["metric"] == "peak RSS (Python)"), None)
     summary = {
         "closed_loop_over_bare": closed_loop_over_bare,
+        "closed_loop_over_bare_cli": cli_ratios,
         "ideal_realtime_factor_n6": rtf6,
         "ideal_growth_exponent": exponent,
         "render_fps_640x480": fps640,
