@@ -229,6 +229,7 @@ def headline(metrics: dict) -> dict:
 
 # Subcommands whose module defines add_arguments(parser) and run(args) -> exit status.
 TOOL_COMMANDS = {
+    "compile": ("snake.tools.compile", "compile the numba kernels into the JIT cache, ahead of the first run"),
     "export-model": ("snake.tools.export", "regenerate the MJCF files in models/ and the tables of docs/model.md"),
     "bench": ("snake.tools.bench", "benchmark: physics, closed loop, ideal backend, rendering, memory"),
     "causes": ("snake.tools.causes", "what causes the MuJoCo-vs-ideal deviation: one change at a time"),
