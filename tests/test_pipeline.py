@@ -13,7 +13,7 @@ from snake.model.bend_range import ring_touch_angle
 from snake.model.coupling import actuator_targets_from_joint_rates, coupling_matrix
 from snake.model.params import ModelParams
 from snake.model.pose import joint_angles_for_planar_state
-from snake.run.pipeline import CommandPipeline, PipelineSettings
+from snake.run.pipeline import CommandPipeline, PipelineSettings, motor_rate_bound
 from snake.run.runner import make_backend, model_params_for
 from snake.run.simulate import simulate
 from snake.scenarios import get_scenario
@@ -111,6 +111,41 @@ def test_motor_limit_scales_the_whole_command_to_the_budget() -> None:
     assert scaled > 5  # the sample really exercised the limit
     small = pipeline.shape(0.0, np.zeros(6), np.zeros(6), np.full(12, 0.1))
     assert small.scale == 1.0 and np.array_equal(small.u_applied, np.full(12, 0.1))
+
+
+BOUND_ROUNDING = 1e-9
+"""rad/s: the independently computed motor rates carry rounding of (|angle| eps) / h ~ 1e-12 rad/s."""
+
+
+@pytest.mark.parametrize("layout", ["chain", "shell"])
+@pytest.mark.parametrize("drive", ["coupled", "direct"])
+def test_motor_rate_bound_is_never_below_the_motor_rates(layout: str, drive: str) -> None:
+    """motor_rate_bound (the derivative bounds of eq. (1)-(3)) is >= the motor rates computed independently
+    (eq. (1)-(3) at both ends of the step, differenced, through C), over random shapes up to |phi| = 1.3 rad,
+    rolls near the worst case tan(rho) = 1/cos(phi), and steps large enough to matter; and it is finite there,
+    and within a factor 3 of the rates for the small shapes the scenarios have (the skip must be useful)."""
+    params = dataclasses.replace(PARAMS, layout=layout, drive=drive)
+    C = np.ascontiguousarray(coupling_matrix(params))
+    rng = np.random.default_rng(5)
+    ratios = []
+    for trial in range(400):
+        reach = 1.3 if trial % 2 else 0.4
+        phi = rng.uniform(-reach, reach, 6)
+        gamma = rng.uniform(-3.0, 3.0, 6)
+        if trial % 3 == 0:
+            gamma = np.arctan(1.0 / np.cos(phi)) + rng.normal(0.0, 0.05, 6)
+        u = rng.normal(0.0, 3.0, 12)
+        u[:6] = np.clip(u[:6], (-reach - phi) / H, (reach - phi) / H)  # stay within |phi| <= reach
+        now = joint_angles_for_planar_state(phi, gamma, layout)
+        nxt = joint_angles_for_planar_state(phi + H * u[:6], gamma + H * u[6:], layout)
+        peak = np.abs(actuator_targets_from_joint_rates((nxt - now) / H, C=C)).max()
+        bound = motor_rate_bound(phi, u, H, layout == "shell", C)
+        assert math.isfinite(bound)
+        assert bound >= peak - BOUND_ROUNDING
+        if reach < 1.0:
+            ratios.append(bound / peak)
+    assert np.median(ratios) < 3.0
+    assert motor_rate_bound(np.full(6, 1.45), np.zeros(12), H, False, C) == math.inf
 
 
 def test_validation_names_the_field() -> None:

@@ -20,7 +20,8 @@ pipeline shapes u into ``u_applied`` in three steps, in this order, each a pure 
    coupled drive (:mod:`snake.model.coupling`), must stay within ``motor_rate_budget * ctrl_limit``. If they do
    not, the whole command is scaled down (direction kept) by ``scale`` in (0, 1], found by up to
    ``SCALE_ITERATIONS`` fixed-point steps ``scale *= budget / peak``; the scale that is applied is the one
-   logged.
+   logged. The fixed point is skipped (scale 1, what its first step would give) where :func:`motor_rate_bound`,
+   a bound of the motor rates by the derivatives of eq. (1)-(3), is already within the budget.
 
 Both backends receive the law wrapped as a :class:`ShapedController`, so the ideal backend applies the pipeline
 at every RK4 stage and the MuJoCo backend once per control step; both log ``u`` (the law's output) and
@@ -43,7 +44,7 @@ from snake.model.coupling import actuator_targets_kernel, coupling_matrix
 from snake.model.params import ModelParams
 
 __all__ = ["PipelineSettings", "ShapedCommand", "CommandPipeline", "ShapedController", "SCALE_ITERATIONS",
-           "shape_kernel", "motor_rates_kernel", "motor_rates_from", "start_ramp_factor"]
+           "shape_kernel", "motor_rates_kernel", "motor_rates_from", "motor_rate_bound", "start_ramp_factor"]
 
 SCALE_ITERATIONS = 3
 """Fixed-point steps of the motor-limit scale. The motor rates are nearly linear in the scale over one control
@@ -119,6 +120,51 @@ def motor_rates_kernel(phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: flo
     return motor_rates_from(joint_angles_kernel(phi, gamma, shell), phi, gamma, u, h, shell, C)
 
 
+BOUND_MAX_YAW = 1.4
+"""rad: :func:`motor_rate_bound` gives up (returns inf) where a joint's yaw reaches this over the step; its
+derivative bounds grow as 1/cos^2(phi) towards pi/2."""
+
+BOUND_MARGIN = 1e-6
+"""Relative margin between :func:`motor_rate_bound` and the limit before the motor-limit fixed point is skipped:
+the computed motor rates differ from the exact ones by rounding, (|angle| eps) / h ~ 1e-12 rad/s here, far less."""
+
+
+@njit
+def motor_rate_bound(phi: np.ndarray, u: np.ndarray, h: float, shell: bool, C: np.ndarray) -> float:
+    """An upper bound [rad/s] of max |motor rate| (:func:`motor_rates_kernel`) over the step h s from the planar
+    shape phi (n,) rad under u (2n,) rad/s, without eq. (1)-(3)'s transcendental functions; inf where a yaw
+    reaches BOUND_MAX_YAW (or phi is not finite).
+
+    By the mean value theorem on the segment (phi, rho) -> (phi + h u1, rho + h u2), with c = cos p, t = tan p,
+    p = the largest |phi_i| on it (every bound below grows with |phi| on [0, pi/2)):
+    eq. (1)'s total roll g = atan(cos(phi) tan(rho)) has |dg/drho| <= 1/c, |dg/dphi| <= t/2; the roll joint
+    gamma_i = g_i - rho_{i-1}; eq. (2) alpha = atan(-sin(g) tan(phi)) has |dalpha/dg| <= t,
+    |dalpha/dphi| <= 1/c^2; eq. (3) beta = asin(sin(phi) cos(g)) has |dbeta/dg| <= 1, |dbeta/dphi| <= 1.
+    The shell layout's joint angles are (rho_i, 0, phi_i). Motor k of a unit: sum_j |C_kj| |rate_j|.
+    """
+    n = phi.size
+    peak = 0.0
+    for i in range(n):
+        d_phi = abs(u[i])  # rad/s
+        d_rho = abs(u[n + i])
+        if shell:
+            d_roll, d_pitch, d_yaw = d_rho, 0.0, d_phi
+        else:
+            p = max(abs(phi[i]), abs(phi[i] + h * u[i]))
+            if not p < BOUND_MAX_YAW:
+                return math.inf
+            c = math.cos(p)
+            t = math.sin(p) / c
+            d_g = d_rho / c + d_phi * t / 2.0
+            d_roll = d_g + (abs(u[n + i - 1]) if i > 0 else 0.0)
+            d_pitch = t * d_g + d_phi / (c * c)
+            d_yaw = d_g + d_phi
+        for k in range(3):
+            rate = abs(C[k, 0]) * d_roll + abs(C[k, 1]) * d_pitch + abs(C[k, 2]) * d_yaw
+            peak = max(peak, rate)
+    return peak
+
+
 @njit
 def _abs_max(M: np.ndarray) -> float:
     """max |M_ij| of a 2-d array (nan if any entry is nan, as numpy's max)."""
@@ -157,7 +203,9 @@ def shape_kernel(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h:
     moving = False
     for x in shaped:
         moving = moving or x != 0.0
-    if math.isfinite(limit) and moving:
+    # the fixed point only where the bound cannot rule the limit out (then its first step would keep scale 1)
+    if math.isfinite(limit) and moving and not motor_rate_bound(phi, shaped, h, shell, C) <= limit * (
+            1.0 - BOUND_MARGIN):
         now = joint_angles_kernel(phi, gamma, shell)
         trial = np.empty(u.size)
         for _ in range(SCALE_ITERATIONS):
