@@ -170,3 +170,41 @@ def test_eq11_eq15_null_space_term_moves_the_shape_away_from_singular(name):
         expected = err[0] * np.exp(-np.asarray(scenario.gain) * scenario.duration)
         np.testing.assert_allclose(err[-1], expected, atol=TRACKING_TOL)
     assert not avoids_singular_shape(log0)
+
+
+# The normal equations of eq. (7)'s head solve are used only where cond(A^T A) <= 1e4, so they agree with an
+# SVD least-squares solution to ~1e4 eps relative; 1e-10 leaves a margin of 100.
+HEAD_SOLVE_REL = 1e-10
+
+
+def test_head_solve_is_the_least_squares_solution_and_damps_near_singular_shapes():
+    """head_velocity against numpy's SVD: lstsq where A is well conditioned (the normal-equation path), and
+    Nakamura-Hanafusa's damped V diag(s / (s^2 + lambda^2)) U^T where sigma_min < sigma_threshold (the SVD
+    path), on random A with prescribed singular values; det(A^T A) of the same kernel against numpy's det."""
+    from controllers.base import SolveSettings
+    from snake.backends.kinematic import head_velocity, head_velocity_det_kernel
+
+    rng = np.random.default_rng(3)
+    solve = SolveSettings()
+    n, R = 6, 0.03
+    for trial in range(60):
+        U, _ = np.linalg.qr(rng.normal(size=(n, 3)))
+        V, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        small = [0.5, 2e-3, 1e-4][trial % 3]  # normal equations / SVD undamped / SVD damped
+        s = np.array([1.5, 0.7, small])
+        A = U @ np.diag(s) @ V.T
+        B = np.tril(rng.normal(size=(n, n)))
+        u = rng.normal(size=2 * n)
+        Du = B @ u[:n] + R * u[n:]
+        omegadot, residual, damped = head_velocity(A, B, R, u, solve)
+        if small >= solve.sigma_threshold:
+            expected = np.linalg.lstsq(A, Du, rcond=None)[0]
+            assert not damped
+        else:
+            lam2 = solve.lambda_max**2 * (1.0 - (small / solve.sigma_threshold) ** 2)
+            expected = V @ np.diag(s / (s**2 + lam2)) @ U.T @ Du
+            assert damped
+        assert np.allclose(omegadot, expected, rtol=HEAD_SOLVE_REL, atol=HEAD_SOLVE_REL * np.abs(expected).max())
+        assert abs(residual - np.linalg.norm(A @ omegadot - Du)) <= RESIDUAL_TOL
+        det = head_velocity_det_kernel(A, B, R, u, solve.sigma_threshold, solve.lambda_max)[3]
+        assert det == pytest.approx(np.linalg.det(A.T @ A), rel=HEAD_SOLVE_REL)

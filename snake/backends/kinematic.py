@@ -26,28 +26,87 @@ from controllers.base import Controller, SolveSettings
 from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import damped_pinv_kernel, gram_det3, matvec
+from snake.core.linalg import damped_pinv_kernel, matvec
 
-__all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "model_derivative", "rk4_stage_state",
+__all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel", "model_derivative", "rk4_stage_state",
            "rk4_combine"]
+
+
+NORMAL_EQUATIONS_MIN_RATIO = 1e-4
+"""The head solve takes the normal equations (A^T A) omegadot = A^T D u where a lower bound of lambda_min(A^T A)
+is at least this share of its trace: cond(A^T A) <= 1e4 there, so the solution differs from the SVD's by
+~1e4 eps relative (1e-12), and the damped SVD path (snake.core.linalg) keeps every other shape."""
+
+_THRESHOLD_MARGIN = 1e-6  # relative: the normal equations only where sigma_min clears sigma_threshold by this
+
+
+@njit
+def head_velocity_det_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray, sigma_threshold: float,
+                             lambda_max: float) -> tuple[np.ndarray, float, bool, float]:
+    """Compiled :func:`head_velocity` and det(A^T A) [m^2] (the value of snake.core.linalg.gram_det3, the same
+    arithmetic): (omegadot (3,), residual m/s, damped, det).
+
+    With G = A^T A (3 x 3), lambda_min(G) >= det G / e2(G), e2 the sum of its principal 2 x 2 minors (the
+    product of the two larger eigenvalues is one of e2's three non-negative terms). Where that bound is at
+    least sigma_threshold^2 (so the damped solve would not damp) and NORMAL_EQUATIONS_MIN_RATIO tr G,
+    omegadot = adj(G) A^T D u / det G, the least-squares solution; elsewhere the damped pseudo-inverse of A.
+    """
+    n = B.shape[0]
+    Du = matvec(B, u[:n])
+    for i in range(n):
+        Du[i] = Du[i] + R * u[n + i]
+    g = np.zeros((3, 3))  # A^T A, summed as gram_det3 does
+    for i in range(n):
+        for x in range(3):
+            for y in range(3):
+                g[x, y] += A[i, x] * A[i, y]
+    c00 = g[1, 1] * g[2, 2] - g[1, 2] * g[2, 1]
+    c01 = g[1, 0] * g[2, 2] - g[1, 2] * g[2, 0]
+    c02 = g[1, 0] * g[2, 1] - g[1, 1] * g[2, 0]
+    det = g[0, 0] * c00 - g[0, 1] * c01 + g[0, 2] * c02  # gram_det3's cofactor expansion
+    c11 = g[0, 0] * g[2, 2] - g[0, 2] * g[2, 0]
+    c22 = g[0, 0] * g[1, 1] - g[0, 1] * g[1, 0]
+    e2 = c00 + c11 + c22
+    lower = det / e2  # <= lambda_min(G); nan or inf where G is singular: the SVD path
+    trace = g[0, 0] + g[1, 1] + g[2, 2]
+    omegadot = np.empty(3)
+    if (lower >= sigma_threshold * sigma_threshold * (1.0 + _THRESHOLD_MARGIN)
+            and lower >= NORMAL_EQUATIONS_MIN_RATIO * trace):
+        b0 = 0.0
+        b1 = 0.0
+        b2 = 0.0
+        for i in range(n):
+            b0 += A[i, 0] * Du[i]
+            b1 += A[i, 1] * Du[i]
+            b2 += A[i, 2] * Du[i]
+        c12 = g[0, 0] * g[2, 1] - g[0, 1] * g[2, 0]  # adj(G) = cofactors with signs, G symmetric
+        c10 = g[0, 1] * g[2, 2] - g[0, 2] * g[2, 1]
+        c20 = g[0, 1] * g[1, 2] - g[0, 2] * g[1, 1]
+        c21 = g[0, 0] * g[1, 2] - g[0, 2] * g[1, 0]
+        omegadot[0] = (c00 * b0 - c10 * b1 + c20 * b2) / det
+        omegadot[1] = (-c01 * b0 + c11 * b1 - c21 * b2) / det
+        omegadot[2] = (c02 * b0 - c12 * b1 + c22 * b2) / det
+        damped = False
+    else:
+        pinv, _, damped = damped_pinv_kernel(A, sigma_threshold, lambda_max)
+        for x in range(3):
+            acc = 0.0
+            for i in range(n):
+                acc += pinv[x, i] * Du[i]
+            omegadot[x] = acc
+    rr = 0.0
+    for i in range(n):
+        e = A[i, 0] * omegadot[0] + A[i, 1] * omegadot[1] + A[i, 2] * omegadot[2] - Du[i]
+        rr += e * e
+    return omegadot, math.sqrt(rr), damped, det
 
 
 @njit
 def head_velocity_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray, sigma_threshold: float,
                          lambda_max: float) -> tuple[np.ndarray, float, bool]:
-    """Compiled :func:`head_velocity`: (omegadot (3,), residual m/s, damped)."""
-    n = B.shape[0]
-    Du = matvec(B, u[:n])
-    for i in range(n):
-        Du[i] = Du[i] + R * u[n + i]
-    pinv, _, damped = damped_pinv_kernel(A, sigma_threshold, lambda_max)
-    omegadot = matvec(pinv, Du)
-    r = matvec(A, omegadot)
-    rr = 0.0
-    for i in range(n):
-        e = r[i] - Du[i]
-        rr += e * e
-    return omegadot, math.sqrt(rr), damped
+    """Compiled :func:`head_velocity`: (omegadot (3,), residual m/s, damped); :func:`head_velocity_det_kernel`."""
+    omegadot, residual, damped, _ = head_velocity_det_kernel(A, B, R, u, sigma_threshold, lambda_max)
+    return omegadot, residual, damped
 
 
 def head_velocity(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray,
@@ -77,13 +136,13 @@ def model_derivative(q: np.ndarray, u: np.ndarray, A: np.ndarray, B: np.ndarray,
     n = u.size // 2
     if not reuse:
         A, B = constraint_matrices_kernel(q[2], q[3:3 + n], l)
-    omegadot, residual, damped = head_velocity_kernel(A, B, R, u, sigma_threshold, lambda_max)
+    omegadot, residual, damped, det = head_velocity_det_kernel(A, B, R, u, sigma_threshold, lambda_max)
     qdot = np.empty(3 + 2 * n)
     for i in range(3):
         qdot[i] = omegadot[i]
     for i in range(2 * n):
         qdot[3 + i] = u[i]
-    return qdot, residual, gram_det3(A), damped
+    return qdot, residual, det, damped
 
 
 @njit
