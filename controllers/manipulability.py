@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from snake.core.jit import njit
-from snake.core.kinematics import absolute_angles_kernel, sine_prefix_kernel
+from snake.core.kinematics import absolute_angles_kernel, sine_prefix_from_cs
 from snake.core.linalg import row_svd, take_rows
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel",
@@ -93,7 +93,14 @@ def potential_gradient_svd(theta_h: float, phi: np.ndarray, half_length: float, 
     n = phi.size
     l = half_length
     psi = absolute_angles_kernel(theta_h, phi)
-    P = sine_prefix_kernel(psi)
+    c = np.empty(n)  # cos psi, sin psi: the sines of differences below by the angle-difference identities
+    sn = np.empty(n)
+    for k in range(n):
+        c[k] = np.cos(psi[k])
+        sn[k] = np.sin(psi[k])
+    ch = np.cos(theta_h)
+    sh = np.sin(theta_h)
+    P = sine_prefix_from_cs(c, sn)
     eta = np.zeros(n)
     r = rows_A.size
     Ar = np.empty((r, 3))
@@ -111,7 +118,7 @@ def potential_gradient_svd(theta_h: float, phi: np.ndarray, half_length: float, 
         g0 = Ar[i, 0] * adj[0, 0] + Ar[i, 1] * adj[1, 0] + Ar[i, 2] * adj[2, 0]  # G = A_r adj(A_r^T A_r)
         g1 = Ar[i, 0] * adj[0, 1] + Ar[i, 1] * adj[1, 1] + Ar[i, 2] * adj[2, 1]
         g2 = Ar[i, 0] * adj[0, 2] + Ar[i, 1] * adj[1, 2] + Ar[i, 2] * adj[2, 2]
-        base = g0 * np.cos(psi[ri]) + g1 * np.sin(psi[ri]) - g2 * 2.0 * l * np.sin(theta_h - psi[ri])
+        base = g0 * c[ri] + g1 * sn[ri] - g2 * 2.0 * l * (sh * c[ri] - ch * sn[ri])  # sin(theta_h - psi_i)
         for p in range(ri + 1):
             eta[p] += 2.0 * a * (base + g2 * 2.0 * l * P[ri, p])
     if b > 0.0:

@@ -8,6 +8,7 @@ from controllers import make_controller
 from controllers.base import Geometry, LinearTarget, SolveSettings
 from controllers.manipulability import PotentialWeights, potential, potential_gradient
 from snake.core.kinematics import constraint_matrices, drive_matrix
+from snake.core.linalg import gram_det3
 from snake.scenarios import ControllerSpec, Scenario, get_scenario, paper_initial_angles
 
 L, R = 0.05, 0.1
@@ -309,7 +310,9 @@ def test_grouped_group_exactly_at_the_threshold_keeps_the_motion(takeover):
     ctrl.reset(0.0, omega, phi, np.zeros(9))
     A, _ = constraint_matrices(omega, phi, L)
     m = ctrl.index_groups[ctrl.motion_group]
-    ctrl.threshold = float(np.linalg.det(A[m].T @ A[m]))  # the same expression as the controller's
+    # the controller's own expression (snake.core.linalg.gram_det3): "at the threshold" must be exact, and
+    # numpy's LU determinant differs from the cofactor expansion in the last bits
+    ctrl.threshold = float(gram_det3(np.ascontiguousarray(A[m])))
     first = ctrl.motion_group
     ctrl.advance(0.1, omega, phi, np.zeros(9))
     assert ctrl.motion_group == first and ctrl.switch_times == []

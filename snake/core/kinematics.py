@@ -42,6 +42,7 @@ __all__ = [
     "constraint_matrices_kernel",
     "constraint_matrix_derivatives_kernel",
     "sine_prefix_kernel",
+    "sine_prefix_from_cs",
     "drive_matrix_kernel",
     "decouple_alpha_scalar",
     "decouple_beta_scalar",
@@ -123,20 +124,28 @@ def unit_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
 def constraint_matrices_kernel(theta_h: float, phi: np.ndarray, l: float) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (6) compiled: A (n, 3) [1, 1, m] and lower-triangular B (n, n) m at heading theta_h [rad] and joint
     angles phi (n,) float64 rad. See :func:`constraint_matrices`. Each row's sum over k runs from k = i - 1
-    down to j, one cosine per (i, k): O(n^2)."""
+    down to j: O(n^2). The cosines of angle differences come from the n sines and cosines of psi and those of
+    theta_h by the angle-difference identities (2n + 2 transcendental calls, not n^2 / 2 + 3n)."""
     psi = absolute_angles_kernel(theta_h, phi)
     n = psi.size
+    ch = np.cos(theta_h)
+    sh = np.sin(theta_h)
+    c = np.empty(n)
+    s = np.empty(n)
+    for i in range(n):
+        c[i] = np.cos(psi[i])
+        s[i] = np.sin(psi[i])
     A = np.empty((n, 3))
     B = np.zeros((n, n))
     for i in range(n):
         B[i, i] = l
         tail = 0.0
         for j in range(i - 1, -1, -1):
-            tail += np.cos(psi[i] - psi[j])
+            tail += c[i] * c[j] + s[i] * s[j]  # cos(psi_i - psi_j)
             B[i, j] = 2.0 * l * tail + l
-        A[i, 0] = np.sin(psi[i])
-        A[i, 1] = -np.cos(psi[i])
-        A[i, 2] = -(2.0 * l * np.cos(theta_h - psi[i]) + B[i, 0])
+        A[i, 0] = s[i]
+        A[i, 1] = -c[i]
+        A[i, 2] = -(2.0 * l * (ch * c[i] + sh * s[i]) + B[i, 0])  # cos(theta_h - psi_i)
     return A, B
 
 
@@ -155,13 +164,21 @@ def constraint_matrices(omega: np.ndarray, phi: np.ndarray, l: float) -> tuple[n
 @njit
 def sine_prefix_kernel(psi: np.ndarray) -> np.ndarray:
     """P_i(q) = sum_{k < min(q, i)} sin(psi_i - psi_k) for q = 0..n-1, the building block of dA/dphi and
-    dB/dphi (see :func:`constraint_matrix_derivatives`). psi: (n,) rad. Returns P: (n, n), dimensionless."""
-    n = psi.size
+    dB/dphi (see :func:`constraint_matrix_derivatives`). psi: (n,) rad. Returns P: (n, n), dimensionless.
+    :func:`sine_prefix_from_cs` of cos psi, sin psi."""
+    return sine_prefix_from_cs(np.cos(psi), np.sin(psi))
+
+
+@njit
+def sine_prefix_from_cs(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """:func:`sine_prefix_kernel` from c = cos psi, s = sin psi (n,): sin(psi_i - psi_k) = s_i c_k - c_i s_k."""
+    n = c.size
     P = np.zeros((n, n))
     for i in range(n):
         for q in range(1, n):
-            s = np.sin(psi[i] - psi[q - 1]) if q - 1 < i else 0.0
-            P[i, q] = P[i, q - 1] + s
+            k = q - 1
+            d = s[i] * c[k] - c[i] * s[k] if k < i else 0.0
+            P[i, q] = P[i, q - 1] + d
     return P
 
 
