@@ -28,9 +28,9 @@ from controllers.base import (
     C_SIGMA_THRESHOLD,
     Controller,
 )
-from controllers.manipulability import PotentialWeights, potential_gradient_svd
+from controllers.manipulability import PotentialWeights, potential_gradient_gram, potential_gradient_svd
 from snake.core.jit import njit
-from snake.core.linalg import damped_pinv_from_svd, matvec, row_svd, take_rows
+from snake.core.linalg import damped_pinv_from_svd, matvec, row_svd, take_rows, transpose, wide3_gram_inverse
 
 __all__ = ["CompositeController", "split_rows", "composite_u", "LAW_CODE"]
 
@@ -70,9 +70,22 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
     n = phi.size
     Am = take_rows(A, rows_m)
     Bm = take_rows(B, rows_m)
-    W, J, s = row_svd(Bm)  # B_m is wide ((n - 3) x n): one SVD for its pseudo-inverse and for eta's det(B_m B_m^T)
-    Bm_pinv, sigma_min, damped = damped_pinv_from_svd(W, J, s, False, common[C_SIGMA_THRESHOLD],
-                                                      common[C_LAMBDA_MAX])
+    # B_m is wide ((n - 3) x n). Three rows (n = 6), well conditioned: N = B_m B_m^T inverted in closed form
+    # serves the pseudo-inverse B_m^T N^-1 and eta's det N and N^-1 B_m; otherwise one SVD serves both.
+    fast = False
+    X = np.empty((0, n))
+    det_N = 0.0
+    sigma_min = 0.0
+    if rows_m.size == 3:
+        fast, X, det_N, sigma_min = wide3_gram_inverse(Bm, common[C_SIGMA_THRESHOLD])
+    if fast:
+        Bm_pinv = transpose(X)
+        damped = False
+        W, J, s = np.empty((0, n)), np.empty((0, 0)), np.empty(0)
+    else:
+        W, J, s = row_svd(Bm)
+        Bm_pinv, sigma_min, damped = damped_pinv_from_svd(W, J, s, False, common[C_SIGMA_THRESHOLD],
+                                                          common[C_LAMBDA_MAX])
     Amv = matvec(Am, v)
     target = np.empty(rows_m.size)
     for k in range(rows_m.size):
@@ -82,7 +95,10 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
         all_rows = np.empty(n, dtype=np.int64)
         for k in range(n):
             all_rows[k] = k
-        eta = potential_gradient_svd(omega[2], phi, l, A, all_rows, rows_m, a, b, W, J, s)
+        if fast:
+            eta = potential_gradient_gram(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X)
+        else:
+            eta = potential_gradient_svd(omega[2], phi, l, A, all_rows, rows_m, a, b, W, J, s)
         back = matvec(Bm_pinv, matvec(Bm, eta))
         for k in range(n):
             u1[k] = u1[k] + eps * (eta[k] - back[k])  # (I - B_m^+ B_m) eta

@@ -21,7 +21,7 @@ from snake.core.kinematics import absolute_angles_kernel, sine_prefix_from_cs
 from snake.core.linalg import row_svd, take_rows
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel",
-           "potential_gradient_svd"]
+           "potential_gradient_svd", "potential_gradient_gram"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -90,6 +90,27 @@ def potential_gradient_svd(theta_h: float, phi: np.ndarray, half_length: float, 
     N^-1 B_r and det N come from the SVD B_r = J W (snake.core.linalg.row_svd): N = J diag(s^2) J^T, so
     N^-1 B_r = J diag(1/s^2) W.
     """
+    rb = rows_B.size
+    det_N = 1.0
+    X = np.zeros((rb, phi.size))  # N^-1 B_r = J diag(1 / s^2) W
+    if b > 0.0:
+        for i in range(rb):
+            det_N *= s[i] * s[i]
+        for i in range(rb):
+            for k in range(rb):
+                w = J[i, k] / (s[k] * s[k])
+                for x in range(phi.size):
+                    X[i, x] += w * W[k, x]
+    return potential_gradient_gram(theta_h, phi, half_length, A, rows_A, rows_B, a, b, det_N, X)
+
+
+@njit
+def potential_gradient_gram(theta_h: float, phi: np.ndarray, half_length: float, A: np.ndarray,
+                            rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float, det_N: float,
+                            X: np.ndarray) -> np.ndarray:
+    """eta = dV/dphi (n,) [1/rad] given det N [m^(2m)] and X = N^-1 B_r (m, n) [1/m], N = B_r B_r^T, of the
+    rows rows_B of B (unused where b = 0); other arguments as :func:`potential_gradient_kernel`.
+    See :func:`potential_gradient_svd` for the O(n^2) contractions."""
     n = phi.size
     l = half_length
     psi = absolute_angles_kernel(theta_h, phi)
@@ -123,15 +144,6 @@ def potential_gradient_svd(theta_h: float, phi: np.ndarray, half_length: float, 
             eta[p] += 2.0 * a * (base + g2 * 2.0 * l * P[ri, p])
     if b > 0.0:
         rb = rows_B.size
-        det_N = 1.0
-        for i in range(rb):
-            det_N *= s[i] * s[i]
-        X = np.zeros((rb, n))  # N^-1 B_r = J diag(1 / s^2) W
-        for i in range(rb):
-            for k in range(rb):
-                w = J[i, k] / (s[k] * s[k])
-                for x in range(n):
-                    X[i, x] += w * W[k, x]
         scale = 2.0 * b * det_N * (-2.0 * l)
         for i in range(rb):
             ri = rows_B[i]

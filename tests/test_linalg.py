@@ -5,7 +5,7 @@ Nakamura & Hanafusa, gain s / (s^2 + lambda^2) with lambda^2 = lambda_max^2 (1 -
 import numpy as np
 import pytest
 
-from snake.core.linalg import damped_pinv, gram_det3, jacobi_rows
+from snake.core.linalg import GRAM_MIN_RATIO, damped_pinv, gram_det3, jacobi_rows, wide3_gram_inverse
 
 # The matrices are U diag(s) V^T with orthonormal U, V from a QR and entries <= 1; the SVD and the products
 # reproduce gains of at most 1/(2 lambda) = 1e3 (or 1/s_min = 1e3) to ~1e3 * 1e-15 relative to 1: 1e-10 bounds it.
@@ -161,3 +161,37 @@ def test_all_finite_matches_numpy():
             y[k] = bad
             assert all_finite(y) == bool(np.isfinite(y).all()) is False
     assert all_finite(np.zeros(0))
+
+
+# wide3_gram_inverse answers only where cond(M M^T) <= 1 / GRAM_MIN_RATIO = 1e4: its pseudo-inverse and sigma_min
+# then agree with numpy's SVD to ~1e4 eps relative; 1e-10 leaves a margin of 100.
+GRAM_REL = 1e-10
+
+
+def test_wide3_gram_inverse_is_the_pseudo_inverse_where_it_answers_and_declines_near_singular():
+    """Against numpy's SVD on random 3 x L matrices with prescribed singular values: M^+ = X^T, det(M M^T) =
+    prod s^2, sigma_min = min s where well conditioned; declined where sigma_min < sigma_threshold or the
+    condition number of M M^T exceeds 1e4 (the callers then take the SVD path)."""
+    rng = np.random.default_rng(11)
+    threshold = 1e-3
+    answered = 0
+    for trial in range(90):
+        L = 3 + trial % 5
+        U, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        V, _ = np.linalg.qr(rng.normal(size=(L, 3)))
+        small = [0.4, 5e-3, 5e-4][trial % 3]  # answers / too ill-conditioned / below the threshold
+        s = np.array([1.2, 0.8, small]) * (0.05 if trial % 2 else 1.0)  # paper-sized B_m entries are ~l
+        M = U @ np.diag(s) @ V.T
+        ok, X, det, sigma_min = wide3_gram_inverse(M, threshold)
+        well = s.min() >= threshold and s.min() ** 2 >= GRAM_MIN_RATIO * (s**2).sum()
+        if not well:
+            assert not ok
+            continue
+        # the lower bound det / e2 may decline a little above the exact limit: a decline is always safe
+        if not ok:
+            continue
+        answered += 1
+        assert np.allclose(X.T, np.linalg.pinv(M), rtol=GRAM_REL, atol=GRAM_REL * np.abs(np.linalg.pinv(M)).max())
+        assert det == pytest.approx(np.prod(s**2), rel=GRAM_REL)
+        assert sigma_min == pytest.approx(s.min(), rel=GRAM_REL)
+    assert answered >= 20

@@ -19,7 +19,8 @@ import numpy as np
 from snake.core.jit import njit
 
 __all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
-           "damped_pinv_from_svd", "matvec", "take_rows", "transpose", "all_finite"]
+           "damped_pinv_from_svd", "matvec", "take_rows", "transpose", "all_finite", "wide3_gram_inverse",
+           "GRAM_MIN_RATIO"]
 
 
 @njit
@@ -211,6 +212,77 @@ def damped_pinv_from_svd(W: np.ndarray, J: np.ndarray, s: np.ndarray, tall: bool
                 acc += W[i, x] * weight[i] * J[y, i]
             P[x, y] = acc
     return (transpose(P) if tall else P), sigma_min, lam2 > 0.0
+
+
+GRAM_MIN_RATIO = 1e-4
+""":func:`wide3_gram_inverse` declines where its lower bound of lambda_min(M M^T) is below this share of the
+trace: cond(M M^T) <= 1e4 where it answers, so its results differ from the SVD's by ~1e4 eps relative."""
+
+_THRESHOLD_MARGIN = 1e-6  # relative: answer only where sigma_min clears sigma_threshold by this
+
+
+@njit
+def wide3_gram_inverse(M: np.ndarray, sigma_threshold: float) -> tuple[bool, np.ndarray, float, float]:
+    """For M (3, L), L >= 3, the exact (undamped) pseudo-inverse by the Gram matrix N = M M^T, where that is
+    safe: (ok, X = N^-1 M (3, L), det N [units of M^6], sigma_min [units of M]); M^+ = X^T.
+
+    ok is False (the rest unspecified: take the SVD path, :func:`row_svd`) unless lambda_min(N) >= det N / e2(N)
+    (e2: the sum of N's principal 2 x 2 minors) is at least sigma_threshold^2 (so the damped solve would not
+    damp) and GRAM_MIN_RATIO tr N. N^-1 = adj(N) / det N; sigma_min = sqrt of N's smallest eigenvalue by the
+    closed form of a symmetric 3 x 3 (Smith 1961: q + 2 p cos(acos(r) / 3 + 2 pi / 3)).
+    """
+    L = M.shape[1]
+    X = np.empty((3, L))
+    n00 = 0.0
+    n01 = 0.0
+    n02 = 0.0
+    n11 = 0.0
+    n12 = 0.0
+    n22 = 0.0
+    for x in range(L):
+        a = M[0, x]
+        b = M[1, x]
+        c = M[2, x]
+        n00 += a * a
+        n01 += a * b
+        n02 += a * c
+        n11 += b * b
+        n12 += b * c
+        n22 += c * c
+    c00 = n11 * n22 - n12 * n12  # cofactors of the symmetric N: adj(N)
+    c01 = n02 * n12 - n01 * n22
+    c02 = n01 * n12 - n02 * n11
+    c11 = n00 * n22 - n02 * n02
+    c12 = n01 * n02 - n00 * n12
+    c22 = n00 * n11 - n01 * n01
+    det = n00 * c00 + n01 * c01 + n02 * c02
+    trace = n00 + n11 + n22
+    lower = det / (c00 + c11 + c22)  # nan or inf where N is singular: declined below
+    if not (lower >= sigma_threshold * sigma_threshold * (1.0 + _THRESHOLD_MARGIN) and lower >= GRAM_MIN_RATIO * trace):
+        return False, X, det, 0.0
+    for x in range(L):
+        a = M[0, x]
+        b = M[1, x]
+        c = M[2, x]
+        X[0, x] = (c00 * a + c01 * b + c02 * c) / det
+        X[1, x] = (c01 * a + c11 * b + c12 * c) / det
+        X[2, x] = (c02 * a + c12 * b + c22 * c) / det
+    q = trace / 3.0
+    off = n01 * n01 + n02 * n02 + n12 * n12
+    p2 = (n00 - q) ** 2 + (n11 - q) ** 2 + (n22 - q) ** 2 + 2.0 * off
+    if p2 <= 0.0:  # N = q I
+        return True, X, det, math.sqrt(q)
+    p = math.sqrt(p2 / 6.0)
+    b00 = (n00 - q) / p
+    b11 = (n11 - q) / p
+    b22 = (n22 - q) / p
+    b01 = n01 / p
+    b02 = n02 / p
+    b12 = n12 / p
+    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
+    angle = math.acos(min(1.0, max(-1.0, r))) / 3.0
+    smallest = q + 2.0 * p * math.cos(angle + 2.0 * math.pi / 3.0)
+    return True, X, det, math.sqrt(max(smallest, 0.0))
 
 
 def damped_pinv(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> DampedSolve:
