@@ -28,7 +28,7 @@ from controllers.base import (
     C_SIGMA_THRESHOLD,
     Controller,
 )
-from controllers.manipulability import PotentialWeights, potential_gradient_gram, potential_gradient_svd
+from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram
 from snake.core.jit import njit
 from snake.core.linalg import damped_pinv_from_svd, matvec, row_svd, take_rows, transpose, wide3_gram_inverse
 
@@ -81,11 +81,11 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
     if fast:
         Bm_pinv = transpose(X)
         damped = False
-        W, J, s = np.empty((0, n)), np.empty((0, 0)), np.empty(0)
     else:
         W, J, s = row_svd(Bm)
         Bm_pinv, sigma_min, damped = damped_pinv_from_svd(W, J, s, False, common[C_SIGMA_THRESHOLD],
                                                           common[C_LAMBDA_MAX])
+        det_N, X = gram_inverse_from_svd(W, J, s, eps != 0.0 and b > 0.0)
     Amv = matvec(Am, v)
     target = np.empty(rows_m.size)
     for k in range(rows_m.size):
@@ -95,10 +95,7 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
         all_rows = np.empty(n, dtype=np.int64)
         for k in range(n):
             all_rows[k] = k
-        if fast:
-            eta = potential_gradient_gram(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X)
-        else:
-            eta = potential_gradient_svd(omega[2], phi, l, A, all_rows, rows_m, a, b, W, J, s)
+        eta = potential_gradient_gram(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X)
         back = matvec(Bm_pinv, matvec(Bm, eta))
         for k in range(n):
             u1[k] = u1[k] + eps * (eta[k] - back[k])  # (I - B_m^+ B_m) eta

@@ -21,7 +21,7 @@ from snake.core.kinematics import absolute_angles_kernel, sine_prefix_from_cs
 from snake.core.linalg import row_svd, take_rows
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel",
-           "potential_gradient_svd", "potential_gradient_gram"]
+           "potential_gradient_svd", "potential_gradient_gram", "gram_inverse_from_svd"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -90,18 +90,26 @@ def potential_gradient_svd(theta_h: float, phi: np.ndarray, half_length: float, 
     N^-1 B_r and det N come from the SVD B_r = J W (snake.core.linalg.row_svd): N = J diag(s^2) J^T, so
     N^-1 B_r = J diag(1/s^2) W.
     """
-    rb = rows_B.size
+    det_N, X = gram_inverse_from_svd(W, J, s, b > 0.0)
+    return potential_gradient_gram(theta_h, phi, half_length, A, rows_A, rows_B, a, b, det_N, X)
+
+
+@njit
+def gram_inverse_from_svd(W: np.ndarray, J: np.ndarray, s: np.ndarray, wanted: bool) -> tuple[float, np.ndarray]:
+    """(det N, N^-1 M (k, L)) for N = M M^T from the SVD M = J W, s = row norms of W (snake.core.linalg.row_svd):
+    N = J diag(s^2) J^T, so N^-1 M = J diag(1/s^2) W. Not ``wanted``: (1, zeros)."""
+    rb = s.size
     det_N = 1.0
-    X = np.zeros((rb, phi.size))  # N^-1 B_r = J diag(1 / s^2) W
-    if b > 0.0:
+    X = np.zeros((rb, W.shape[1]))
+    if wanted:
         for i in range(rb):
             det_N *= s[i] * s[i]
         for i in range(rb):
             for k in range(rb):
                 w = J[i, k] / (s[k] * s[k])
-                for x in range(phi.size):
+                for x in range(W.shape[1]):
                     X[i, x] += w * W[k, x]
-    return potential_gradient_gram(theta_h, phi, half_length, A, rows_A, rows_B, a, b, det_N, X)
+    return det_N, X
 
 
 @njit

@@ -26,7 +26,7 @@ from controllers.base import Controller, SolveSettings
 from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import damped_pinv_kernel, matvec
+from snake.core.linalg import damped_pinv_from_svd, jacobi_rows, matvec, transpose
 
 __all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel", "model_derivative", "rk4_stage_state",
            "rk4_combine"]
@@ -88,7 +88,11 @@ def head_velocity_det_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarr
         omegadot[2] = (c02 * b0 - c12 * b1 + c22 * b2) / det
         damped = False
     else:
-        pinv, _, damped = damped_pinv_kernel(A, sigma_threshold, lambda_max)
+        # snake.core.linalg.damped_pinv_kernel's arithmetic with its Jacobi branch called directly: A has 3
+        # columns, so the SVD has <= 3 rows and the LAPACK branch is never taken (nor compiled here)
+        tall = n > 3
+        W, J, s = jacobi_rows(transpose(A) if tall else A)
+        pinv, _, damped = damped_pinv_from_svd(W, J, s, tall, sigma_threshold, lambda_max)
         for x in range(3):
             acc = 0.0
             for i in range(n):
