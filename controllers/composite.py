@@ -30,7 +30,7 @@ from controllers.base import (
 )
 from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram
 from snake.core.jit import njit
-from snake.core.linalg import damped_pinv_from_svd, matvec, row_svd, take_rows, transpose, wide3_gram_inverse
+from snake.core.linalg import damped_pinv_from_svd, row_svd, take_rows, transpose, wide3_gram_inverse
 
 __all__ = ["CompositeController", "split_rows", "composite_u", "LAW_CODE"]
 
@@ -68,48 +68,68 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
     l = common[C_HALF_LENGTH]
     R = common[C_ROLL_RADIUS]
     n = phi.size
-    Am = take_rows(A, rows_m)
+    m = rows_m.size
     Bm = take_rows(B, rows_m)
     # B_m is wide ((n - 3) x n). Three rows (n = 6), well conditioned: N = B_m B_m^T inverted in closed form
     # serves the pseudo-inverse B_m^T N^-1 and eta's det N and N^-1 B_m; otherwise one SVD serves both.
+    # PT (m, n) is B_m^+ transposed. Element loops in the order of snake.core.linalg.matvec, no temporaries.
     fast = False
     X = np.empty((0, n))
     det_N = 0.0
     sigma_min = 0.0
-    if rows_m.size == 3:
+    if m == 3:
         fast, X, det_N, sigma_min = wide3_gram_inverse(Bm, common[C_SIGMA_THRESHOLD])
     if fast:
-        Bm_pinv = transpose(X)
+        PT = X
         damped = False
     else:
         W, J, s = row_svd(Bm)
-        Bm_pinv, sigma_min, damped = damped_pinv_from_svd(W, J, s, False, common[C_SIGMA_THRESHOLD],
-                                                          common[C_LAMBDA_MAX])
+        P, sigma_min, damped = damped_pinv_from_svd(W, J, s, False, common[C_SIGMA_THRESHOLD],
+                                                    common[C_LAMBDA_MAX])
+        PT = transpose(P)
         det_N, X = gram_inverse_from_svd(W, J, s, eps != 0.0 and b > 0.0)
-    Amv = matvec(Am, v)
-    target = np.empty(rows_m.size)
-    for k in range(rows_m.size):
-        target[k] = joint_share * Amv[k]
-    u1 = matvec(Bm_pinv, target)  # eq. (11), range part
+    u = np.empty(2 * n)
+    Amv = np.empty(m)  # A_m v
+    for k in range(m):
+        acc = 0.0
+        for x in range(3):
+            acc += A[rows_m[k], x] * v[x]
+        Amv[k] = acc
+    for j in range(n):  # eq. (11), range part: u1 = B_m^+ (c_j A_m v)
+        acc = 0.0
+        for k in range(m):
+            acc += PT[k, j] * (joint_share * Amv[k])
+        u[j] = acc
     if eps != 0.0:
         all_rows = np.empty(n, dtype=np.int64)
         for k in range(n):
             all_rows[k] = k
         eta = potential_gradient_gram(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X)
-        back = matvec(Bm_pinv, matvec(Bm, eta))
-        for k in range(n):
-            u1[k] = u1[k] + eps * (eta[k] - back[k])  # (I - B_m^+ B_m) eta
-    u = np.empty(2 * n)
-    for k in range(n):
-        u[k] = u1[k]
-    omegadot = np.empty(3)
-    for x in range(3):
-        omegadot[x] = (joint_share + roll_share) * v[x]  # what the motion rows make the head do
-    As_w = matvec(take_rows(A, rows_s), omegadot)
-    Bs_u1 = matvec(take_rows(B, rows_s), u1)
+        Bm_eta = np.empty(m)
+        for k in range(m):
+            acc = 0.0
+            for j in range(n):
+                acc += Bm[k, j] * eta[j]
+            Bm_eta[k] = acc
+        for j in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += PT[k, j] * Bm_eta[k]
+            u[j] = u[j] + eps * (eta[j] - acc)  # (I - B_m^+ B_m) eta
+    w0 = (joint_share + roll_share) * v[0]  # omegadot: what the motion rows make the head do
+    w1 = (joint_share + roll_share) * v[1]
+    w2 = (joint_share + roll_share) * v[2]
     for k in range(rows_s.size):
-        u[n + rows_s[k]] = (As_w[k] - Bs_u1[k]) / R  # eq. (12)
-    for k in range(rows_m.size):
+        r = rows_s[k]
+        As_w = 0.0
+        As_w += A[r, 0] * w0
+        As_w += A[r, 1] * w1
+        As_w += A[r, 2] * w2
+        Bs_u1 = 0.0
+        for j in range(n):
+            Bs_u1 += B[r, j] * u[j]
+        u[n + r] = (As_w - Bs_u1) / R  # eq. (12)
+    for k in range(m):
         u[n + rows_m[k]] = roll_share * Amv[k] / R  # eq. (13)
     return u, damped, sigma_min, np.nan  # eq. (14)
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from snake.core.jit import njit
-from snake.core.kinematics import absolute_angles_kernel, sine_prefix_from_cs
+from snake.core.kinematics import sine_prefix_from_cs
 from snake.core.linalg import row_svd, take_rows
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel",
@@ -117,36 +117,32 @@ def potential_gradient_gram(theta_h: float, phi: np.ndarray, half_length: float,
                             rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float, det_N: float,
                             X: np.ndarray) -> np.ndarray:
     """eta = dV/dphi (n,) [1/rad] given det N [m^(2m)] and X = N^-1 B_r (m, n) [1/m], N = B_r B_r^T, of the
-    rows rows_B of B (unused where b = 0); other arguments as :func:`potential_gradient_kernel`.
+    rows rows_B of B (unused where b = 0); other arguments as :func:`potential_gradient_kernel`. A must be
+    eq. (6)'s A at (theta_h, phi): cos psi and sin psi are read from its first two columns.
     See :func:`potential_gradient_svd` for the O(n^2) contractions."""
     n = phi.size
     l = half_length
-    psi = absolute_angles_kernel(theta_h, phi)
-    c = np.empty(n)  # cos psi, sin psi: the sines of differences below by the angle-difference identities
+    c = np.empty(n)  # cos psi, sin psi from A's first two columns [sin psi_i, -cos psi_i] (eq. (6))
     sn = np.empty(n)
     for k in range(n):
-        c[k] = np.cos(psi[k])
-        sn[k] = np.sin(psi[k])
+        c[k] = -A[k, 1]
+        sn[k] = A[k, 0]
     ch = np.cos(theta_h)
     sh = np.sin(theta_h)
     P = sine_prefix_from_cs(c, sn)
     eta = np.zeros(n)
     r = rows_A.size
-    Ar = np.empty((r, 3))
-    for i in range(r):
-        for x in range(3):
-            Ar[i, x] = A[rows_A[i], x]
     M = np.zeros((3, 3))  # A_r^T A_r
     for i in range(r):
         for x in range(3):
             for y in range(3):
-                M[x, y] += Ar[i, x] * Ar[i, y]
+                M[x, y] += A[rows_A[i], x] * A[rows_A[i], y]
     adj = adjugate3(M)
     for i in range(r):
         ri = rows_A[i]
-        g0 = Ar[i, 0] * adj[0, 0] + Ar[i, 1] * adj[1, 0] + Ar[i, 2] * adj[2, 0]  # G = A_r adj(A_r^T A_r)
-        g1 = Ar[i, 0] * adj[0, 1] + Ar[i, 1] * adj[1, 1] + Ar[i, 2] * adj[2, 1]
-        g2 = Ar[i, 0] * adj[0, 2] + Ar[i, 1] * adj[1, 2] + Ar[i, 2] * adj[2, 2]
+        g0 = A[ri, 0] * adj[0, 0] + A[ri, 1] * adj[1, 0] + A[ri, 2] * adj[2, 0]  # G = A_r adj(A_r^T A_r)
+        g1 = A[ri, 0] * adj[0, 1] + A[ri, 1] * adj[1, 1] + A[ri, 2] * adj[2, 1]
+        g2 = A[ri, 0] * adj[0, 2] + A[ri, 1] * adj[1, 2] + A[ri, 2] * adj[2, 2]
         base = g0 * c[ri] + g1 * sn[ri] - g2 * 2.0 * l * (sh * c[ri] - ch * sn[ri])  # sin(theta_h - psi_i)
         for p in range(ri + 1):
             eta[p] += 2.0 * a * (base + g2 * 2.0 * l * P[ri, p])
