@@ -27,6 +27,7 @@ from controllers import composite, grouped, null_space, resolved_rate, roll_only
 from controllers.base import C_HALF_LENGTH, tracking_command_kernel
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
+from snake.core.linalg import AnySVD, svd_choice
 
 __all__ = ["law_command", "law_advance", "law_tag", "LAW_TAGS", "GROUPED"]
 
@@ -46,9 +47,11 @@ class RollOnlyTag(NamedTuple):
 
 
 class CompositeTag(NamedTuple):
-    """Compile-time tag of eq. (11)-(14) (controllers.composite)."""
+    """Compile-time tag of eq. (11)-(14) (controllers.composite); svd: the SVD choice for B_m
+    (snake.core.linalg.svd_choice)."""
 
     code: int = composite.LAW_CODE
+    svd: NamedTuple = AnySVD()
 
 
 class NullSpaceTag(NamedTuple):
@@ -67,10 +70,14 @@ class GroupedTag(NamedTuple):
 LAW_TAGS = {tag().code: tag for tag in (ResolvedRateTag, RollOnlyTag, CompositeTag, NullSpaceTag, GroupedTag)}
 
 
-def law_tag(code: int) -> NamedTuple:
-    """The tag compiled loops take for law ``code`` (Controller.compiled_law()[0])."""
+def law_tag(code: int, rows: int | None = None) -> NamedTuple:
+    """The tag compiled loops take for law ``code`` (Controller.compiled_law()[0]); rows: the most index_b rows
+    (Controller.compiled_law()[3]) of the runs it serves, None = unknown. A composite law with rows <=
+    snake.core.linalg.JACOBI_MAX_ROWS compiles its B_m SVD without LAPACK's."""
     if code not in LAW_TAGS:
         raise ValueError(f"unknown law code {code!r}; known: {sorted(LAW_TAGS)}")
+    if LAW_TAGS[code] is CompositeTag:
+        return CompositeTag(svd=svd_choice(rows))
     return LAW_TAGS[code]()
 
 
@@ -110,7 +117,7 @@ def _law_command(tag, common, options, index_a, index_b, motion_group, t, omega,
             A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
             u, damped, sigma_min, det_motion = composite.composite_u(
                 omega, phi, v, A, B, common, index_a, index_b, options[0], options[1], options[2], options[3],
-                options[4])
+                options[4], tag.svd)
             return u, damped, sigma_min, det_motion, A, B
     elif cls is NullSpaceTag:
         def impl(tag, common, options, index_a, index_b, motion_group, t, omega, phi):

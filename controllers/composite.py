@@ -30,7 +30,7 @@ from controllers.base import (
 )
 from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram
 from snake.core.jit import njit
-from snake.core.linalg import damped_pinv_from_svd, row_svd, take_rows, transpose, wide3_gram_inverse
+from snake.core.linalg import chosen_svd, damped_pinv_from_svd, svd_choice, take_rows, transpose, wide3_gram_inverse
 
 __all__ = ["CompositeController", "split_rows", "composite_u", "LAW_CODE"]
 
@@ -62,9 +62,10 @@ def split_rows(n_units: int, configuration_rows: tuple[int, ...]) -> tuple[np.nd
 @njit
 def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
                 common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float, joint_share: float,
-                roll_share: float, a: float, b: float):
+                roll_share: float, a: float, b: float, svd):
     """Eq. (11)-(14) compiled, from v (3,) [m/s, m/s, rad/s], A (n, 3), B (n, n) at the state (omega, phi)
-    (for eta). Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], nan)."""
+    (for eta); svd: snake.core.linalg.svd_choice(rows_m.size), the SVD of B_m where it is needed.
+    Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], nan)."""
     l = common[C_HALF_LENGTH]
     R = common[C_ROLL_RADIUS]
     n = phi.size
@@ -83,7 +84,7 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
         PT = X
         damped = False
     else:
-        W, J, s = row_svd(Bm)
+        W, J, s = chosen_svd(svd, Bm)
         P, sigma_min, damped = damped_pinv_from_svd(W, J, s, False, common[C_SIGMA_THRESHOLD],
                                                     common[C_LAMBDA_MAX])
         PT = transpose(P)
@@ -178,7 +179,8 @@ class CompositeController(Controller):
         joint_share, roll_share = self.shares()
         u, damped, sigma_min, _ = composite_u(omega, phi, v, A, B, self.common(), self.rows_s, self.rows_m,
                                               float(self.eps), float(joint_share), float(roll_share),
-                                              float(self.weights.a), float(self.weights.b))
+                                              float(self.weights.a), float(self.weights.b),
+                                              svd_choice(self.rows_m.size))
         self.record_solve(bool(damped), float(sigma_min))
         return u
 

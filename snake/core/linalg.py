@@ -13,14 +13,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from snake.core.jit import njit
 
 __all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
            "damped_pinv_from_svd", "matvec", "take_rows", "transpose", "all_finite", "wide3_gram_inverse",
-           "GRAM_MIN_RATIO"]
+           "GRAM_MIN_RATIO", "JacobiSVD", "AnySVD", "svd_choice", "chosen_svd"]
 
 
 @njit
@@ -166,6 +169,42 @@ def row_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         for x in range(Vt.shape[1]):
             W[i, x] = s[i] * Vt[i, x]
     return W, U, s
+
+
+class JacobiSVD(NamedTuple):
+    """Compile-time choice for :func:`chosen_svd`: :func:`jacobi_rows` only (for at most JACOBI_MAX_ROWS rows),
+    so a caller that never decomposes more rows does not compile LAPACK's SVD (about 1.5 s of a cold start)."""
+
+    rows: int = JACOBI_MAX_ROWS
+
+
+class AnySVD(NamedTuple):
+    """Compile-time choice for :func:`chosen_svd`: :func:`row_svd` (Jacobi up to JACOBI_MAX_ROWS rows, LAPACK
+    above)."""
+
+    rows: int = -1
+
+
+def svd_choice(rows: int | None) -> NamedTuple:
+    """The choice for matrices of at most ``rows`` rows (None: unknown): JacobiSVD() or AnySVD()."""
+    return JacobiSVD() if rows is not None and rows <= JACOBI_MAX_ROWS else AnySVD()
+
+
+def chosen_svd(choice, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`row_svd` of M (k, L), k <= L, by the algorithm of ``choice`` (JacobiSVD or AnySVD, resolved when
+    the compiled caller is compiled; Jacobi for any k under JacobiSVD). Compiled callers only."""
+    raise NotImplementedError("chosen_svd is called from compiled code only")
+
+
+@overload(chosen_svd, inline="always")
+def _chosen_svd(choice, M):
+    if isinstance(choice, types.BaseNamedTuple) and choice.instance_class is JacobiSVD:
+        def impl(choice, M):
+            return jacobi_rows(M)
+    else:
+        def impl(choice, M):
+            return row_svd(M)
+    return impl
 
 
 @njit(inline="always")

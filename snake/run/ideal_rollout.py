@@ -114,7 +114,7 @@ def rollout_steps(tag, common, options, index_a, index_b, motion_group, h, start
 def _law_arguments(law: Controller) -> tuple:
     code, options, index_a, index_b = law.compiled_law()
     group = int(getattr(law, "motion_group", -1)) if code == GROUPED else -1
-    return (law_tag(int(code)), law.common(), np.asarray(options, dtype=np.float64),
+    return (law_tag(int(code), len(index_b)), law.common(), np.asarray(options, dtype=np.float64),
             np.asarray(index_a, dtype=np.int64), np.asarray(index_b, dtype=np.int64), group)
 
 
@@ -253,8 +253,9 @@ def batched_ideal_rollouts(laws: Sequence[Controller], initial_states: Sequence[
     previous_chunk = numba.set_parallel_chunksize(1)
     try:
         for code in np.unique(codes):  # one compiled loop per law (controllers.compiled)
-            _batch_kernel(law_tag(int(code)), np.flatnonzero(codes == code), common, options, n_options, index_a,
-                          n_a, index_b, n_b, groups, *pipeline.compiled(), reuse, backend.l, backend.R,
+            members = np.flatnonzero(codes == code)
+            tag = law_tag(int(code), int(n_b[members].max()))
+            _batch_kernel(tag, members, common, options, n_options, index_a, n_a, index_b, n_b, groups, *pipeline.compiled(), reuse, backend.l, backend.R,
                           backend.solve.sigma_threshold, backend.solve.lambda_max, q0, n_samples,
                           backend.control_dt, *log.values(), switch_times, n_switches, status, filled)
     finally:
