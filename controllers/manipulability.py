@@ -132,17 +132,29 @@ def potential_gradient_gram(theta_h: float, phi: np.ndarray, half_length: float,
     P = sine_prefix_from_cs(c, sn)
     eta = np.zeros(n)
     r = rows_A.size
-    M = np.zeros((3, 3))  # A_r^T A_r
-    for i in range(r):
-        for x in range(3):
-            for y in range(3):
-                M[x, y] += A[rows_A[i], x] * A[rows_A[i], y]
-    adj = adjugate3(M)
+    m00 = 0.0  # M = A_r^T A_r (symmetric: m10 = m01 etc. to the bit)
+    m01 = 0.0
+    m02 = 0.0
+    m11 = 0.0
+    m12 = 0.0
+    m22 = 0.0
     for i in range(r):
         ri = rows_A[i]
-        g0 = A[ri, 0] * adj[0, 0] + A[ri, 1] * adj[1, 0] + A[ri, 2] * adj[2, 0]  # G = A_r adj(A_r^T A_r)
-        g1 = A[ri, 0] * adj[0, 1] + A[ri, 1] * adj[1, 1] + A[ri, 2] * adj[2, 1]
-        g2 = A[ri, 0] * adj[0, 2] + A[ri, 1] * adj[1, 2] + A[ri, 2] * adj[2, 2]
+        m00 += A[ri, 0] * A[ri, 0]
+        m01 += A[ri, 0] * A[ri, 1]
+        m02 += A[ri, 0] * A[ri, 2]
+        m11 += A[ri, 1] * A[ri, 1]
+        m12 += A[ri, 1] * A[ri, 2]
+        m22 += A[ri, 2] * A[ri, 2]
+    # adj(M) as adjugate3 computes it (row k: cross product of columns k+1 and k+2), M symmetric
+    j00, j01, j02 = m11 * m22 - m12 * m12, m12 * m02 - m01 * m22, m01 * m12 - m11 * m02
+    j10, j11, j12 = m12 * m02 - m22 * m01, m22 * m00 - m02 * m02, m02 * m01 - m12 * m00
+    j20, j21, j22 = m01 * m12 - m02 * m11, m02 * m01 - m00 * m12, m00 * m11 - m01 * m01
+    for i in range(r):
+        ri = rows_A[i]
+        g0 = A[ri, 0] * j00 + A[ri, 1] * j10 + A[ri, 2] * j20  # G = A_r adj(A_r^T A_r)
+        g1 = A[ri, 0] * j01 + A[ri, 1] * j11 + A[ri, 2] * j21
+        g2 = A[ri, 0] * j02 + A[ri, 1] * j12 + A[ri, 2] * j22
         base = g0 * c[ri] + g1 * sn[ri] - g2 * 2.0 * l * (sh * c[ri] - ch * sn[ri])  # sin(theta_h - psi_i)
         for p in range(ri + 1):
             eta[p] += 2.0 * a * (base + g2 * 2.0 * l * P[ri, p])

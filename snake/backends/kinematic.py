@@ -26,7 +26,7 @@ from controllers.base import Controller, SolveSettings
 from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import damped_pinv_from_svd, jacobi_rows, matvec, transpose
+from snake.core.linalg import damped_pinv_from_svd, jacobi_rows, transpose
 
 __all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel", "model_derivative", "rk4_stage_state",
            "rk4_combine"]
@@ -52,23 +52,34 @@ def head_velocity_det_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarr
     omegadot = adj(G) A^T D u / det G, the least-squares solution; elsewhere the damped pseudo-inverse of A.
     """
     n = B.shape[0]
-    Du = matvec(B, u[:n])
+    Du = np.empty(n)  # D u = B u1 + R u2, summed as snake.core.linalg.matvec does
     for i in range(n):
-        Du[i] = Du[i] + R * u[n + i]
-    g = np.zeros((3, 3))  # A^T A, summed as gram_det3 does
+        acc = 0.0
+        for j in range(n):
+            acc += B[i, j] * u[j]
+        Du[i] = acc + R * u[n + i]
+    g00 = 0.0  # G = A^T A, summed as gram_det3 does (G symmetric: g10 = g01 etc. to the bit)
+    g01 = 0.0
+    g02 = 0.0
+    g11 = 0.0
+    g12 = 0.0
+    g22 = 0.0
     for i in range(n):
-        for x in range(3):
-            for y in range(3):
-                g[x, y] += A[i, x] * A[i, y]
-    c00 = g[1, 1] * g[2, 2] - g[1, 2] * g[2, 1]
-    c01 = g[1, 0] * g[2, 2] - g[1, 2] * g[2, 0]
-    c02 = g[1, 0] * g[2, 1] - g[1, 1] * g[2, 0]
-    det = g[0, 0] * c00 - g[0, 1] * c01 + g[0, 2] * c02  # gram_det3's cofactor expansion
-    c11 = g[0, 0] * g[2, 2] - g[0, 2] * g[2, 0]
-    c22 = g[0, 0] * g[1, 1] - g[0, 1] * g[1, 0]
+        g00 += A[i, 0] * A[i, 0]
+        g01 += A[i, 0] * A[i, 1]
+        g02 += A[i, 0] * A[i, 2]
+        g11 += A[i, 1] * A[i, 1]
+        g12 += A[i, 1] * A[i, 2]
+        g22 += A[i, 2] * A[i, 2]
+    c00 = g11 * g22 - g12 * g12
+    c01 = g01 * g22 - g12 * g02
+    c02 = g01 * g12 - g11 * g02
+    det = g00 * c00 - g01 * c01 + g02 * c02  # gram_det3's cofactor expansion
+    c11 = g00 * g22 - g02 * g02
+    c22 = g00 * g11 - g01 * g01
     e2 = c00 + c11 + c22
     lower = det / e2  # <= lambda_min(G); nan or inf where G is singular: the SVD path
-    trace = g[0, 0] + g[1, 1] + g[2, 2]
+    trace = g00 + g11 + g22
     omegadot = np.empty(3)
     if (lower >= sigma_threshold * sigma_threshold * (1.0 + _THRESHOLD_MARGIN)
             and lower >= NORMAL_EQUATIONS_MIN_RATIO * trace):
@@ -79,10 +90,10 @@ def head_velocity_det_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarr
             b0 += A[i, 0] * Du[i]
             b1 += A[i, 1] * Du[i]
             b2 += A[i, 2] * Du[i]
-        c12 = g[0, 0] * g[2, 1] - g[0, 1] * g[2, 0]  # adj(G) = cofactors with signs, G symmetric
-        c10 = g[0, 1] * g[2, 2] - g[0, 2] * g[2, 1]
-        c20 = g[0, 1] * g[1, 2] - g[0, 2] * g[1, 1]
-        c21 = g[0, 0] * g[1, 2] - g[0, 2] * g[1, 0]
+        c12 = g00 * g12 - g01 * g02  # adj(G) = cofactors with signs, G symmetric
+        c10 = g01 * g22 - g02 * g12
+        c20 = g01 * g12 - g02 * g11
+        c21 = g00 * g12 - g02 * g01
         omegadot[0] = (c00 * b0 - c10 * b1 + c20 * b2) / det
         omegadot[1] = (-c01 * b0 + c11 * b1 - c21 * b2) / det
         omegadot[2] = (c02 * b0 - c12 * b1 + c22 * b2) / det
