@@ -27,7 +27,7 @@ from controllers import composite, grouped, null_space, resolved_rate, roll_only
 from controllers.base import C_HALF_LENGTH, tracking_command_kernel
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import AnySVD, svd_choice
+from snake.core.linalg import AnySVD, JacobiSVD, svd_choice
 
 __all__ = ["law_command", "law_advance", "law_tag", "LAW_TAGS", "GROUPED"]
 
@@ -47,11 +47,17 @@ class RollOnlyTag(NamedTuple):
 
 
 class CompositeTag(NamedTuple):
-    """Compile-time tag of eq. (11)-(14) (controllers.composite); svd: the SVD choice for B_m
-    (snake.core.linalg.svd_choice)."""
+    """Compile-time tag of eq. (11)-(14) (controllers.composite), B_m's SVD by snake.core.linalg.AnySVD."""
 
     code: int = composite.LAW_CODE
-    svd: NamedTuple = AnySVD()
+
+
+class CompositeJacobiTag(NamedTuple):
+    """Compile-time tag of eq. (11)-(14) for at most JACOBI_MAX_ROWS rows of B_m: its SVD by
+    snake.core.linalg.JacobiSVD (no LAPACK SVD compiled). A separate class, not a field of CompositeTag: numba's
+    parallel loops take no nested named tuples."""
+
+    code: int = composite.LAW_CODE
 
 
 class NullSpaceTag(NamedTuple):
@@ -76,13 +82,14 @@ def law_tag(code: int, rows: int | None = None) -> NamedTuple:
     snake.core.linalg.JACOBI_MAX_ROWS compiles its B_m SVD without LAPACK's."""
     if code not in LAW_TAGS:
         raise ValueError(f"unknown law code {code!r}; known: {sorted(LAW_TAGS)}")
-    if LAW_TAGS[code] is CompositeTag:
-        return CompositeTag(svd=svd_choice(rows))
+    if LAW_TAGS[code] is CompositeTag and isinstance(svd_choice(rows), JacobiSVD):
+        return CompositeJacobiTag()
     return LAW_TAGS[code]()
 
 
 def _tag_class(tag) -> type:
-    if not (isinstance(tag, types.BaseNamedTuple) and tag.instance_class in LAW_TAGS.values()):
+    if not (isinstance(tag, types.BaseNamedTuple) and (tag.instance_class in LAW_TAGS.values()
+                                                       or tag.instance_class is CompositeJacobiTag)):
         raise TypingError(f"law tag must be one of controllers.compiled.LAW_TAGS, got {tag}")
     return tag.instance_class
 
@@ -111,13 +118,15 @@ def _law_command(tag, common, options, index_a, index_b, motion_group, t, omega,
             A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
             u, damped, sigma_min, det_motion = roll_only.roll_only_u(v, A, common, options[0])
             return u, damped, sigma_min, det_motion, A, B
-    elif cls is CompositeTag:
+    elif cls is CompositeTag or cls is CompositeJacobiTag:
+        svd = JacobiSVD() if cls is CompositeJacobiTag else AnySVD()  # a compile-time constant
+
         def impl(tag, common, options, index_a, index_b, motion_group, t, omega, phi):
             v = tracking_command_kernel(common, t, omega)
             A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
             u, damped, sigma_min, det_motion = composite.composite_u(
                 omega, phi, v, A, B, common, index_a, index_b, options[0], options[1], options[2], options[3],
-                options[4], tag.svd)
+                options[4], svd)
             return u, damped, sigma_min, det_motion, A, B
     elif cls is NullSpaceTag:
         def impl(tag, common, options, index_a, index_b, motion_group, t, omega, phi):
