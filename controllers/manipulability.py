@@ -17,11 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from snake.core.jit import njit
-from snake.core.kinematics import absolute_angles_kernel, sine_prefix_kernel
+from snake.core.kinematics import sine_prefix_from_cs
 from snake.core.linalg import row_svd, take_rows
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel",
-           "potential_gradient_svd"]
+           "potential_gradient_svd", "potential_gradient_gram", "gram_inverse_from_svd"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -90,41 +90,76 @@ def potential_gradient_svd(theta_h: float, phi: np.ndarray, half_length: float, 
     N^-1 B_r and det N come from the SVD B_r = J W (snake.core.linalg.row_svd): N = J diag(s^2) J^T, so
     N^-1 B_r = J diag(1/s^2) W.
     """
+    det_N, X = gram_inverse_from_svd(W, J, s, b > 0.0)
+    return potential_gradient_gram(theta_h, phi, half_length, A, rows_A, rows_B, a, b, det_N, X)
+
+
+@njit
+def gram_inverse_from_svd(W: np.ndarray, J: np.ndarray, s: np.ndarray, wanted: bool) -> tuple[float, np.ndarray]:
+    """(det N, N^-1 M (k, L)) for N = M M^T from the SVD M = J W, s = row norms of W (snake.core.linalg.row_svd):
+    N = J diag(s^2) J^T, so N^-1 M = J diag(1/s^2) W. Not ``wanted``: (1, zeros)."""
+    rb = s.size
+    det_N = 1.0
+    X = np.zeros((rb, W.shape[1]))
+    if wanted:
+        for i in range(rb):
+            det_N *= s[i] * s[i]
+        for i in range(rb):
+            for k in range(rb):
+                w = J[i, k] / (s[k] * s[k])
+                for x in range(W.shape[1]):
+                    X[i, x] += w * W[k, x]
+    return det_N, X
+
+
+@njit
+def potential_gradient_gram(theta_h: float, phi: np.ndarray, half_length: float, A: np.ndarray,
+                            rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float, det_N: float,
+                            X: np.ndarray) -> np.ndarray:
+    """eta = dV/dphi (n,) [1/rad] given det N [m^(2m)] and X = N^-1 B_r (m, n) [1/m], N = B_r B_r^T, of the
+    rows rows_B of B (unused where b = 0); other arguments as :func:`potential_gradient_kernel`. A must be
+    eq. (6)'s A at (theta_h, phi): cos psi and sin psi are read from its first two columns.
+    See :func:`potential_gradient_svd` for the O(n^2) contractions."""
     n = phi.size
     l = half_length
-    psi = absolute_angles_kernel(theta_h, phi)
-    P = sine_prefix_kernel(psi)
+    c = np.empty(n)  # cos psi, sin psi from A's first two columns [sin psi_i, -cos psi_i] (eq. (6))
+    sn = np.empty(n)
+    for k in range(n):
+        c[k] = -A[k, 1]
+        sn[k] = A[k, 0]
+    ch = np.cos(theta_h)
+    sh = np.sin(theta_h)
+    P = sine_prefix_from_cs(c, sn)
     eta = np.zeros(n)
     r = rows_A.size
-    Ar = np.empty((r, 3))
-    for i in range(r):
-        for x in range(3):
-            Ar[i, x] = A[rows_A[i], x]
-    M = np.zeros((3, 3))  # A_r^T A_r
-    for i in range(r):
-        for x in range(3):
-            for y in range(3):
-                M[x, y] += Ar[i, x] * Ar[i, y]
-    adj = adjugate3(M)
+    m00 = 0.0  # M = A_r^T A_r (symmetric: m10 = m01 etc. to the bit)
+    m01 = 0.0
+    m02 = 0.0
+    m11 = 0.0
+    m12 = 0.0
+    m22 = 0.0
     for i in range(r):
         ri = rows_A[i]
-        g0 = Ar[i, 0] * adj[0, 0] + Ar[i, 1] * adj[1, 0] + Ar[i, 2] * adj[2, 0]  # G = A_r adj(A_r^T A_r)
-        g1 = Ar[i, 0] * adj[0, 1] + Ar[i, 1] * adj[1, 1] + Ar[i, 2] * adj[2, 1]
-        g2 = Ar[i, 0] * adj[0, 2] + Ar[i, 1] * adj[1, 2] + Ar[i, 2] * adj[2, 2]
-        base = g0 * np.cos(psi[ri]) + g1 * np.sin(psi[ri]) - g2 * 2.0 * l * np.sin(theta_h - psi[ri])
+        m00 += A[ri, 0] * A[ri, 0]
+        m01 += A[ri, 0] * A[ri, 1]
+        m02 += A[ri, 0] * A[ri, 2]
+        m11 += A[ri, 1] * A[ri, 1]
+        m12 += A[ri, 1] * A[ri, 2]
+        m22 += A[ri, 2] * A[ri, 2]
+    # adj(M) as adjugate3 computes it (row k: cross product of columns k+1 and k+2), M symmetric
+    j00, j01, j02 = m11 * m22 - m12 * m12, m12 * m02 - m01 * m22, m01 * m12 - m11 * m02
+    j10, j11, j12 = m12 * m02 - m22 * m01, m22 * m00 - m02 * m02, m02 * m01 - m12 * m00
+    j20, j21, j22 = m01 * m12 - m02 * m11, m02 * m01 - m00 * m12, m00 * m11 - m01 * m01
+    for i in range(r):
+        ri = rows_A[i]
+        g0 = A[ri, 0] * j00 + A[ri, 1] * j10 + A[ri, 2] * j20  # G = A_r adj(A_r^T A_r)
+        g1 = A[ri, 0] * j01 + A[ri, 1] * j11 + A[ri, 2] * j21
+        g2 = A[ri, 0] * j02 + A[ri, 1] * j12 + A[ri, 2] * j22
+        base = g0 * c[ri] + g1 * sn[ri] - g2 * 2.0 * l * (sh * c[ri] - ch * sn[ri])  # sin(theta_h - psi_i)
         for p in range(ri + 1):
             eta[p] += 2.0 * a * (base + g2 * 2.0 * l * P[ri, p])
     if b > 0.0:
         rb = rows_B.size
-        det_N = 1.0
-        for i in range(rb):
-            det_N *= s[i] * s[i]
-        X = np.zeros((rb, n))  # N^-1 B_r = J diag(1 / s^2) W
-        for i in range(rb):
-            for k in range(rb):
-                w = J[i, k] / (s[k] * s[k])
-                for x in range(n):
-                    X[i, x] += w * W[k, x]
         scale = 2.0 * b * det_N * (-2.0 * l)
         for i in range(rb):
             ri = rows_B[i]
