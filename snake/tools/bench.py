@@ -437,7 +437,8 @@ def fit_exponent(ns: Sequence[int], costs: Sequence[float]) -> float:
 
 
 def bench_ideal(budget: Budget) -> tuple[list[dict], float, float]:
-    """Ideal backend wall time per simulated second for each n; returns rows, exponent, RTF at n = 6."""
+    """Ideal backend wall time per simulated second for each n (budget.ideal_s runs), and the real-time factor of
+    the whole 60 s fig9 rollout (n = 6); returns rows, exponent, that RTF."""
     scen = {n: scenario_for_units(IDEAL_LAW_SCENARIO, n, budget.ideal_s) for n in budget.ideal_units}
     for sc in scen.values():  # warm-up (JIT cache load, imports)
         simulate(sc.replace(duration=sc.control_dt * 2), make_backend("kinematic", sc), progress=False)
@@ -461,8 +462,17 @@ def bench_ideal(budget: Budget) -> tuple[list[dict], float, float]:
     if len(tail) >= 2:
         rows.append(make_row("ideal", f"n={tail[0]}..{tail[-1]}", "growth exponent p (cost ~ n^p)", "-",
                              [fit_exponent(tail, [statistics.median(walls[n]) for n in tail])]))
-    rtf6 = 1.0 / statistics.median(walls[ns[0]]) if ns[0] == 6 else math.nan
-    return rows, p, rtf6
+    # the target's own case: one whole fig9 rollout (60 s simulated, the paper's), timed as a user runs it
+    fig9 = get_scenario(IDEAL_LAW_SCENARIO)
+    whole = []
+    for _ in range(budget.repeats):
+        backend = make_backend("kinematic", fig9)
+        t0 = time.perf_counter()
+        simulate(fig9, backend, progress=False)
+        whole.append(fig9.duration / (time.perf_counter() - t0))
+    rows.append(make_row("ideal", f"{IDEAL_LAW_SCENARIO} rollout, n=6, {fig9.duration:g} s (the whole run)",
+                         "real-time factor", "x", whole, n_units=6))
+    return rows, p, statistics.median(whole)
 
 
 def bench_ideal_batch(budget: Budget) -> tuple[list[dict], float]:
