@@ -30,7 +30,8 @@ from controllers.base import (
 )
 from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram
 from snake.core.jit import njit
-from snake.core.linalg import chosen_svd, damped_pinv_from_svd, svd_choice, take_rows, transpose, wide3_gram_inverse
+from snake.core.linalg import (chosen_svd, damped_pinv_from_svd, matvec, svd_choice, take_rows, transpose,
+                               wide3_gram_inverse)
 
 __all__ = ["CompositeController", "split_rows", "composite_u", "LAW_CODE"]
 
@@ -106,12 +107,7 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
         for k in range(n):
             all_rows[k] = k
         eta = potential_gradient_gram(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X)
-        Bm_eta = np.empty(m)
-        for k in range(m):
-            acc = 0.0
-            for j in range(n):
-                acc += Bm[k, j] * eta[j]
-            Bm_eta[k] = acc
+        Bm_eta = matvec(Bm, eta)
         for j in range(n):
             acc = 0.0
             for k in range(m):

@@ -83,13 +83,19 @@ def test_eq4_readout_of_a_posed_state_is_that_state(snake):
         np.testing.assert_allclose(tilt, 0.0, atol=FRAME_TOL)  # posed with every axis at height R
 
 
-def test_readout_velocities_equal_mj_object_velocity(snake):
-    rng = np.random.default_rng(4)
-    m, d = snake.model, snake.data
-    omega, phi, gamma = random_state(rng, 6)
+def pose_moving(snake, seed):
+    """Pose the snake at a random state with random joint velocities; returns (omega, phi, gamma)."""
+    rng = np.random.default_rng(seed)
+    omega, phi, gamma = random_state(rng, snake.params.n_units)
     snake.pose(omega, phi, gamma)
-    d.qvel[:] = rng.normal(size=m.nv)
-    mujoco.mj_forward(m, d)
+    snake.data.qvel[:] = rng.normal(size=snake.model.nv)
+    mujoco.mj_forward(snake.model, snake.data)
+    return omega, phi, gamma
+
+
+def test_readout_velocities_equal_mj_object_velocity(snake):
+    m, d = snake.model, snake.data
+    omega, phi, gamma = pose_moving(snake, 4)
     *_, unit_xy, unit_vel, head_vel, psi_rate, roll_rate, axes = snake.read(heading=omega[2], rolls=gamma)
     res = np.zeros(6)
     for i in range(6):
@@ -116,12 +122,8 @@ def rotation(axis, angle):
 def test_readout_in_a_rigidly_moved_ground_frame_equals_the_flat_readout(snake):
     """Frame invariance: move the whole snake (pose and velocity) by a rotation Q and an offset o; read in the
     ground frame (Q, o): every output (but the world axes) equals the flat readout of the unmoved snake."""
-    rng = np.random.default_rng(5)
     m, d = snake.model, snake.data
-    omega, phi, gamma = random_state(rng, 6)
-    snake.pose(omega, phi, gamma)
-    d.qvel[:] = rng.normal(size=m.nv)
-    mujoco.mj_forward(m, d)
+    omega, phi, gamma = pose_moving(snake, 5)
     flat = snake.read(heading=omega[2], rolls=gamma)
     Q, q = rotation([0.3, -1.0, 0.2], 0.4)
     o = np.array([0.5, -0.2, 0.3])
