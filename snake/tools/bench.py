@@ -142,7 +142,7 @@ class Budget:
     batch_s: float  # simulated s of each batched rollout
     jit_s: float  # simulated s of the fig9 run timed for cold and warm start
     cli_s: tuple[float, float]  # simulated s of the short and long `run fig9` timed end to end through the CLI
-    cli_repeats: int
+    cli_repeats: int  # 0: the section is skipped (quick: its 1 s difference was noise, and it cost ~15 s)
 
 
 BUDGETS = {
@@ -150,7 +150,7 @@ BUDGETS = {
                     controller_calls=100, render_s=0.5, rollout_tasks=4, rollout_task_s=0.5,
                     bare_rollout_batch=4,
                     bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5, batch_runs=8, batch_s=5.0,
-                    jit_s=1.0, cli_s=(1.0, 11.0), cli_repeats=1),
+                    jit_s=1.0, cli_s=(1.0, 11.0), cli_repeats=0),
     "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=10.0, controller_calls=1000,
                    render_s=4.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
                    bare_rollout_steps=1000, memory_s=60.0, memory_video_s=60.0, batch_runs=8, batch_s=20.0,
@@ -340,7 +340,7 @@ def bench_cli_end_to_end(budget: Budget, physics_per_control_step_us: float | No
     (physics_per_control_step_us), since a resting snake costs the solver less than a moving one.
 
     Returns (rows, {"vs_scene7_at_rest": x, "vs_replayed_physics": x})."""
-    if not SCENE7.exists():
+    if not SCENE7.exists() or budget.cli_repeats == 0:  # quick mode: two new processes of noise on 1 s, skipped
         return [], {}
     short, long = budget.cli_s
     _cli_run_wall(0.1)  # untimed: the JIT cache and the OS file cache warm, as for every later run
