@@ -1,4 +1,4 @@
-"""The benchmark's quick mode runs end to end: table and JSON structure, every figure finite and
+"""The benchmark runs end to end (its smoke mode: every section of --quick and --full at the smallest sizes): table and JSON structure, every figure finite and
 positive. No timing is asserted: the machine is shared, the numbers are what ``docs/bench.md`` reports."""
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ SECTIONS = ("bare", "closed_loop", "env", "ideal", "ideal_batch", "jit", "contro
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "bench.json"
-    proc = subprocess.run([sys.executable, "-m", "snake", "bench", "--quick", "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "snake", "bench", "--smoke", "--out", str(out)],
                           capture_output=True, text=True, timeout=300, check=True)
     return proc.stdout, json.loads(out.read_text())
 

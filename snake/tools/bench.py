@@ -151,6 +151,12 @@ BUDGETS = {
                     bare_rollout_batch=4,
                     bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5, batch_runs=8, batch_s=5.0,
                     jit_s=1.0, cli_s=(1.0, 11.0), cli_repeats=0),
+    # every section once at the smallest sizes that still exercise it: what the test suite runs (tests/test_bench.py)
+    "smoke": Budget(repeats=1, bare_units=(6, 9), bare_rollers=(8,), bare_steps=20, closed_loop_s=0.3,
+                    ideal_units=(6, 20, 50), ideal_s=0.2, controller_units=(6, 50), controller_calls=10,
+                    render_s=0.2, rollout_tasks=2, rollout_task_s=0.2, bare_rollout_batch=2, bare_rollout_steps=50,
+                    memory_s=0.5, memory_video_s=0.2, batch_runs=2, batch_s=0.5, jit_s=0.1, cli_s=(1.0, 11.0),
+                    cli_repeats=0),
     "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=10.0, controller_calls=1000,
                    render_s=4.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
                    bare_rollout_steps=1000, memory_s=60.0, memory_video_s=60.0, batch_runs=8, batch_s=20.0,
@@ -940,6 +946,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="short runs (< 60 s on 2 cores; CI); the default")
     group.add_argument("--full", action="store_const", dest="mode", const="full",
                        help="the full run (~10 min)")
+    group.add_argument("--smoke", action="store_const", dest="mode", const="smoke",
+                       help="every section once at the smallest sizes (the test suite's run; numbers not meaningful)")
     group.add_argument("--sweep-scaling", action="store_const", dest="mode", const="sweep",
                        help="only the sweep on Ray on 1 and 2 local workers (writes renders/bench_sweep.json)")
     parser.add_argument("--out", help="JSON output (default renders/bench.json, renders/bench_sweep.json)")
