@@ -27,7 +27,7 @@ from controllers import composite, grouped, null_space, resolved_rate, roll_only
 from controllers.base import C_HALF_LENGTH, tracking_command_kernel
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.linalg import AnySVD, JacobiSVD, svd_choice
+from snake.core.linalg import AnySVD, JacobiSVD
 
 __all__ = ["law_command", "law_advance", "law_tag", "LAW_TAGS", "GROUPED"]
 
@@ -47,14 +47,15 @@ class RollOnlyTag(NamedTuple):
 
 
 class CompositeTag(NamedTuple):
-    """Compile-time tag of eq. (11)-(14) (controllers.composite), B_m's SVD by snake.core.linalg.AnySVD."""
+    """Compile-time tag of eq. (11)-(14) (controllers.composite) with the solver AnySVD
+    (controllers.composite.solver_choice: B_m's structured pseudo-inverse, LAPACK's SVD where it declines)."""
 
     code: int = composite.LAW_CODE
 
 
 class CompositeJacobiTag(NamedTuple):
-    """Compile-time tag of eq. (11)-(14) for at most JACOBI_MAX_ROWS rows of B_m: its SVD by
-    snake.core.linalg.JacobiSVD (no LAPACK SVD compiled). A separate class, not a field of CompositeTag: numba's
+    """Compile-time tag of eq. (11)-(14) for 3 rows of B_m (controllers.composite.solver_choice: the closed-form
+    Gram inverse, snake.core.linalg.JacobiSVD where it declines; no LAPACK SVD or structured solve compiled). A separate class, not a field of CompositeTag: numba's
     parallel loops take no nested named tuples."""
 
     code: int = composite.LAW_CODE
@@ -78,11 +79,11 @@ LAW_TAGS = {tag().code: tag for tag in (ResolvedRateTag, RollOnlyTag, CompositeT
 
 def law_tag(code: int, rows: int | None = None) -> NamedTuple:
     """The tag compiled loops take for law ``code`` (Controller.compiled_law()[0]); rows: the most index_b rows
-    (Controller.compiled_law()[3]) of the runs it serves, None = unknown. A composite law with rows <=
-    snake.core.linalg.JACOBI_MAX_ROWS compiles its B_m SVD without LAPACK's."""
+    (Controller.compiled_law()[3]) of the runs it serves, None = unknown. A composite law with 3 rows compiles
+    its B_m solve without LAPACK's SVD (controllers.composite.solver_choice)."""
     if code not in LAW_TAGS:
         raise ValueError(f"unknown law code {code!r}; known: {sorted(LAW_TAGS)}")
-    if LAW_TAGS[code] is CompositeTag and isinstance(svd_choice(rows), JacobiSVD):
+    if LAW_TAGS[code] is CompositeTag and isinstance(composite.solver_choice(rows), JacobiSVD):
         return CompositeJacobiTag()
     return LAW_TAGS[code]()
 

@@ -18,8 +18,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from controllers.base import (
     C_HALF_LENGTH,
@@ -30,10 +33,12 @@ from controllers.base import (
 )
 from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram
 from snake.core.jit import njit
-from snake.core.linalg import (chosen_svd, damped_pinv_from_svd, matvec, svd_choice, take_rows, transpose,
-                               wide3_gram_inverse)
+from snake.core.kinematics import b_inverse_from_cs
+from snake.core.linalg import (ROWS_PINV_MAX_COND, AnySVD, JacobiSVD, cholesky_lower, cholesky_solve, chosen_svd,
+                               damped_pinv_from_svd, gram_rows, largest_eigenvalue_psd, matvec,
+                               rows_pinv_from_inverse, take_rows, transpose, wide3_gram_inverse)
 
-__all__ = ["CompositeController", "split_rows", "composite_u", "LAW_CODE"]
+__all__ = ["CompositeController", "split_rows", "composite_u", "motion_rows_pinv", "solver_choice", "LAW_CODE"]
 
 LAW_CODE = 2  # controllers.compiled.law_command
 
@@ -60,47 +65,140 @@ def split_rows(n_units: int, configuration_rows: tuple[int, ...]) -> tuple[np.nd
     return s, m
 
 
+_THRESHOLD_MARGIN = 1e-6  # relative: the Frobenius bound settles "undamped" only where it clears the threshold by this
+
+
+def solver_choice(motion_rows: int | None) -> NamedTuple:
+    """How :func:`composite_u` inverts B_m (m = motion_rows; None: unknown), resolved when it is compiled:
+    JacobiSVD() for m = 3 (the closed-form 3 x 3 Gram inverse, Jacobi's SVD where it declines: no LAPACK and no
+    structured solve compiled), AnySVD() otherwise (:func:`motion_rows_pinv`, LAPACK's SVD where it declines)."""
+    return JacobiSVD() if motion_rows == 3 else AnySVD()
+
+
+@njit
+def motion_rows_pinv(A: np.ndarray, l: float, rows_m: np.ndarray, rows_s: np.ndarray, sigma_threshold: float,
+                     lambda_max: float) -> tuple[bool, np.ndarray, float, float, float, np.ndarray]:
+    """The variable-damping pseudo-inverse of B_m (snake.core.linalg) from the structure of eq. (6), no SVD:
+    (ok, X (m, n) [1/m], det N [m^(2m)], sigma_min [m], lambda^2 [m^2], L (m, m) or (0, 0)), N = B_m B_m^T.
+
+    X = N^-1 B_m = (B_m^+)^T exactly (snake.core.linalg.rows_pinv_from_inverse of B^-1, which
+    snake.core.kinematics.b_inverse_from_cs gives in O(n^2)), det N = l^(2n) det(C_s^T C_s) (det B = l^n). The
+    damping needs sigma_min only near the threshold: 1 / ||X||_F <= sigma_min (||B_m^+||_2 = 1 / sigma_min) settles
+    "undamped" where it clears sigma_threshold; otherwise sigma_min^-2 = lambda_max(X X^T) by power iteration.
+    Where lambda^2 = lambda_max^2 (1 - (sigma_min / sigma_threshold)^2) > 0, the damped pseudo-inverse is
+    V diag(s / (s^2 + lambda^2)) U^T = B_m^+ (I + lambda^2 N^-1)^-1 = X^T K^-1, K = I + lambda^2 X X^T = L L^T.
+    sigma_min is the bound where the bound settled it (a lower bound, never above the true value), the
+    value otherwise. ok is False (take the SVD) where the projection or the power iteration would be inaccurate.
+    Cost O(n^2 k) undamped (k = n - m configuration rows), O(m^2 n) more near the threshold.
+    """
+    n = A.shape[0]
+    m = rows_m.size
+    c = np.empty(n)  # cos psi, sin psi from A's first two columns [sin psi_i, -cos psi_i] (eq. (6))
+    sn = np.empty(n)
+    for i in range(n):
+        c[i] = -A[i, 1]
+        sn[i] = A[i, 0]
+    no_factor = np.empty((0, 0))
+    ok, X, det_ratio = rows_pinv_from_inverse(b_inverse_from_cs(c, sn, l), rows_m, rows_s, ROWS_PINV_MAX_COND)
+    if not ok:
+        return False, X, 0.0, 0.0, 0.0, no_factor
+    det_N = det_ratio
+    for _ in range(n):
+        det_N *= l * l
+    frob = 0.0
+    for i in range(m):
+        for x in range(n):
+            frob += X[i, x] * X[i, x]
+    bound = 1.0 / math.sqrt(frob)
+    if bound >= sigma_threshold * (1.0 + _THRESHOLD_MARGIN):
+        return True, X, det_N, bound, 0.0, no_factor
+    G = gram_rows(X)  # N^-1
+    top, converged = largest_eigenvalue_psd(G)
+    if not (converged and top > 0.0):
+        return False, X, det_N, 0.0, 0.0, no_factor
+    sigma_min = 1.0 / math.sqrt(top)
+    if sigma_min >= sigma_threshold:
+        return True, X, det_N, sigma_min, 0.0, no_factor
+    lam2 = lambda_max**2 * (1.0 - (sigma_min / sigma_threshold) ** 2)
+    for i in range(m):
+        for j in range(m):
+            G[i, j] *= lam2
+        G[i, i] += 1.0
+    L, ok = cholesky_lower(G)
+    return ok, X, det_N, sigma_min, lam2, L
+
+
+def structured_pinv(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
+    """:func:`motion_rows_pinv` where ``solver`` (:func:`solver_choice`) is AnySVD, else a declined result
+    (nothing compiled). Compiled callers only."""
+    raise NotImplementedError("structured_pinv is called from compiled code only")
+
+
+@overload(structured_pinv, inline="always")
+def _structured_pinv(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
+    if isinstance(solver, types.BaseNamedTuple) and solver.instance_class is JacobiSVD:
+        def impl(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
+            return False, np.empty((0, A.shape[0])), 0.0, 0.0, 0.0, np.empty((0, 0))
+    else:
+        def impl(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
+            return motion_rows_pinv(A, l, rows_m, rows_s, sigma_threshold, lambda_max)
+    return impl
+
+
 @njit
 def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
                 common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float, joint_share: float,
-                roll_share: float, a: float, b: float, svd):
+                roll_share: float, a: float, b: float, solver):
     """Eq. (11)-(14) compiled, from v (3,) [m/s, m/s, rad/s], A (n, 3), B (n, n) at the state (omega, phi)
-    (for eta); svd: snake.core.linalg.svd_choice(rows_m.size), the SVD of B_m where it is needed.
-    Returns (u (2n,) rad/s, damped, sigma_min of B_m [m], nan)."""
+    (for eta); solver: :func:`solver_choice` (rows_m.size), how B_m is inverted.
+    Returns (u (2n,) rad/s, damped, sigma_min of B_m [m] (a lower bound where the structured solve settled it
+    by one, see :func:`motion_rows_pinv`), nan)."""
     l = common[C_HALF_LENGTH]
     R = common[C_ROLL_RADIUS]
     n = phi.size
     m = rows_m.size
     Bm = take_rows(B, rows_m)
     # B_m is wide ((n - 3) x n). Three rows (n = 6), well conditioned: N = B_m B_m^T inverted in closed form
-    # serves the pseudo-inverse B_m^T N^-1 and eta's det N and N^-1 B_m; otherwise one SVD serves both.
-    # PT (m, n) is B_m^+ transposed. Element loops in the order of snake.core.linalg.matvec, no temporaries.
+    # serves the pseudo-inverse B_m^T N^-1 and eta's det N and N^-1 B_m. More rows: the same from B^-1's
+    # structure (motion_rows_pinv, O(n^2)), its damped form as X^T K^-1. Otherwise one SVD serves both.
+    # PT (m, n) is B_m^+ transposed (undamped: PT = X). Element loops in the order of
+    # snake.core.linalg.matvec, no temporaries.
     fast = False
     X = np.empty((0, n))
     det_N = 0.0
     sigma_min = 0.0
+    lam2 = 0.0
+    K_factor = np.empty((0, 0))  # K = L L^T where the structured solve damps
     if m == 3:
         fast, X, det_N, sigma_min = wide3_gram_inverse(Bm, common[C_SIGMA_THRESHOLD])
+    else:
+        fast, X, det_N, sigma_min, lam2, K_factor = structured_pinv(solver, A, l, rows_m, rows_s,
+                                                                    common[C_SIGMA_THRESHOLD],
+                                                                    common[C_LAMBDA_MAX])
     if fast:
         PT = X
-        damped = False
+        damped = lam2 > 0.0
     else:
-        W, J, s = chosen_svd(svd, Bm)
+        W, J, s = chosen_svd(solver, Bm)
         P, sigma_min, damped = damped_pinv_from_svd(W, J, s, False, common[C_SIGMA_THRESHOLD],
                                                     common[C_LAMBDA_MAX])
         PT = transpose(P)
         det_N, X = gram_inverse_from_svd(W, J, s, eps != 0.0 and b > 0.0)
     u = np.empty(2 * n)
     Amv = np.empty(m)  # A_m v
+    y = np.empty(m)  # c_j A_m v, the right-hand side of eq. (11)'s range part
     for k in range(m):
         acc = 0.0
         for x in range(3):
             acc += A[rows_m[k], x] * v[x]
         Amv[k] = acc
+        y[k] = joint_share * acc
+    if fast and lam2 > 0.0:  # the damped pseudo-inverse X^T K^-1
+        y = cholesky_solve(K_factor, y)
     for j in range(n):  # eq. (11), range part: u1 = B_m^+ (c_j A_m v)
         acc = 0.0
         for k in range(m):
-            acc += PT[k, j] * (joint_share * Amv[k])
+            acc += PT[k, j] * y[k]
         u[j] = acc
     if eps != 0.0:
         all_rows = np.empty(n, dtype=np.int64)
@@ -108,6 +206,8 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
             all_rows[k] = k
         eta = potential_gradient_gram(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X)
         Bm_eta = matvec(Bm, eta)
+        if fast and lam2 > 0.0:
+            Bm_eta = cholesky_solve(K_factor, Bm_eta)
         for j in range(n):
             acc = 0.0
             for k in range(m):
@@ -176,7 +276,7 @@ class CompositeController(Controller):
         u, damped, sigma_min, _ = composite_u(omega, phi, v, A, B, self.common(), self.rows_s, self.rows_m,
                                               float(self.eps), float(joint_share), float(roll_share),
                                               float(self.weights.a), float(self.weights.b),
-                                              svd_choice(self.rows_m.size))
+                                              solver_choice(self.rows_m.size))
         self.record_solve(bool(damped), float(sigma_min))
         return u
 

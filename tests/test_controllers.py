@@ -6,6 +6,7 @@ import pytest
 
 from controllers import make_controller
 from controllers.base import Geometry, LinearTarget, SolveSettings
+from controllers.composite import motion_rows_pinv
 from controllers.manipulability import PotentialWeights, potential, potential_gradient
 from snake.core.kinematics import constraint_matrices, drive_matrix
 from snake.core.linalg import gram_det3
@@ -518,3 +519,55 @@ def test_controller_without_a_control_law_cannot_be_built():
 
     with pytest.raises(TypeError, match="abstract"):
         Controller(geometry=Geometry(n_units=6))
+
+
+def composite_reference(ctrl, omega, phi):
+    """Eq. (11)-(14) written from the formulas with numpy's SVD: B_m's damped pseudo-inverse built from
+    np.linalg.svd (variable damping, snake.core.linalg's law), eta from its analytic gradient."""
+    n = ctrl.n_units
+    A, B = constraint_matrices(omega, phi, L)
+    m, s = ctrl.rows_m, ctrl.rows_s
+    U, sv, Vt = np.linalg.svd(B[m], full_matrices=False)
+    s0, lam_max = ctrl.solve.sigma_threshold, ctrl.solve.lambda_max
+    lam2 = 0.0 if sv.min() >= s0 else lam_max**2 * (1 - (sv.min() / s0) ** 2)
+    P = Vt.T @ np.diag(sv / (sv**2 + lam2)) @ U.T
+    cj, cr = ctrl.shares()
+    v = command(ctrl, 0.0, omega)
+    eta = potential_gradient(omega, phi, L, A, B, np.arange(n), m, ctrl.weights)
+    u1 = P @ (cj * (A[m] @ v)) + ctrl.eps * (eta - P @ (B[m] @ eta))
+    u2 = np.empty(n)
+    u2[s] = (A[s] @ ((cj + cr) * v) - B[s] @ u1) / R
+    u2[m] = cr * (A[m] @ v) / R
+    return np.concatenate([u1, u2]), sv.min(), bool(lam2 > 0)
+
+
+# Long snakes: the structured pseudo-inverse of B_m (controllers.composite.motion_rows_pinv) and numpy's SVD are
+# both backward stable; cond(B_m) < 4e3 at n <= 50, and the null-space term subtracts B_m^+ B_m eta from eta
+# (|eta| up to ~1e3 |u|), so the two u agree to ~4e3 * 1e3 eps ~ 1e-9 relative to max |u|. 1e-8 bounds it.
+LONG_REL = 1e-8
+
+
+@pytest.mark.parametrize("n", [7, 12, 30, 50])
+@pytest.mark.parametrize("threshold", [1e-3, 3e-3])
+def test_eq11_composite_of_a_long_snake_equals_the_svd_formula_damped_or_not(n, threshold):
+    """The paper's configuration rows (1, 3, 5) on long snakes, where B_m has n - 3 rows: u equals the SVD-built
+    formula, damped exactly where the SVD's sigma_min is below the threshold (n = 50 at the default 1e-3, from
+    n = 30 at 3e-3), and info.sigma_min never exceeds the true smallest singular value."""
+    rng = np.random.default_rng(n)
+    phi0 = np.array(paper_initial_angles(n))
+    damped_cases = []
+    for trial in range(3):
+        ctrl = build("composite", n, eps=0.05, solve=SolveSettings(sigma_threshold=threshold, lambda_max=1e-2))
+        omega = np.array([0.1, -0.2, rng.uniform(-np.pi, np.pi)])
+        phi = phi0 * (1 + 0.2 * trial) + 0.05 * rng.normal(size=n)
+        u = ctrl(0.0, omega, phi, np.zeros(n))
+        reference, sigma_min, damped = composite_reference(ctrl, omega, phi)
+        np.testing.assert_allclose(u, reference, rtol=0, atol=LONG_REL * np.abs(reference).max())
+        assert ctrl.info.damped is damped
+        A, _ = constraint_matrices(omega, phi, L)  # the structured path answered (no SVD fallback)
+        assert motion_rows_pinv(A, L, ctrl.rows_m, ctrl.rows_s, threshold, 1e-2)[0]
+        assert ctrl.info.sigma_min <= sigma_min * (1 + 1e-12)
+        if damped:
+            assert ctrl.info.sigma_min == pytest.approx(sigma_min, rel=1e-9)
+            damped_cases.append(n)
+    assert bool(damped_cases) is (n == 50 or (n == 30 and threshold > 1e-3))

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from snake.core.kinematics import (
     child_world_roll,
+    constraint_b_inverse,
     constraint_matrices,
     constraint_matrix_derivatives,
     decouple,
@@ -161,3 +162,26 @@ def test_chained_world_rolls_match_composed_chain_and_invert():
         upright_rolled = Rotation.from_euler("ZY", [psi - np.pi / 2, rho[i]]).as_matrix()
         np.testing.assert_allclose(frame, upright_rolled, atol=1e-11)
     np.testing.assert_allclose(joint_rolls_from_world_rolls(rho, phi), gamma_joint, atol=1e-12)
+
+
+# B^-1 by its O(n^2) recurrence against numpy's LU inverse of B: both are backward stable; B's condition number
+# at these shapes is < 1e4 (n <= 50), so they agree to ~1e4 eps relative to the largest entry 4/l.
+BINV_TOL = 1e-11
+
+
+@pytest.mark.parametrize("n", [1, 2, 6, 13, 50])
+def test_b_inverse_by_its_recurrence_is_the_inverse_of_eq6_b_and_bounded_by_4_over_l(n):
+    """B = l (I + 2C) L1 inverted column by column (snake.core.kinematics.b_inverse_from_cs) equals
+    np.linalg.inv(B) of eq. (6), is lower triangular with diagonal 1/l, and every entry is at most 4/l in
+    magnitude (the recurrence's running sums are reflected, never grown), at random and at straight shapes."""
+    rng = np.random.default_rng(n)
+    for phi_scale in (1.2, 0.0):
+        omega, phi = random_state(rng, n)
+        phi = phi * phi_scale
+        _, B = constraint_matrices(omega, phi, L)
+        Binv = constraint_b_inverse(omega, phi, L)
+        reference = np.linalg.inv(B)
+        np.testing.assert_allclose(Binv, reference, rtol=0, atol=BINV_TOL * 4 / L)
+        np.testing.assert_array_equal(np.triu(Binv, 1), 0.0)
+        np.testing.assert_allclose(np.diag(Binv), 1 / L, rtol=1e-15)
+        assert np.abs(Binv).max() <= 4 / L * (1 + 1e-12)

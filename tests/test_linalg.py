@@ -5,7 +5,18 @@ Nakamura & Hanafusa, gain s / (s^2 + lambda^2) with lambda^2 = lambda_max^2 (1 -
 import numpy as np
 import pytest
 
-from snake.core.linalg import GRAM_MIN_RATIO, damped_pinv, gram_det3, jacobi_rows, wide3_gram_inverse
+from snake.core.linalg import (
+    GRAM_MIN_RATIO,
+    cholesky_lower,
+    cholesky_solve,
+    damped_pinv,
+    gram_det3,
+    gram_rows,
+    jacobi_rows,
+    largest_eigenvalue_psd,
+    rows_pinv_from_inverse,
+    wide3_gram_inverse,
+)
 
 # The matrices are U diag(s) V^T with orthonormal U, V from a QR and entries <= 1; the SVD and the products
 # reproduce gains of at most 1/(2 lambda) = 1e3 (or 1/s_min = 1e3) to ~1e3 * 1e-15 relative to 1: 1e-10 bounds it.
@@ -195,3 +206,69 @@ def test_wide3_gram_inverse_is_the_pseudo_inverse_where_it_answers_and_declines_
         assert det == pytest.approx(np.prod(s**2), rel=GRAM_REL)
         assert sigma_min == pytest.approx(s.min(), rel=GRAM_REL)
     assert answered >= 20
+
+
+# rows_pinv_from_inverse answers where cond(C) <= 1e4 (its bound); the test matrices have cond(M) <= 1e2, so its
+# pseudo-inverse and determinant ratio agree with numpy's SVD and LU to ~1e4 eps relative: 1e-10 leaves 100x.
+ROWS_REL = 1e-10
+
+
+@pytest.mark.parametrize("n,k", [(4, 1), (7, 3), (20, 3), (30, 8), (12, 0)])
+def test_rows_pinv_from_inverse_is_the_pseudo_inverse_of_the_rows_and_its_gram_determinant(n, k):
+    """For random invertible M and a random split of its rows: X^T = pinv(M[rows]) and the ratio equals
+    det(M_r M_r^T) / det(M)^2, both against numpy; with every row kept (k = 0) X is M^-1 transposed."""
+    rng = np.random.default_rng(n * 100 + k)
+    for _ in range(5):
+        U, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        V, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        M = U @ np.diag(rng.uniform(0.1, 10.0, n)) @ V.T
+        perm = rng.permutation(n)
+        others, rows = np.sort(perm[:k]), np.sort(perm[k:])
+        ok, X, ratio = rows_pinv_from_inverse(np.linalg.inv(M), rows, others, 1e4)
+        assert ok
+        reference = np.linalg.pinv(M[rows])
+        np.testing.assert_allclose(X.T, reference, rtol=0, atol=ROWS_REL * np.abs(reference).max())
+        gram = M[rows] @ M[rows].T
+        assert ratio == pytest.approx(np.linalg.det(gram) / np.linalg.det(M) ** 2, rel=ROWS_REL)
+
+
+def test_rows_pinv_from_inverse_declines_where_the_null_space_basis_is_ill_conditioned():
+    """Two nearly parallel columns of M^-1 among the others: cond(C) ~ 1e6 > max_cond, so it declines (the
+    caller takes the SVD); with max_cond raised above cond(C) it answers."""
+    rng = np.random.default_rng(5)
+    n = 8
+    Minv = rng.normal(size=(n, n))
+    Minv[:, 1] = Minv[:, 0] + 1e-6 * rng.normal(size=n)
+    others, rows = np.array([0, 1]), np.arange(2, n)
+    assert not rows_pinv_from_inverse(Minv, rows, others, 1e4)[0]
+    ok, X, _ = rows_pinv_from_inverse(Minv, rows, others, 1e9)
+    assert ok
+    np.testing.assert_allclose(X.T, np.linalg.pinv(np.linalg.inv(Minv)[rows]), rtol=1e-4, atol=1e-6)
+
+
+def test_largest_eigenvalue_and_cholesky_against_numpy():
+    """Power iteration's value against np.linalg.eigvalsh for PSD matrices with separated and with close top
+    eigenvalues (ratio 0.9: ~150 iterations); a top pair closer than its iteration cap resolves (ratio 0.999) is
+    reported unconverged; gram_rows is X X^T; the Cholesky solve inverts L L^T = K and declines a matrix that
+    is not positive definite."""
+    rng = np.random.default_rng(9)
+    for top_ratio in (0.3, 0.9, 0.999):
+        Q, _ = np.linalg.qr(rng.normal(size=(12, 12)))
+        eig = np.concatenate([[2.0, 2.0 * top_ratio], rng.uniform(0.0, 1.0, 10)])
+        G = Q @ np.diag(eig) @ Q.T
+        G = (G + G.T) / 2
+        value, converged = largest_eigenvalue_psd(G)
+        if top_ratio > 0.99:
+            assert not converged
+            continue
+        assert converged
+        assert value == pytest.approx(np.linalg.eigvalsh(G).max(), rel=1e-11)
+        assert value <= np.linalg.eigvalsh(G).max() * (1 + 1e-14)  # a Rayleigh quotient: never above
+    X = rng.normal(size=(5, 9))
+    np.testing.assert_allclose(gram_rows(X), X @ X.T, rtol=0, atol=1e-14 * np.abs(X @ X.T).max())  # summation order
+    K = gram_rows(X) + np.eye(5)
+    L, ok = cholesky_lower(K)
+    assert ok
+    y = rng.normal(size=5)
+    np.testing.assert_allclose(cholesky_solve(L, y), np.linalg.solve(K, y), rtol=1e-12)
+    assert not cholesky_lower(-K)[1]

@@ -31,6 +31,7 @@ __all__ = [
     "joint_positions",
     "constraint_matrices",
     "constraint_matrix_derivatives",
+    "constraint_b_inverse",
     "drive_matrix",
     "decouple",
     "child_world_roll",
@@ -43,6 +44,7 @@ __all__ = [
     "constraint_matrix_derivatives_kernel",
     "sine_prefix_kernel",
     "sine_prefix_from_cs",
+    "b_inverse_from_cs",
     "drive_matrix_kernel",
     "decouple_alpha_scalar",
     "decouple_beta_scalar",
@@ -159,6 +161,42 @@ def constraint_matrices(omega: np.ndarray, phi: np.ndarray, l: float) -> tuple[n
     Cost O(n^2) (compiled: :func:`constraint_matrices_kernel`).
     """
     return constraint_matrices_kernel(float(np.asarray(omega, dtype=float)[2]), _as_float(phi), float(l))
+
+
+@njit
+def b_inverse_from_cs(c: np.ndarray, s: np.ndarray, l: float) -> np.ndarray:
+    """Eq. (6)'s B^-1: (n, n) [1/m], lower triangular, in O(n^2) from c = cos psi, s = sin psi (n,) and l [m].
+
+    B factors as B = l (I + 2 C) L1, C_ik = cos(psi_i - psi_k) = c_i c_k + s_i s_k for k < i (0 elsewhere) and
+    L1 the lower-triangular matrix of ones: row i of l (I + 2C) L1 is l [j <= i] + 2l sum_{k=j}^{i-1} C_ik, B's
+    row (:func:`constraint_matrices`). Column j of B^-1 is L1^-1 y (first differences of y) with y solving
+    l (I + 2C) y = e_j: y_i = 0 for i < j, y_j = 1/l and, with the running sums S = sum_{k<i} (c_k, s_k) y_k,
+    y_i = -2 (c_i, s_i) . S. The update S <- S + (c_i, s_i) y_i = (I - 2 w w^T) S, w = (c_i, s_i) a unit vector,
+    is a Householder reflection: |S| stays 1/l, so |y_i| <= 2/l and |B^-1_ij| <= 4/l for every shape (the
+    recurrence cannot grow errors). Each column costs O(n - j): n^2 / 2 steps in all, against O(n^3) for a
+    general triangular inverse.
+    """
+    n = c.size
+    Binv = np.zeros((n, n))
+    for j in range(n):
+        y_prev = 1.0 / l
+        Binv[j, j] = y_prev
+        sc = c[j] * y_prev
+        ss = s[j] * y_prev
+        for i in range(j + 1, n):
+            y = -2.0 * (c[i] * sc + s[i] * ss)
+            sc += c[i] * y
+            ss += s[i] * y
+            Binv[i, j] = y - y_prev
+            y_prev = y
+    return Binv
+
+
+def constraint_b_inverse(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
+    """B^-1 of eq. (6) at (omega, phi): (n, n) [1/m] in O(n^2) (:func:`b_inverse_from_cs`). omega: (3,)
+    [m, m, rad]; phi: (n,) rad; l: m."""
+    psi = absolute_angles(float(np.asarray(omega, dtype=float)[2]), phi)
+    return b_inverse_from_cs(np.cos(psi), np.sin(psi), float(l))
 
 
 @njit

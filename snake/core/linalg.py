@@ -23,7 +23,8 @@ from snake.core.jit import njit
 
 __all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
            "damped_pinv_from_svd", "matvec", "take_rows", "transpose", "all_finite", "wide3_gram_inverse",
-           "GRAM_MIN_RATIO", "JacobiSVD", "AnySVD", "svd_choice", "chosen_svd"]
+           "GRAM_MIN_RATIO", "JacobiSVD", "AnySVD", "svd_choice", "chosen_svd", "rows_pinv_from_inverse",
+           "ROWS_PINV_MAX_COND", "gram_rows", "largest_eigenvalue_psd", "cholesky_lower", "cholesky_solve"]
 
 
 @njit
@@ -334,3 +335,189 @@ def damped_pinv(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> Dam
     pinv, sigma_min, damped = damped_pinv_kernel(np.ascontiguousarray(M, dtype=np.float64), float(sigma_threshold),
                                                  float(lambda_max))
     return DampedSolve(pinv=pinv, sigma_min=float(sigma_min), damped=bool(damped))
+
+
+ROWS_PINV_MAX_COND = 1e4
+""":func:`rows_pinv_from_inverse` declines where its bound of cond(C) exceeds this: the projection off span(C)
+then keeps ~1e4 eps relative accuracy (1e-12), as the Gram paths above."""
+
+
+@njit
+def rows_pinv_from_inverse(Minv: np.ndarray, rows: np.ndarray, others: np.ndarray,
+                           max_cond: float) -> tuple[bool, np.ndarray, float]:
+    """The pseudo-inverse of the rows M_r = M[rows] (r, n) of an invertible M (n, n), given Minv = M^-1, without
+    an SVD: (ok, X = (M_r^+)^T = (M_r M_r^T)^-1 M_r (r, n), det(M_r M_r^T) / det(M)^2). ``others`` (k,) are the
+    rows not in ``rows`` (r + k = n), both int64.
+
+    With C = Minv[:, others] (n, k): M_r C = 0 and C has rank k, so C spans the null space of M_r, and
+    M_r Minv[:, rows] = I_r. The minimum-norm solution of M_r x = e_i is therefore column rows[i] of Minv with
+    its component in span(C) removed: X_i = (I - Q Q^T) Minv[:, rows[i]], Q R = C by Gram-Schmidt applied twice
+    (orthogonal to working precision). Jacobi's complementary-minor identity for the pair M M^T, (M M^T)^-1 =
+    Minv^T Minv gives det(M_r M_r^T) = det(M M^T) det(C^T C) = det(M)^2 prod_i R_ii^2. Cost O(n^2 k).
+
+    ok is False (X unspecified: take the SVD) where ||R||_F ||R^-1||_F, a bound of cond(C), exceeds max_cond.
+    """
+    n = Minv.shape[0]
+    r = rows.size
+    k = others.size
+    X = np.empty((r, n))
+    Q = np.empty((k, n))  # rows: orthonormal basis of span(C)
+    Rm = np.zeros((k, k))
+    for a in range(k):
+        for x in range(n):
+            Q[a, x] = Minv[x, others[a]]
+        for _ in range(2):  # classical Gram-Schmidt, twice ("twice is enough", Giraud et al. 2005)
+            for b in range(a):
+                dot = 0.0
+                for x in range(n):
+                    dot += Q[b, x] * Q[a, x]
+                Rm[b, a] += dot
+                for x in range(n):
+                    Q[a, x] -= dot * Q[b, x]
+        norm = 0.0
+        for x in range(n):
+            norm += Q[a, x] * Q[a, x]
+        norm = math.sqrt(norm)
+        Rm[a, a] = norm
+        if not norm > 0.0:
+            return False, X, 0.0
+        for x in range(n):
+            Q[a, x] /= norm
+    # cond(C) = cond(R) <= ||R||_F ||R^-1||_F; R^-1 by back substitution, column by column
+    Rinv = np.zeros((k, k))
+    frob_r = 0.0
+    frob_inv = 0.0
+    for j in range(k):
+        Rinv[j, j] = 1.0 / Rm[j, j]
+        for i in range(j - 1, -1, -1):
+            acc = 0.0
+            for p in range(i + 1, j + 1):
+                acc += Rm[i, p] * Rinv[p, j]
+            Rinv[i, j] = -acc / Rm[i, i]
+        for i in range(j + 1):
+            frob_r += Rm[i, j] * Rm[i, j]
+            frob_inv += Rinv[i, j] * Rinv[i, j]
+    if not math.sqrt(frob_r * frob_inv) <= max_cond:
+        return False, X, 0.0
+    det_ratio = 1.0
+    for a in range(k):
+        det_ratio *= Rm[a, a] * Rm[a, a]
+    w = np.empty(k)
+    for i in range(r):
+        col = rows[i]
+        for a in range(k):
+            dot = 0.0
+            for x in range(n):
+                dot += Q[a, x] * Minv[x, col]
+            w[a] = dot
+        for x in range(n):
+            acc = Minv[x, col]
+            for a in range(k):
+                acc -= Q[a, x] * w[a]
+            X[i, x] = acc
+    return True, X, det_ratio
+
+
+_POWER_ITERATIONS = 500  # power iteration's cap; converged runs need 15-60 at the ratios met here
+_POWER_TOL = 1e-14  # relative change of the Rayleigh quotient between iterations
+
+
+@njit
+def gram_rows(X: np.ndarray) -> np.ndarray:
+    """G = X X^T (r, r) for X (r, c), symmetric to the bit (each pair summed once, over the columns in order)."""
+    r, c = X.shape
+    G = np.empty((r, r))
+    for i in range(r):
+        for j in range(i + 1):
+            acc = 0.0
+            for x in range(c):
+                acc += X[i, x] * X[j, x]
+            G[i, j] = acc
+            G[j, i] = acc
+    return G
+
+
+@njit
+def largest_eigenvalue_psd(G: np.ndarray) -> tuple[float, bool]:
+    """The largest eigenvalue of a symmetric positive semi-definite G (r, r) by power iteration: (value,
+    converged). Starts from the column of G with the largest diagonal entry; the Rayleigh quotient
+    v^T G v / v^T v rises monotonically to the value (it is a lower bound at every step) and its error falls as
+    (lambda_2 / lambda_1)^(2 k). converged: its relative change fell below _POWER_TOL within _POWER_ITERATIONS
+    (a cluster at the top converges slowly: the caller takes another path where it does not)."""
+    r = G.shape[0]
+    if r == 0:
+        return 0.0, True
+    best = 0
+    for i in range(1, r):
+        if G[i, i] > G[best, best]:
+            best = i
+    v = np.empty(r)
+    for i in range(r):
+        v[i] = G[i, best]
+    w = np.empty(r)
+    value = 0.0
+    for _ in range(_POWER_ITERATIONS):
+        vv = 0.0
+        vw = 0.0
+        for i in range(r):
+            acc = 0.0
+            for j in range(r):
+                acc += G[i, j] * v[j]
+            w[i] = acc
+            vv += v[i] * v[i]
+            vw += v[i] * acc
+        if not vv > 0.0:
+            return 0.0, True
+        new = vw / vv
+        scale = 0.0
+        for i in range(r):
+            scale = max(scale, abs(w[i]))
+        if not scale > 0.0:
+            return 0.0, True
+        for i in range(r):
+            v[i] = w[i] / scale
+        if abs(new - value) <= _POWER_TOL * new:
+            return new, True
+        value = new
+    return value, False
+
+
+@njit
+def cholesky_lower(K: np.ndarray) -> tuple[np.ndarray, bool]:
+    """K = L L^T for a symmetric positive definite K (r, r): (L lower triangular, ok); ok False where a pivot is
+    not positive."""
+    r = K.shape[0]
+    L = np.zeros((r, r))
+    for j in range(r):
+        d = K[j, j]
+        for p in range(j):
+            d -= L[j, p] * L[j, p]
+        if not d > 0.0:
+            return L, False
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, r):
+            acc = K[i, j]
+            for p in range(j):
+                acc -= L[i, p] * L[j, p]
+            L[i, j] = acc / d
+    return L, True
+
+
+@njit
+def cholesky_solve(L: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """x with L L^T x = y, L (r, r) from :func:`cholesky_lower`, y (r,): forward then back substitution."""
+    r = y.size
+    z = np.empty(r)
+    for i in range(r):
+        acc = y[i]
+        for p in range(i):
+            acc -= L[i, p] * z[p]
+        z[i] = acc / L[i, i]
+    x = np.empty(r)
+    for i in range(r - 1, -1, -1):
+        acc = z[i]
+        for p in range(i + 1, r):
+            acc -= L[p, i] * x[p]
+        x[i] = acc / L[i, i]
+    return x
