@@ -34,7 +34,7 @@ from controllers.base import (
 from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram
 from snake.core.jit import njit
 from snake.core.kinematics import b_inverse_from_cs
-from snake.core.linalg import (ROWS_PINV_MAX_COND, AnySVD, JacobiSVD, cholesky_lower, cholesky_solve, chosen_svd,
+from snake.core.linalg import (ROWS_PINV_MAX_COND, JacobiSVD, AnySVD, cholesky_lower, cholesky_solve, chosen_svd,
                                damped_pinv_from_svd, gram_rows, largest_eigenvalue_psd, matvec,
                                rows_pinv_from_inverse, take_rows, transpose, wide3_gram_inverse)
 
@@ -145,6 +145,23 @@ def _structured_pinv(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
     return impl
 
 
+def structured_damped_solve(solver, L, y):
+    """K^-1 y for K = L L^T of :func:`motion_rows_pinv`'s damped form where ``solver`` is AnySVD; y itself under
+    JacobiSVD (whose laws never take the structured solve: nothing compiled). Compiled callers only."""
+    raise NotImplementedError("structured_damped_solve is called from compiled code only")
+
+
+@overload(structured_damped_solve, inline="always")
+def _structured_damped_solve(solver, L, y):
+    if isinstance(solver, types.BaseNamedTuple) and solver.instance_class is JacobiSVD:
+        def impl(solver, L, y):
+            return y
+    else:
+        def impl(solver, L, y):
+            return cholesky_solve(L, y)
+    return impl
+
+
 @njit
 def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
                 common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float, joint_share: float,
@@ -194,7 +211,7 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
         Amv[k] = acc
         y[k] = joint_share * acc
     if fast and lam2 > 0.0:  # the damped pseudo-inverse X^T K^-1
-        y = cholesky_solve(K_factor, y)
+        y = structured_damped_solve(solver, K_factor, y)
     for j in range(n):  # eq. (11), range part: u1 = B_m^+ (c_j A_m v)
         acc = 0.0
         for k in range(m):
@@ -207,7 +224,7 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
         eta = potential_gradient_gram(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X)
         Bm_eta = matvec(Bm, eta)
         if fast and lam2 > 0.0:
-            Bm_eta = cholesky_solve(K_factor, Bm_eta)
+            Bm_eta = structured_damped_solve(solver, K_factor, Bm_eta)
         for j in range(n):
             acc = 0.0
             for k in range(m):

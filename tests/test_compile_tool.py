@@ -8,7 +8,7 @@ import pytest
 from snake.tools import compile as compile_tool
 
 
-@pytest.mark.parametrize("path", compile_tool.PATHS, ids=lambda p: "-".join(p))
+@pytest.mark.parametrize("path", compile_tool.PATHS, ids=lambda p: p.label.replace(" ", "-"))
 def test_every_compiled_path_runs(path):
     assert compile_tool.compile_path(path) > 0.0
 

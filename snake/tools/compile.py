@@ -2,7 +2,8 @@
 
 Fills the JIT cache (``snake.core.jit``: ``.jit-cache/<digest>/`` beside the package) with the machine code of
 every compiled path a run takes, so that the first run after installing does not compile: the ideal closed loop
-of each of the paper's laws (fig7-fig12 on the kinematic backend), the MuJoCo loop of both robots (the readout,
+of each of the paper's laws (fig7-fig12 on the kinematic backend; the composite law also for a longer snake, and
+batched), the MuJoCo loop of both robots (the readout,
 diagnostics, checks and servo kernels, and each law's Python-called kernels) and the Python loop of the
 serpenoid gait. Each path is run for two control steps; the README's install commands run this once. A cache that
 is already filled makes it a ~3 s no-op (import and cache loads).
@@ -17,37 +18,74 @@ import argparse
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from typing import NamedTuple
 
-__all__ = ["PATHS", "compile_path", "compile_all", "add_arguments", "run"]
+__all__ = ["CompiledPath", "PATHS", "compile_path", "compile_all", "add_arguments", "run"]
 
-#: (backend, scenario, robot) of every path compiled, in an order that shares the most between neighbours.
-PATHS: tuple[tuple[str, str, str], ...] = (
-    ("kinematic", "fig9", "omni"),
-    ("kinematic", "fig10", "omni"),
-    ("kinematic", "fig8", "omni"),
-    ("mujoco", "fig9", "omni"),
-    ("kinematic", "fig7", "omni"),
-    ("kinematic", "fig11", "omni"),
-    ("kinematic", "fig12", "omni"),
-    ("mujoco", "fig12", "omni"),
-    ("mujoco", "fig7", "wheeled"),
-    ("kinematic", "wheeled_serpenoid.toml", "wheeled"),
+class CompiledPath(NamedTuple):
+    """One compiled path: ``scenario`` (a catalog name or a scenario file) on ``backend`` for ``robot``; ``units``
+    overrides the scenario's number of units (a composite law with more than 3 motion rows compiles its
+    structured solve, controllers.composite.solver_choice); ``batched`` runs it through
+    snake.run.ideal_rollout.batched_ideal_rollouts (the parallel kernel sweeps and the benchmark use)."""
+
+    backend: str
+    scenario: str
+    robot: str = "omni"
+    units: int | None = None
+    batched: bool = False
+
+    @property
+    def label(self) -> str:
+        extra = (f" n={self.units}" if self.units else "") + (" batched" if self.batched else "")
+        return f"{self.backend} {self.scenario} {self.robot}{extra}"
+
+
+#: every path compiled, in an order that shares the most between neighbours
+PATHS: tuple[CompiledPath, ...] = (
+    CompiledPath("kinematic", "fig9"),
+    CompiledPath("kinematic", "fig10"),
+    CompiledPath("kinematic", "fig9", units=12),
+    CompiledPath("kinematic", "fig9", batched=True),
+    CompiledPath("kinematic", "fig8"),
+    CompiledPath("mujoco", "fig9"),
+    CompiledPath("kinematic", "fig7"),
+    CompiledPath("kinematic", "fig11"),
+    CompiledPath("kinematic", "fig12"),
+    CompiledPath("mujoco", "fig12"),
+    CompiledPath("mujoco", "fig7", "wheeled"),
+    CompiledPath("kinematic", "wheeled_serpenoid.toml", "wheeled"),
 )
 
 
-def compile_path(path: tuple[str, str, str]) -> float:
+def compile_path(path: CompiledPath) -> float:
     """Run one path for two control steps (compiling what it needs); returns its wall time [s]."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from snake.run.ideal_rollout import batched_ideal_rollouts
     from snake.run.runner import make_backend, model_params_for
-    from snake.run.simulate import simulate
-    from snake.scenarios import get_scenario
+    from snake.run.simulate import pipeline_for, simulate
+    from snake.scenarios import get_scenario, paper_initial_angles
     from snake.scenarios.files import load_scenario
 
-    backend_name, scenario_name, robot = path
     t0 = time.perf_counter()
-    scenario = load_scenario(scenario_name) if scenario_name.endswith(".toml") else get_scenario(scenario_name)
+    name = path.scenario
+    scenario = load_scenario(name) if name.endswith(".toml") else get_scenario(name)
     scenario = scenario.replace(duration=2 * scenario.control_dt)
-    model = model_params_for(scenario, robot=robot) if backend_name == "mujoco" else None
-    simulate(scenario, make_backend(backend_name, scenario, model), progress=False)
+    if path.units:
+        scenario = scenario.replace(geometry=replace(scenario.geometry, n_units=path.units),
+                                    phi0=paper_initial_angles(path.units))
+    model = model_params_for(scenario, robot=path.robot) if path.backend == "mujoco" else None
+    backend = make_backend(path.backend, scenario, model)
+    if path.batched:
+        law = scenario.make_controller()
+        omega0, phi0, gamma0 = scenario.initial_state()
+        law.reset(0.0, omega0, phi0, gamma0)
+        batched_ideal_rollouts([law], [np.concatenate([omega0, phi0, gamma0])], backend, pipeline_for(scenario),
+                               scenario.n_steps + 1, workers=1)
+    else:
+        simulate(scenario, backend, progress=False)
     return time.perf_counter() - t0
 
 
@@ -60,12 +98,12 @@ def compile_all(jobs: int = 1, *, verbose: bool = True) -> float:
         for path in PATHS:
             seconds = compile_path(path)
             if verbose:
-                print(f"compiled {' '.join(path)}: {seconds:.1f} s", flush=True)
+                print(f"compiled {path.label}: {seconds:.1f} s", flush=True)
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             for path, seconds in zip(PATHS, pool.map(compile_path, PATHS), strict=True):
                 if verbose:
-                    print(f"compiled {' '.join(path)}: {seconds:.1f} s", flush=True)
+                    print(f"compiled {path.label}: {seconds:.1f} s", flush=True)
     return time.perf_counter() - t0
 
 
