@@ -4,6 +4,7 @@ with D = B (Fig. 7's law) and the serpenoid gait (controllers.serpenoid)."""
 import math
 import subprocess
 import sys
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -210,14 +211,19 @@ def fig7_wheeled():
 # straight snake moves as one body; M dv/dt = F. The tolerance covers the servo's residual joint motion (the
 # position correction of a stopped joint) moving the centre of mass against the head point: 15 %.
 MOMENTUM_TOL = 0.15
-# Lateral slip of the wheels (eq. (5) with gammadot = 0: the unit's lateral velocity) on a command that the
-# no-slip rows admit exactly (eq. (8) with D = B): soft-contact creep of MuJoCo's friction is
-# v = (1 - d) / d * d_max * tau / 2 * a / impratio ~ 1e-5 s * a, nothing at the snake's ~0.1 m/s^2, so what is left
-# is the servo's lag between the commanded and the real shape, which the wheels turn into axial motion. A snake
-# without the wheels' constraint slides sideways at the order of its axial speed; we allow 5 % of it (RMS).
-LATERAL_FRACTION = 0.05
-
-
+# Lateral slip of the wheels on a command the no-slip rows admit exactly (eq. (8) with D = B). A disc of half-width
+# a meets the floor at its two rim edges; when the link yaws at psidot both edges slide along the link at -+a psidot,
+# so both contacts slide, and Coulomb friction of two sliding points carries a lateral load rho mu N only with a
+# lateral sliding speed v = a psidot rho / sqrt(1 - rho^2) (docs/paper-notes.md, "Lateral slip of the wheels").
+# Bound: RMS slip <= SCRUB_FACTOR a RMS(psidot) per unit, SCRUB_FACTOR = 2 for loads up to rho = 0.89 of the grip
+# (measured 0.5-1.5 a psidot). MuJoCo's soft-contact creep of sticking contacts, (1 - d) / d * d_max * tau / 2 * acc /
+# impratio ~ 1e-5 s * acc, is nothing at the snake's ~0.1 m/s^2. The slip is the contact point's lateral
+# velocity (the log's "slip": the unit centre's minus its rocking R rhodot; gamma is the unit's small roll).
+SCRUB_FACTOR = 2.0
+PROGRESS_FRACTION = 0.05
+# The mechanism's own prediction: slip proportional to a. A quarter of the width gives 0.25 of the slip; the
+# loads rho of a narrower wheel differ a little (the snake's motion is the same), so the ratio is allowed 40 %.
+WIDTH_RATIO, WIDTH_RATIO_TOL = 0.25, 0.4
 def test_fig7_on_wheeled_mujoco_straightens_stops_the_joints_and_coasts(fig7_wheeled):
     scenario, ideal, log = fig7_wheeled
     t_stall = _stall_time(ideal)
@@ -227,9 +233,10 @@ def test_fig7_on_wheeled_mujoco_straightens_stops_the_joints_and_coasts(fig7_whe
     assert np.abs(log["phi"][after]).max() < 0.01
     assert np.abs(log["u_applied"][after]).max() < 0.01
     np.testing.assert_array_equal(log["u_applied"][:, N:], 0.0)
-    # up to the stall it went as far as the ideal twin (within the 5 % lateral slip of the path travelled)
+    # up to the stall it went as far as the ideal twin, within 5 % of the path travelled (the servo's lag and the
+    # wheels' scrub, below, are a few percent of the motion)
     i_s = int(np.searchsorted(log["t"], t_stall))
-    assert abs(log["omega"][i_s, 0] - ideal["omega"][i_s, 0]) < LATERAL_FRACTION * ideal["omega"][i_s, 0]
+    assert abs(log["omega"][i_s, 0] - ideal["omega"][i_s, 0]) < PROGRESS_FRACTION * ideal["omega"][i_s, 0]
     # after it no law drives it: it coasts on its wheels, decelerated by the wheels' drag alone (momentum balance)
     t, x = log["t"][after], log["omega"][after, 0]
     v = np.gradient(x, t)
@@ -239,13 +246,31 @@ def test_fig7_on_wheeled_mujoco_straightens_stops_the_joints_and_coasts(fig7_whe
     assert mass * (v[-5:].mean() - v[:5].mean()) == pytest.approx(impulse, rel=MOMENTUM_TOL)
 
 
-def test_fig7_wheels_do_not_slip_sideways(fig7_wheeled):
+def _slip_and_yaw_rate(log) -> tuple[np.ndarray, np.ndarray]:
+    """Per unit RMS of the contact point's lateral slip [m/s] and of the link's yaw rate psidot [rad/s], from
+    after the start ramp to before the stall (t in 1..12 s)."""
+    moving = (log["t"] >= 1.0) & (log["t"] <= 12.0)
+    psi = log["omega"][:, 2:3] + np.cumsum(log["phi"], axis=1)
+    psidot = np.gradient(psi, log["t"], axis=0)
+    return (np.sqrt(np.mean(log["slip"][moving] ** 2, axis=0)), np.sqrt(np.mean(psidot[moving] ** 2, axis=0)))
+
+
+def test_fig7_wheels_slip_sideways_only_by_their_scrub(fig7_wheeled):
     _, _, log = fig7_wheeled
-    moving = (log["t"] >= 1.0) & (log["t"] <= 12.0)  # after the 0.5 s start ramp, before the stall
-    lateral = np.sqrt(np.mean(log["lateral_velocity"][moving] ** 2))
-    axial = np.sqrt(np.mean(log["axial_velocity"][moving] ** 2))
-    assert lateral < LATERAL_FRACTION * axial, (lateral, axial)
+    slip, psidot = _slip_and_yaw_rate(log)
+    bound = SCRUB_FACTOR * WHEELED.wheel_half_width * psidot
+    assert np.all(slip <= bound), (slip, bound)
     assert np.abs(log["gamma"]).max() < 0.01  # units stay upright: gamma is the wheeled robot's ~0 roll
+
+
+def test_wheel_slip_scales_with_the_wheel_width(fig7_wheeled):
+    """The scrub mechanism's prediction: the same run on discs of a quarter of the width slips a quarter as much."""
+    scenario, _, log = fig7_wheeled
+    narrow = replace(WHEELED, wheel_half_width=WHEELED.wheel_half_width / 4)
+    narrow_log = simulate(scenario.replace(duration=12.0), MujocoBackend(params=narrow, control_dt=scenario.control_dt),
+                          progress=False)
+    ratio = np.sqrt(np.mean(_slip_and_yaw_rate(narrow_log)[0] ** 2)) / np.sqrt(np.mean(_slip_and_yaw_rate(log)[0] ** 2))
+    assert ratio == pytest.approx(WIDTH_RATIO, rel=WIDTH_RATIO_TOL)
 
 
 # The serpenoid's commanded wave is not exactly consistent with the n no-slip rows (n = 6 > 3 head rates): the

@@ -113,6 +113,7 @@ FIELD_DOCS: dict[str, tuple[str, str]] = {
     "self_collision": ("-", "True: rings, links and head collide with each other and the floor"),
     "self_friction": ("-, m, m", "friction of robot-robot contacts (rubber rollers on rubber rollers)"),
     "robot": ("-", "'omni': the paper's snake; 'wheeled': passive wheels and yaw joints only (ref. [4])"),
+    "wheel_half_width": ("m", "half-width of each wheel disc of the wheeled robot (its two rim-edge contacts)"),
     "terrain": ("-", "ground: flat, slope:DEG, rough:AMPLITUDE[:WAVELENGTH[:SEED]], steps:HEIGHT, pegs:SPACING"),
 }
 
@@ -166,6 +167,7 @@ class ModelParams:
     self_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
     # which robot (snake.model.wheeled for "wheeled")
     robot: str = "omni"
+    wheel_half_width: float = 0.006  # the wheeled robot's discs (snake.model.wheeled); unused by "omni"
     # terrain (snake.model.terrain: the spec string, stored canonical so config.json round-trips)
     terrain: str = "flat"
 
@@ -192,6 +194,7 @@ class ModelParams:
             "head_support_radius",
             "head_support_half_width",
             "unit_radius",
+            "wheel_half_width",
         ):
             _positive(name, getattr(self, name))
         for name in ("joint_armature", "joint_damping", "roller_damping", "intvelocity_kv"):

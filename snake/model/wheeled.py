@@ -16,7 +16,7 @@ everything of :mod:`snake.model.builder` that is not the rolling mechanism, so b
   the same on both robots.
 
 Wheel shape (docs/paper-notes.md, "The passive-wheel snake"): a thin cylinder (a disc of half-width
-:data:`WHEEL_HALF_WIDTH`) rather than a sphere. A sphere of radius R = 0.1 m would be a ball twice the unit's
+``params.wheel_half_width``, 6 mm by default) rather than a sphere. A sphere of radius R = 0.1 m would be a ball twice the unit's
 length, the two of one unit overlapping by 0.1 m; the disc is the wheel of a real robot and meets a plane (or a
 terrain box) at its rim, one point per rim edge, on a line across the axle: the contact stays under the axle
 while it rolls (no geometric ripple; tests/test_wheeled.py measures the axis height).
@@ -35,10 +35,8 @@ import mujoco
 from snake.model import names
 from snake.model.params import ModelParams
 
-__all__ = ["WHEEL_HALF_TRACK_MARGIN", "WHEEL_HALF_WIDTH", "WHEEL_DAMPING", "wheel_half_track", "add_wheels"]
+__all__ = ["WHEEL_HALF_TRACK_MARGIN", "WHEEL_DAMPING", "wheel_half_track", "add_wheels"]
 
-#: Half-width [m] of each wheel disc (its extent along the axle).
-WHEEL_HALF_WIDTH = 0.006
 #: Clearance [m] between the body cylinder (radius ``params.unit_radius``) and the inner face of a wheel.
 WHEEL_HALF_TRACK_MARGIN = 0.004
 #: Bearing damping [N m s/rad] of each wheel axle: small, so a free wheel spins up within a control step
@@ -51,13 +49,13 @@ _WHEEL_RGBA = ([0.12, 0.12, 0.12, 1.0], [0.55, 0.55, 0.55, 1.0])
 
 def wheel_half_track(params: ModelParams) -> float:
     """Half the wheel track [m]: unit axis to a wheel's mid-plane, unit_radius + margin + wheel half-width."""
-    return params.unit_radius + WHEEL_HALF_TRACK_MARGIN + WHEEL_HALF_WIDTH
+    return params.unit_radius + WHEEL_HALF_TRACK_MARGIN + params.wheel_half_width
 
 
 def add_wheels(body: mujoco.MjsBody, params: ModelParams, i: int, centre: list[float], contact: dict) -> None:
     """The two passive wheels of unit ``i`` on ``body`` (the unit's link body), centred on ``centre`` (its local
     unit centre, (0, l, 0)): wheel s at local x = (2 s - 1) * :func:`wheel_half_track`, hinge about local x,
-    cylinder of radius R and half-width :data:`WHEEL_HALF_WIDTH`, mass n_rollers * roller_mass / 2, condim 3.
+    cylinder of radius R and half-width ``params.wheel_half_width``, mass n_rollers * roller_mass / 2, condim 3.
     ``contact``: the geoms' contype, conaffinity and solref (the builder's: world only, module docstring)."""
     w = wheel_half_track(params)
     mass = 0.5 * params.n_rollers * params.roller_mass
@@ -71,7 +69,7 @@ def add_wheels(body: mujoco.MjsBody, params: ModelParams, i: int, centre: list[f
         wheel.add_geom(
             name=names.wheel_geom(i, s),
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            fromto=[-WHEEL_HALF_WIDTH, 0.0, 0.0, WHEEL_HALF_WIDTH, 0.0, 0.0],
+            fromto=[-params.wheel_half_width, 0.0, 0.0, params.wheel_half_width, 0.0, 0.0],
             size=[params.roll_radius, 0.0, 0.0],
             mass=mass,
             condim=3,
