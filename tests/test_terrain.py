@@ -183,7 +183,7 @@ def test_slope_readout_equals_flat_floor_with_turned_gravity(deg):
         if terrain == "flat":
             backend.model.opt.gravity[:] = R.T @ np.array([0.0, 0.0, -9.81])
         backend.reset(PlanarState(omega, phi, gamma))
-        readouts.append(backend._readout)  # noqa: SLF001  (the test of the class's own readout)
+        readouts.append(backend.readout)
     slope, flat = readouts
     assert np.abs(flat.omega[:2] - omega[:2]).max() > 10 * EQUIVALENT_POS_TOL  # the slide is there to compare
     for name, tol in (("omega", EQUIVALENT_POS_TOL), ("unit_xy", EQUIVALENT_POS_TOL), ("phi", EQUIVALENT_ANGLE_TOL),
@@ -216,11 +216,12 @@ def test_snake_at_rest_on_the_slope_reads_the_pose_it_was_placed_in(deg):
             params=ModelParams(terrain=f"slope:{deg}"), control_dt=0.01, settings=MujocoSettings(settle_time=1.0)
         )
         backend.reset(PlanarState(omega, phi, np.zeros(6)))
-        r = backend._readout  # noqa: SLF001
+        r = backend.readout
         moved[name] = (np.abs(r.omega[:2] - omega[:2]).max(), abs(r.omega[2] - omega[2]),
                        np.abs(r.phi - phi).max(), np.abs(r.tilt).max())
         if name == "zigzag":
-            world_axes = backend.data.xmat[backend._link_bodies].reshape(-1, 3, 3)[:, :, 1]  # noqa: SLF001
+            links = [backend.model.body(names.unit_body(i)).id for i in range(6)]
+            world_axes = backend.data.xmat[links].reshape(-1, 3, 3)[:, :, 1]
             world_tilt = np.abs(np.arcsin(world_axes[:, 2])).max()
     pos, heading, phi_err, tilt = moved["zigzag"]
     assert pos < REST_POS_TOL and heading < REST_HEADING_TOL and phi_err < REST_PHI_TOL

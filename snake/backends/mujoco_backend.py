@@ -268,6 +268,14 @@ class MujocoBackend(Backend):
         r = self._readout
         return PlanarState.trusted(r.omega.copy(), r.phi.copy(), r.gamma.copy())
 
+    @property
+    def readout(self) -> PlanarReadout:
+        """Everything the last state read measured, in the terrain's ground frame (PlanarReadout: the planar
+        state, tilts, unit positions and velocities, roll rates); read-only by convention, renewed every step."""
+        if self._readout is None:
+            raise RuntimeError("MujocoBackend.readout before reset()")
+        return self._readout
+
     def observe(self, controller: Controller, t: float) -> StepRecord:
         """Command and per-unit contact diagnostics at the measured state (see the module docstring)."""
         r = self._readout
