@@ -173,7 +173,8 @@ def common_parameters(geometry: Geometry, target: TargetPath, gain: np.ndarray,
 class ControlInfo:
     """What the last call did. damped: a damped solve was used; sigma_min: smallest singular value of the
     inverted matrix [m] (where a solve settled "not damped" by a lower bound of it without computing it, as the
-    composite law's structured solve of long snakes does, that bound: never above the true value); motion_group: 0-based group index for grouped alternation, else -1;
+    composite law's structured solve of long snakes does, that bound: never above the true value);
+    motion_group: 0-based group index for grouped alternation, else -1;
     det_ATA_motion: det(A_m^T A_m) of the motion rows [m^2] (nan where not used)."""
 
     damped: bool = False

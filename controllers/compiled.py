@@ -55,8 +55,8 @@ class CompositeTag(NamedTuple):
 
 class CompositeJacobiTag(NamedTuple):
     """Compile-time tag of eq. (11)-(14) for 3 rows of B_m (controllers.composite.solver_choice: the closed-form
-    Gram inverse, snake.core.linalg.JacobiSVD where it declines; no LAPACK SVD or structured solve compiled). A separate class, not a field of CompositeTag: numba's
-    parallel loops take no nested named tuples."""
+    Gram inverse, snake.core.linalg.JacobiSVD where it declines; no LAPACK SVD or structured solve compiled).
+    A separate class, not a field of CompositeTag: numba's parallel loops take no nested named tuples."""
 
     code: int = composite.LAW_CODE
 

@@ -34,9 +34,22 @@ from controllers.base import (
 from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram
 from snake.core.jit import njit
 from snake.core.kinematics import b_inverse_from_cs
-from snake.core.linalg import (ROWS_PINV_MAX_COND, JacobiSVD, AnySVD, cholesky_lower, cholesky_solve, chosen_svd,
-                               damped_pinv_from_svd, gram_rows, largest_eigenvalue_psd, matvec,
-                               rows_pinv_from_inverse, take_rows, transpose, wide3_gram_inverse)
+from snake.core.linalg import (
+    ROWS_PINV_MAX_COND,
+    AnySVD,
+    JacobiSVD,
+    cholesky_lower,
+    cholesky_solve,
+    chosen_svd,
+    damped_pinv_from_svd,
+    gram_rows,
+    largest_eigenvalue_psd,
+    matvec,
+    rows_pinv_from_inverse,
+    take_rows,
+    transpose,
+    wide3_gram_inverse,
+)
 
 __all__ = ["CompositeController", "split_rows", "composite_u", "motion_rows_pinv", "solver_choice", "LAW_CODE"]
 

@@ -1,5 +1,6 @@
-"""The benchmark runs end to end (its smoke mode: every section of --quick and --full at the smallest sizes): table and JSON structure, every figure finite and
-positive. No timing is asserted: the machine is shared, the numbers are what ``docs/bench.md`` reports."""
+"""The benchmark runs end to end (its smoke mode: every section of --quick and --full at the smallest sizes):
+table and JSON structure, every figure finite and positive. No timing is asserted: the machine is shared, the
+numbers are what ``docs/bench.md`` reports."""
 
 from __future__ import annotations
 

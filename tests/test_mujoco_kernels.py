@@ -52,8 +52,10 @@ class Indexed:
         self.data.qpos[:] = qpos_for_planar_state(self.model, self.params, omega, phi, gamma)
         mujoco.mj_forward(self.model, self.data)
 
-    def read(self, R=np.eye(3), o=np.zeros(3), flat=True, heading=0.0, rolls=None):
+    def read(self, R=None, o=None, flat=True, heading=0.0, rolls=None):
         d = self.data
+        R = np.eye(3) if R is None else R
+        o = np.zeros(3) if o is None else o
         rolls = np.zeros(self.params.n_units) if rolls is None else rolls
         return mk.planar_readout(d.xmat, d.xpos, d.cvel, d.subtree_com, d.site_xpos, self.model.body_rootid,
                                  self.head, self.links, self.links, self.sites, self.site_bodies, R, o, flat,
@@ -217,7 +219,10 @@ def test_check_state_reports_the_first_failure():
     dof = np.array([[0, 1], [2, 3]])
     quiet, watched = np.zeros(8, dtype=np.int32), np.array([1, 5])
 
-    def check(qpos=np.zeros(4), qvel=np.zeros(4), warnings=quiet, tilt=np.zeros(2)):
+    def check(qpos=None, qvel=None, warnings=quiet, tilt=None):
+        qpos = np.zeros(4) if qpos is None else qpos
+        qvel = np.zeros(4) if qvel is None else qvel
+        tilt = np.zeros(2) if tilt is None else tilt
         return mk.check_state(qpos, qvel, warnings, watched, dof, 10.0, tilt, 0.5)
 
     assert check()[0] == mk.CHECK_OK

@@ -126,8 +126,8 @@ def test_run_metrics_of_a_log_that_stopped_before_t0():
     assert metrics["tipped"] and metrics["tip_time_s"] == 0.0 and metrics["stall_time_s"] is None
 
 
-@pytest.mark.parametrize("spec, slug", [("flat", "flat"), ("slope:5", "slope-5"), ("rough:0.01:0.2:3", "rough-0.01-0.2-3"),
-                                        ("slope:-5", "slope--5")])
+@pytest.mark.parametrize("spec, slug", [("flat", "flat"), ("slope:5", "slope-5"),
+                                        ("rough:0.01:0.2:3", "rough-0.01-0.2-3"), ("slope:-5", "slope--5")])
 def test_terrain_slug(spec, slug):
     assert study.terrain_slug(spec) == slug
 

@@ -28,8 +28,8 @@ from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import damped_pinv_from_svd, jacobi_rows, transpose
 
-__all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel", "model_derivative", "rk4_stage_state",
-           "rk4_combine"]
+__all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel", "model_derivative",
+           "rk4_stage_state", "rk4_combine"]
 
 
 NORMAL_EQUATIONS_MIN_RATIO = 1e-4

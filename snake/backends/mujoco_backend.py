@@ -28,8 +28,8 @@ import mujoco
 import numpy as np
 
 from controllers.base import Controller
-from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.backends import mujoco_kernels as kernels
+from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.backends.joint_servo import JointServo, robot_joint_limit
 from snake.core.kinematics import constraint_matrices
 from snake.model import names

@@ -36,9 +36,8 @@ import math
 import mujoco
 import numpy as np
 
-from snake.model import names
+from snake.model import names, wheeled
 from snake.model import scene as scene_mod
-from snake.model import wheeled
 from snake.model.bend_range import BEND_RANGE_FIELDS, collision_free_range
 from snake.model.coupling import coupling_matrix
 from snake.model.params import ModelParams

@@ -16,10 +16,10 @@ everything of :mod:`snake.model.builder` that is not the rolling mechanism, so b
   the same on both robots.
 
 Wheel shape (docs/paper-notes.md, "The passive-wheel snake"): a thin cylinder (a disc of half-width
-``params.wheel_half_width``, 6 mm by default) rather than a sphere. A sphere of radius R = 0.1 m would be a ball twice the unit's
-length, the two of one unit overlapping by 0.1 m; the disc is the wheel of a real robot and meets a plane (or a
-terrain box) at its rim, one point per rim edge, on a line across the axle: the contact stays under the axle
-while it rolls (no geometric ripple; tests/test_wheeled.py measures the axis height).
+``params.wheel_half_width``, 6 mm by default) rather than a sphere. A sphere of radius R = 0.1 m would be a
+ball twice the unit's length, the two of one unit overlapping by 0.1 m; the disc is the wheel of a real robot
+and meets a plane (or a terrain box) at its rim, one point per rim edge, on a line across the axle: the contact
+stays under the axle while it rolls (no geometric ripple; tests/test_wheeled.py measures the axis height).
 
 Collisions: the links' body cylinders and the head collide under self-collision exactly as on the omni robot
 (:func:`snake.model.builder.collision_bits`). The wheels touch only the world (contype 0, conaffinity

@@ -255,9 +255,10 @@ def batched_ideal_rollouts(laws: Sequence[Controller], initial_states: Sequence[
         for code in np.unique(codes):  # one compiled loop per law (controllers.compiled)
             members = np.flatnonzero(codes == code)
             tag = law_tag(int(code), int(n_b[members].max()))
-            _batch_kernel(tag, members, common, options, n_options, index_a, n_a, index_b, n_b, groups, *pipeline.compiled(), reuse, backend.l, backend.R,
-                          backend.solve.sigma_threshold, backend.solve.lambda_max, q0, n_samples,
-                          backend.control_dt, *log.values(), switch_times, n_switches, status, filled)
+            _batch_kernel(tag, members, common, options, n_options, index_a, n_a, index_b, n_b, groups,
+                          *pipeline.compiled(), reuse, backend.l, backend.R, backend.solve.sigma_threshold,
+                          backend.solve.lambda_max, q0, n_samples, backend.control_dt, *log.values(), switch_times,
+                          n_switches, status, filled)
     finally:
         numba.set_parallel_chunksize(previous_chunk)
         numba.set_num_threads(previous)
