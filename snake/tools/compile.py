@@ -8,8 +8,8 @@ diagnostics, checks and servo kernels, and each law's Python-called kernels) and
 serpenoid gait. Each path is run for two control steps; the README's install commands run this once. A cache that
 is already filled makes it a ~3 s no-op (import and cache loads).
 
-``--jobs N`` splits the paths over N processes (the shared kernels are then compiled in each of them: on 2 cores
-it saves ~1/3 of the wall time, not 1/2).
+``--jobs N`` splits the paths over N processes (kernels two paths share are then compiled in both). From an empty
+cache on the idle 2-core machine: 78 s with one process, 45 s with ``--jobs 2`` (the README's commands use it).
 """
 
 from __future__ import annotations
@@ -40,17 +40,19 @@ class CompiledPath(NamedTuple):
         return f"{self.backend} {self.scenario} {self.robot}{extra}"
 
 
-#: every path compiled, in an order that shares the most between neighbours
+#: every path compiled. The order is for ``--jobs 2`` (paths are handed out in order as processes come free): the
+#: two longest first, then paths that share little with what runs beside them, and the paths that reuse an
+#: earlier one's kernels (fig10: fig9's law; batched: fig9's law and pipeline) after it has been cached.
 PATHS: tuple[CompiledPath, ...] = (
     CompiledPath("kinematic", "fig9"),
-    CompiledPath("kinematic", "fig10"),
     CompiledPath("kinematic", "fig9", units=12),
-    CompiledPath("kinematic", "fig9", batched=True),
     CompiledPath("kinematic", "fig8"),
     CompiledPath("mujoco", "fig9"),
     CompiledPath("kinematic", "fig7"),
     CompiledPath("kinematic", "fig11"),
     CompiledPath("kinematic", "fig12"),
+    CompiledPath("kinematic", "fig9", batched=True),
+    CompiledPath("kinematic", "fig10"),
     CompiledPath("mujoco", "fig12"),
     CompiledPath("mujoco", "fig7", "wheeled"),
     CompiledPath("kinematic", "wheeled_serpenoid.toml", "wheeled"),
