@@ -555,8 +555,8 @@ def bench_jit_start(budget: Budget) -> tuple[list[dict], float, float, float | N
         with tempfile.TemporaryDirectory() as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR_BASE": cache}
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "snake", "compile", "--quiet", "--jobs", "2"], capture_output=True, text=True,
-                           env=env, check=True, timeout=1800)
+            subprocess.run([sys.executable, "-m", "snake", "compile", "--quiet", "--jobs", "2"], capture_output=True,
+                           text=True, env=env, check=True, timeout=1800)
             compile_s = time.perf_counter() - t0
             results["after_compile"] = child(env)
     rows = []
