@@ -571,3 +571,20 @@ def test_eq11_composite_of_a_long_snake_equals_the_svd_formula_damped_or_not(n, 
             assert ctrl.info.sigma_min == pytest.approx(sigma_min, rel=1e-9)
             damped_cases.append(n)
     assert bool(damped_cases) is (n == 50 or (n == 30 and threshold > 1e-3))
+
+
+@pytest.mark.parametrize("rows", [(2, 4, 5), (1,), (), (1, 2, 3, 4, 5), (1, 9)])
+@pytest.mark.parametrize("threshold", [1e-3, 5e-2])
+def test_eq11_composite_with_any_configuration_rows_equals_the_svd_formula(rows, threshold):
+    """n = 9 with other configuration sets than the paper's (none, one, five, the last unit), undamped and with a
+    threshold above sigma_min(B_m) (damped): u equals the SVD-built formula and the damped flag agrees."""
+    rng = np.random.default_rng(len(rows))
+    n = 9
+    for _ in range(3):
+        ctrl = build("composite", n, configuration_rows=rows, eps=0.05,
+                     solve=SolveSettings(sigma_threshold=threshold, lambda_max=1e-2))
+        omega, phi, gamma = state(rng, n)
+        u = ctrl(0.0, omega, phi, gamma)
+        reference, _, damped = composite_reference(ctrl, omega, phi)
+        np.testing.assert_allclose(u, reference, rtol=0, atol=LONG_REL * np.abs(reference).max())
+        assert ctrl.info.damped is damped
