@@ -351,7 +351,7 @@ def rows_pinv_from_inverse(Minv: np.ndarray, rows: np.ndarray, others: np.ndarra
 
     With C = Minv[:, others] (n, k): M_r C = 0 and C has rank k, so C spans the null space of M_r, and
     M_r Minv[:, rows] = I_r. The minimum-norm solution of M_r x = e_i is therefore column rows[i] of Minv with
-    its component in span(C) removed: X_i = (I - Q Q^T) Minv[:, rows[i]], Q R = C by Gram-Schmidt applied twice
+    its component in span(C) removed: X_i = (I - Q Q^T) Minv[:, rows[i]], Q R = C by modified Gram-Schmidt twice
     (orthogonal to working precision). Jacobi's complementary-minor identity for the pair M M^T, (M M^T)^-1 =
     Minv^T Minv gives det(M_r M_r^T) = det(M M^T) det(C^T C) = det(M)^2 prod_i R_ii^2. Cost O(n^2 k).
 
@@ -366,7 +366,7 @@ def rows_pinv_from_inverse(Minv: np.ndarray, rows: np.ndarray, others: np.ndarra
     for a in range(k):
         for x in range(n):
             Q[a, x] = Minv[x, others[a]]
-        for _ in range(2):  # classical Gram-Schmidt, twice ("twice is enough", Giraud et al. 2005)
+        for _ in range(2):  # modified Gram-Schmidt, applied twice ("twice is enough", Giraud et al. 2005)
             for b in range(a):
                 dot = 0.0
                 for x in range(n):

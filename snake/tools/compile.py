@@ -3,10 +3,10 @@
 Fills the JIT cache (``snake.core.jit``: ``.jit-cache/<digest>/`` beside the package) with the machine code of
 every compiled path a run takes, so that the first run after installing does not compile: the ideal closed loop
 of each of the paper's laws (fig7-fig12 on the kinematic backend; the composite law also for a longer snake, and
-batched), the MuJoCo loop of both robots (the readout,
-diagnostics, checks and servo kernels, and each law's Python-called kernels) and the Python loop of the
-serpenoid gait. Each path is run for two control steps; the README's install commands run this once. A cache that
-is already filled makes it a ~3 s no-op (import and cache loads).
+batched), the MuJoCo loop of both robots (the readout, diagnostics, checks and servo kernels, and each law's
+Python-called kernels) and the Python loop of the serpenoid gait. Each path is run for two control steps; the
+README's install commands run this once. A cache that is already filled makes it a ~3 s no-op (import and cache
+loads).
 
 ``--jobs N`` splits the paths over N processes (kernels two paths share are then compiled in both). From an empty
 cache on the idle 2-core machine: 78 s with one process, 45 s with ``--jobs 2`` (the README's commands use it).
@@ -21,6 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import NamedTuple
 
 __all__ = ["CompiledPath", "PATHS", "compile_path", "compile_all", "add_arguments", "run"]
+
 
 class CompiledPath(NamedTuple):
     """One compiled path: ``scenario`` (a catalog name or a scenario file) on ``backend`` for ``robot``; ``units``
