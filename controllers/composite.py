@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba import types
 from numba.extending import overload
 
 from controllers.base import (
@@ -43,6 +42,7 @@ from snake.core.linalg import (
     chosen_svd,
     damped_pinv_from_svd,
     gram_rows,
+    is_jacobi_choice,
     largest_eigenvalue_psd,
     matvec,
     rows_pinv_from_inverse,
@@ -149,7 +149,7 @@ def structured_pinv(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
 
 @overload(structured_pinv, inline="always")
 def _structured_pinv(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
-    if isinstance(solver, types.BaseNamedTuple) and solver.instance_class is JacobiSVD:
+    if is_jacobi_choice(solver):
         def impl(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
             return False, np.empty((0, A.shape[0])), 0.0, 0.0, 0.0, np.empty((0, 0))
     else:
@@ -166,7 +166,7 @@ def structured_damped_solve(solver, L, y):
 
 @overload(structured_damped_solve, inline="always")
 def _structured_damped_solve(solver, L, y):
-    if isinstance(solver, types.BaseNamedTuple) and solver.instance_class is JacobiSVD:
+    if is_jacobi_choice(solver):
         def impl(solver, L, y):
             return y
     else:

@@ -23,8 +23,9 @@ from snake.core.jit import njit
 
 __all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
            "damped_pinv_from_svd", "matvec", "take_rows", "transpose", "all_finite", "wide3_gram_inverse",
-           "GRAM_MIN_RATIO", "JacobiSVD", "AnySVD", "svd_choice", "chosen_svd", "rows_pinv_from_inverse",
-           "ROWS_PINV_MAX_COND", "gram_rows", "largest_eigenvalue_psd", "cholesky_lower", "cholesky_solve"]
+           "GRAM_MIN_RATIO", "JacobiSVD", "AnySVD", "svd_choice", "chosen_svd", "is_jacobi_choice",
+           "rows_pinv_from_inverse", "ROWS_PINV_MAX_COND", "gram_rows", "largest_eigenvalue_psd", "cholesky_lower",
+           "cholesky_solve"]
 
 
 @njit
@@ -191,6 +192,12 @@ def svd_choice(rows: int | None) -> NamedTuple:
     return JacobiSVD() if rows is not None and rows <= JACOBI_MAX_ROWS else AnySVD()
 
 
+def is_jacobi_choice(choice) -> bool:
+    """Whether the numba type ``choice`` (of an overload's argument) is :class:`JacobiSVD`: the typing-time test of
+    the overloads that compile one branch per choice (:func:`chosen_svd`, the composite law's solver)."""
+    return isinstance(choice, types.BaseNamedTuple) and choice.instance_class is JacobiSVD
+
+
 def chosen_svd(choice, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`row_svd` of M (k, L), k <= L, by the algorithm of ``choice`` (JacobiSVD or AnySVD, resolved when
     the compiled caller is compiled; Jacobi for any k under JacobiSVD). Compiled callers only."""
@@ -199,7 +206,7 @@ def chosen_svd(choice, M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 @overload(chosen_svd, inline="always")
 def _chosen_svd(choice, M):
-    if isinstance(choice, types.BaseNamedTuple) and choice.instance_class is JacobiSVD:
+    if is_jacobi_choice(choice):
         def impl(choice, M):
             return jacobi_rows(M)
     else:
