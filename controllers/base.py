@@ -22,6 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from controllers.limits import LimitSettings, joint_rate_bounds, saturate_in_null_space
 from snake.core.angles import wrap_angle_scalar
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
@@ -45,13 +46,21 @@ __all__ = [
     "C_ROLL_RADIUS",
     "C_SIGMA_THRESHOLD",
     "C_LAMBDA_MAX",
+    "C_LIMIT_LO",
+    "C_LIMIT_HI",
+    "C_LIMIT_BUFFER",
+    "C_LIMIT_DAMPER",
+    "C_LIMIT_RATE",
+    "resolve_with_common",
 ]
 
 # Layout of the packed ``common`` float64 array every law kernel receives (see common_parameters).
 C_GAIN = 0  # diag K [1/s], 3 entries
 C_HALF_LENGTH, C_ROLL_RADIUS = 3, 4  # l [m], R [m]
 C_SIGMA_THRESHOLD, C_LAMBDA_MAX = 5, 6  # damped solve settings [m]
-COMMON_SIZE = 7
+# the limits the law's u is resolved inside (controllers.limits.LimitSettings; all infinite: none)
+C_LIMIT_LO, C_LIMIT_HI, C_LIMIT_BUFFER, C_LIMIT_DAMPER, C_LIMIT_RATE = 7, 8, 9, 10, 11  # rad, rad, rad, 1/s, rad/s
+COMMON_SIZE = 12
 
 
 def require_positive(name: str, value: float, unit: str) -> None:
@@ -111,8 +120,7 @@ def tracking_command(target: TargetPath, gain: np.ndarray, t: float, omega: np.n
     (:func:`tracking_kernel`, the arithmetic of the compiled loops).
     """
     omega_d, omegadot_d = target.at(float(t))
-    common = np.zeros(COMMON_SIZE)  # only the gain entries are read
-    common[C_GAIN:C_GAIN + 3] = gain
+    common = common_parameters(Geometry(n_units=3), gain, SolveSettings())  # only the gain entries are read
     return tracking_kernel(np.ascontiguousarray(omega_d, dtype=np.float64),
                            np.ascontiguousarray(omegadot_d, dtype=np.float64), common,
                            np.ascontiguousarray(omega, dtype=np.float64))
@@ -130,11 +138,16 @@ class SolveSettings:
         require_positive("lambda_max", self.lambda_max, "m")
 
 
-def common_parameters(geometry: Geometry, gain: np.ndarray, solve: SolveSettings) -> np.ndarray:
+def common_parameters(geometry: Geometry, gain: np.ndarray, solve: SolveSettings,
+                      limits: LimitSettings | None = None) -> np.ndarray:
     """Pack what every law kernel needs into one float64 array (COMMON_SIZE,): diag K [1/s], l [m], R [m],
-    sigma_threshold [m], lambda_max [m] (indices C_*). The target reaches compiled code as omega_d and
-    omegadot_d, not through this array."""
+    sigma_threshold [m], lambda_max [m], and the limits the law's u is resolved inside (lo, hi [rad], buffer
+    [rad], damper [1/s], rate limit [rad/s]; None: none, all infinite) (indices C_*). The target reaches
+    compiled code as omega_d and omegadot_d, not through this array."""
     common = np.zeros(COMMON_SIZE)
+    common[C_LIMIT_LO:C_LIMIT_RATE + 1] = (-math.inf, math.inf, 0.0, 1.0, math.inf)
+    if limits is not None:
+        common[C_LIMIT_LO:C_LIMIT_RATE + 1] = limits.packed()
     common[C_GAIN:C_GAIN + 3] = gain
     common[C_HALF_LENGTH] = geometry.half_length
     common[C_ROLL_RADIUS] = geometry.roll_radius
@@ -143,18 +156,36 @@ def common_parameters(geometry: Geometry, gain: np.ndarray, solve: SolveSettings
     return common
 
 
+@njit
+def resolve_with_common(u: np.ndarray, phi: np.ndarray, B: np.ndarray, common: np.ndarray):
+    """The law's u (2n,) rad/s resolved inside the limits packed in ``common`` (controllers.limits: saturation
+    in the null space of eq. (7)'s D at the shape phi (n,) rad, B (n, n) m): (u (2n,) rad/s, task scale in
+    [0, 1], inputs saturated). u itself, 1, 0 where ``common`` holds no limits."""
+    lo = common[C_LIMIT_LO]
+    hi = common[C_LIMIT_HI]
+    rate = common[C_LIMIT_RATE]
+    if not (math.isfinite(lo) or math.isfinite(hi) or math.isfinite(rate)):
+        return u, 1.0, 0
+    lower, upper = joint_rate_bounds(phi, lo, hi, common[C_LIMIT_BUFFER], common[C_LIMIT_DAMPER], rate)
+    return saturate_in_null_space(u, B, common[C_ROLL_RADIUS], lower, upper)
+
+
 @dataclass
 class ControlInfo:
     """What the last call did. damped: a damped solve was used; sigma_min: smallest singular value of the
     inverted matrix [m] (where a solve settled "not damped" by a lower bound of it without computing it, as the
     composite law's structured solve of long snakes does, that bound: never above the true value);
     motion_group: 0-based group index for grouped alternation, else -1;
-    det_ATA_motion: det(A_m^T A_m) of the motion rows [m^2] (nan where not used)."""
+    det_ATA_motion: det(A_m^T A_m) of the motion rows [m^2] (nan where not used);
+    task_scale: the share in [0, 1] of the law's task D u the limit-aware resolution kept (1: all of it);
+    limit_saturated: inputs the resolution saturated at their bounds (0: u is the law's own)."""
 
     damped: bool = False
     sigma_min: float = math.nan
     motion_group: int = -1
     det_ATA_motion: float = math.nan
+    task_scale: float = 1.0
+    limit_saturated: int = 0
     # eq. (6)'s A (n, 3) and B (n, n) at the state of the call, as passed to compute(): a backend that needs
     # them at the same state reuses them instead of building them again (read-only by convention)
     A: np.ndarray | None = field(default=None, repr=False, compare=False)
@@ -189,7 +220,8 @@ class Controller:
         self.state = -1
         self.switch_times: list[float] = []
         self.info = ControlInfo()
-        self._common: tuple[bytes, np.ndarray] | None = None  # (gain bytes, packed): replaced when gain changes
+        self.limits: LimitSettings | None = None  # set by the command pipeline (ShapedController)
+        self._common: tuple[tuple, np.ndarray] | None = None  # ((gain bytes, limits), packed): replaced on change
 
     @property
     def name(self) -> str:
@@ -215,11 +247,11 @@ class Controller:
         return self.state
 
     def common(self) -> np.ndarray:
-        """This controller's packed gain, geometry and solve settings (see common_parameters); shared between
-        calls: read it, do not write it (replace ``gain`` to change the gain)."""
-        key = self.gain.tobytes()  # a bytes compare: this runs at every call of the law (the control loop)
+        """This controller's packed gain, geometry, solve settings and limits (see common_parameters); shared
+        between calls: read it, do not write it (replace ``gain`` or ``limits`` to change them)."""
+        key = (self.gain.tobytes(), self.limits)  # a bytes compare: this runs at every call of the law
         if self._common is None or self._common[0] != key:
-            self._common = (key, common_parameters(self.geometry, self.gain, self.options.solve))
+            self._common = (key, common_parameters(self.geometry, self.gain, self.options.solve, self.limits))
         return self._common[1]
 
     def _A(self, omega: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -267,11 +299,15 @@ class Controller:
         """The law proper: u (2n,) rad/s from v (3,) [m/s, m/s, rad/s] and eq. (6)'s A (n, 3), B (n, n) at the
         state omega (3,), phi (n,): the law's compiled ``command``; records the solve in ``info``."""
         p = self.packed
-        u, damped, sigma_min, det_motion = self.spec.command(p.tag, self.common(), p.floats, p.index_a, p.index_b,
+        common = self.common()
+        u, damped, sigma_min, det_motion = self.spec.command(p.tag, common, p.floats, p.index_a, p.index_b,
                                                              self.state, omega, phi, v, A, B)
         self.record_solve(bool(damped), float(sigma_min))
         self.info.motion_group = self.state
         self.info.det_ATA_motion = float(det_motion)
+        u, task_scale, saturated = resolve_with_common(u, phi, B, common)
+        self.info.task_scale = float(task_scale)
+        self.info.limit_saturated = int(saturated)
         return u
 
     def record_solve(self, damped: bool, sigma_min: float) -> None:

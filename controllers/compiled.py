@@ -23,7 +23,7 @@ from numba import types
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from controllers.base import C_HALF_LENGTH, tracking_kernel
+from controllers.base import C_HALF_LENGTH, resolve_with_common, tracking_kernel
 from controllers.law import LawSpec
 from snake.core.kinematics import constraint_matrices_kernel
 
@@ -51,7 +51,9 @@ def _spec(tag) -> LawSpec:
 def law_command(tag, common: np.ndarray, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray,
                 state: int, omega_d: np.ndarray, omegadot_d: np.ndarray, omega: np.ndarray, phi: np.ndarray):
     """u of the law of ``tag`` at (omega, phi) tracking omega_d (3,) [m, m, rad], omegadot_d (3,)
-    [m/s, m/s, rad/s]: (u (2n,) rad/s, damped, sigma_min [m], det_ATA_motion [m^2], A (n, 3), B (n, n)).
+    [m/s, m/s, rad/s], resolved inside the limits packed in ``common`` (controllers.base.resolve_with_common, as
+    Controller.compute): (u (2n,) rad/s, damped, sigma_min [m], det_ATA_motion [m^2], A (n, 3), B (n, n),
+    task scale, inputs saturated).
     Compiled callers only (the law is resolved at compile time, see the module docstring)."""
     raise NotImplementedError("law_command is called from compiled code only")
 
@@ -65,7 +67,8 @@ def _law_command(tag, common, floats, index_a, index_b, state, omega_d, omegadot
         A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
         u, damped, sigma_min, det_motion = command(tag, common, floats, index_a, index_b, state, omega, phi, v,
                                                    A, B)
-        return u, damped, sigma_min, det_motion, A, B
+        u, task_scale, saturated = resolve_with_common(u, phi, B, common)
+        return u, damped, sigma_min, det_motion, A, B, task_scale, saturated
     return impl
 
 

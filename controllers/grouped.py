@@ -6,11 +6,11 @@ rows of eq. (6) drive the head through the joints and its rolls are still,
 the other groups form the configuration group: their rolls absorb their rows,
     R u2s = A_s v - B_s u1.
 No null space is computed. When det(A_m^T A_m) of the motion group falls below ``threshold`` (0.001 m^2 in the
-paper) it becomes a configuration group and another group takes over: the one with the largest det(A_g^T A_g), and
-only if that is larger than the current group's (``takeover="best"``, default; without the second condition the
-motion group chatters every step once all groups are below the threshold), the next in order
-(``takeover="next"``), or the next in order whose det is at or above the threshold, the current group kept
-where none is (``takeover="cycle"``: the roles pass in one repeating order); see docs/paper-notes.md.
+paper) it becomes a configuration group and another group takes over: by default the next group in order whose
+det is at or above the threshold, the current group kept where none is (``takeover="cycle"``: the roles pass in
+one repeating order, section 5's "very regular" motion); or the one with the largest det(A_g^T A_g), only if that
+is larger than the current group's (``takeover="best"``: it chatters once every group nears the threshold); or
+the next in order whatever its det (``takeover="next"``); see docs/paper-notes.md, decision 6.
 Switching is decided only in :meth:`advance`, once per control step (compiled: :func:`grouped_switch`, which the
 compiled ideal rollout calls too). Groups are passed to the kernels as ``group_of: (n,) int64``, the 0-based group
 of each unit.
@@ -27,7 +27,7 @@ import numpy as np
 from controllers.base import C_LAMBDA_MAX, C_ROLL_RADIUS, C_SIGMA_THRESHOLD, Geometry
 from controllers.law import NO_INDEX, LawOptions, LawSpec, Packed
 from snake.core.jit import njit
-from snake.core.linalg import damped_pinv_kernel, gram_det3
+from snake.core.linalg import damped_pinv_kernel, wide3_gram_inverse
 
 __all__ = ["GroupedOptions", "validate_groups", "group_dets", "grouped_u", "grouped_switch", "LAW"]
 
@@ -66,12 +66,36 @@ def group_members(group_of: np.ndarray, group: int, inside: bool) -> np.ndarray:
 
 @njit
 def group_dets(A: np.ndarray, group_of: np.ndarray) -> np.ndarray:
-    """det(A_g^T A_g) [m^2] for every group g; A: (n, 3), group_of: (n,) int64 0-based group of each unit."""
+    """det(A_g^T A_g) [m^2] for every group g; A: (n, 3), group_of: (n,) int64 0-based group of each unit (the
+    arithmetic of snake.core.linalg.gram_det3 on each group's rows, accumulated in one pass over the units)."""
     n_groups = group_of.max() + 1
+    g = np.zeros((n_groups, 3, 3))
+    for i in range(A.shape[0]):
+        k = group_of[i]
+        for x in range(3):
+            for y in range(3):
+                g[k, x, y] += A[i, x] * A[i, y]
     dets = np.empty(n_groups)
-    for g in range(n_groups):
-        dets[g] = gram_det3(A[group_members(group_of, g, True)])
+    for k in range(n_groups):
+        dets[k] = (g[k, 0, 0] * (g[k, 1, 1] * g[k, 2, 2] - g[k, 1, 2] * g[k, 2, 1])
+                   - g[k, 0, 1] * (g[k, 1, 0] * g[k, 2, 2] - g[k, 1, 2] * g[k, 2, 0])
+                   + g[k, 0, 2] * (g[k, 1, 0] * g[k, 2, 1] - g[k, 1, 1] * g[k, 2, 0]))
     return dets
+
+
+@njit
+def motion_group_det(A: np.ndarray, group_of: np.ndarray, group: int) -> float:
+    """det(A_g^T A_g) [m^2] of one group: :func:`group_dets`' arithmetic on that group alone."""
+    g = np.zeros((3, 3))
+    for i in range(A.shape[0]):
+        if group_of[i] != group:
+            continue
+        for x in range(3):
+            for y in range(3):
+                g[x, y] += A[i, x] * A[i, y]
+    return (g[0, 0] * (g[1, 1] * g[2, 2] - g[1, 2] * g[2, 1])
+            - g[0, 1] * (g[1, 0] * g[2, 2] - g[1, 2] * g[2, 0])
+            + g[0, 2] * (g[1, 0] * g[2, 1] - g[1, 1] * g[2, 0]))
 
 
 @njit
@@ -84,9 +108,9 @@ def grouped_switch(A: np.ndarray, group_of: np.ndarray, motion_group: int, thres
     group in order; 2 "cycle": the next group in order whose det is at or above the threshold, the current
     group kept where none is).
     """
-    dets = group_dets(A, group_of)
-    if dets[motion_group] >= threshold:
+    if motion_group_det(A, group_of, motion_group) >= threshold:  # the usual case: only the motion group's det
         return motion_group
+    dets = group_dets(A, group_of)
     if takeover == 1:
         return (motion_group + 1) % dets.size
     if takeover == 2:
@@ -104,18 +128,41 @@ def grouped_u(v: np.ndarray, A: np.ndarray, B: np.ndarray, common: np.ndarray, g
     """Section 5 compiled, from v (3,) [m/s, m/s, rad/s], A (n, 3), B (n, n). Returns (u (2n,) rad/s, damped,
     sigma_min of B_m [m], det(A_m^T A_m) [m^2])."""
     n = B.shape[0]
-    m = group_members(group_of, motion_group, True)
-    s = group_members(group_of, motion_group, False)
-    Am = A[m]
-    P, sigma_min, damped = damped_pinv_kernel(B[m], common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
-    u1 = P @ (Am @ v)
+    size = 0
+    for i in range(n):
+        size += group_of[i] == motion_group
+    Bm = np.empty((size, n))
+    y = np.empty(size)  # A_m v
+    k = 0
+    for r in range(n):  # the motion group's rows, in order
+        if group_of[r] != motion_group:
+            continue
+        y[k] = A[r, 0] * v[0] + A[r, 1] * v[1] + A[r, 2] * v[2]
+        for j in range(n):
+            Bm[k, j] = B[r, j]
+        k += 1
     u = np.zeros(2 * n)
-    for k in range(n):
-        u[k] = u1[k]
-    u2s = (A[s] @ v - B[s] @ u1) / common[C_ROLL_RADIUS]
-    for k in range(s.size):
-        u[n + s[k]] = u2s[k]
-    return u, damped, sigma_min, gram_det3(Am)
+    fast = False
+    if size == 3:  # a group of 3 (the paper's): B_m^+ = X^T by the closed-form Gram inverse where that is safe
+        fast, X, _, sigma_min = wide3_gram_inverse(Bm, common[C_SIGMA_THRESHOLD])
+    if fast:
+        damped = False
+        for j in range(n):  # u1 = X^T y
+            u[j] = X[0, j] * y[0] + X[1, j] * y[1] + X[2, j] * y[2]
+    else:
+        P, sigma_min, damped = damped_pinv_kernel(Bm, common[C_SIGMA_THRESHOLD], common[C_LAMBDA_MAX])
+        u1 = P @ y
+        for j in range(n):
+            u[j] = u1[j]
+    R = common[C_ROLL_RADIUS]
+    for r in range(n):  # u2_s = (A_s v - B_s u1) / R on the configuration rows
+        if group_of[r] == motion_group:
+            continue
+        acc = A[r, 0] * v[0] + A[r, 1] * v[1] + A[r, 2] * v[2]
+        for j in range(n):
+            acc -= B[r, j] * u[j]
+        u[n + r] = acc / R
+    return u, damped, sigma_min, motion_group_det(A, group_of, motion_group)
 
 
 class GroupedTag(NamedTuple):
@@ -148,7 +195,7 @@ class GroupedOptions(LawOptions):
 
     groups: tuple[tuple[int, ...], ...] = ((1, 4, 7), (2, 5, 8), (3, 6, 9))
     threshold: float = 1e-3
-    takeover: str = "best"
+    takeover: str = "cycle"
 
     def __post_init__(self) -> None:
         if (isinstance(self.threshold, bool) or not isinstance(self.threshold, (int, float))

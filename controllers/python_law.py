@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from controllers.base import COMMON_SIZE, C_GAIN, ControlInfo, Geometry, TargetPath, check_gain, tracking_kernel
+from controllers.base import (ControlInfo, Geometry, SolveSettings, TargetPath, check_gain, common_parameters,
+                              tracking_kernel)
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import all_finite
 from snake.core.targets import LineTarget
@@ -81,8 +82,7 @@ class PythonLawController:
         self.geometry = geometry
         self.target = target if target is not None else LineTarget()
         self.gain = gain = check_gain(gain)
-        self._common = np.zeros(COMMON_SIZE)
-        self._common[C_GAIN:C_GAIN + 3] = gain
+        self._common = common_parameters(geometry, gain, SolveSettings())  # the gain for v; no limits
         self.state = -1
         self.switch_times: list[float] = []
         self.info = ControlInfo()

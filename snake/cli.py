@@ -7,7 +7,6 @@ this module (only ``snake/__main__.py`` does: ``tests/test_import_cycles.py``)."
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import importlib
 import json
 import os
@@ -70,8 +69,18 @@ def _load_scenario(argument: str):
     return get_scenario(argument), None
 
 
+def _shaping(args: argparse.Namespace, source):
+    """The command pipeline of a run or view: --pipeline's preset (else the scenario file's [pipeline] preset,
+    else default), the file's [pipeline] fields, then the pipeline flags given on the command line."""
+    from snake.scenarios.files import pipeline_settings_from
+
+    flags = {field: getattr(args, field, None) for field in ("start_ramp", "motor_rate_budget",
+                                                            "joint_limit_margin", "limits")}
+    table = dict(source.pipeline) if source is not None else {}
+    return pipeline_settings_from(table, args.pipeline, **flags)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    from snake.run.pipeline import PipelineSettings
     from snake.run.runner import BACKENDS, run_scenario
     from snake.scenarios.script import report_run
 
@@ -105,10 +114,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             t_end=args.t_end,
             show_contacts=args.show_contacts,
         )
-    shaping = PipelineSettings.bare() if args.pipeline == "bare" else PipelineSettings()
-    for field in ("start_ramp", "motor_rate_budget", "joint_limit_margin"):
-        if getattr(args, field) is not None:
-            shaping = dataclasses.replace(shaping, **{field: getattr(args, field)})
+    shaping = _shaping(args, source)
     results = run_scenario(
         scenario,
         backends,
@@ -140,6 +146,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
         overrides["terrain"] = args.terrain
     scenario, model = _scenario_and_model(scenario, source, args.geometry, overrides)
     check_rates(scenario.control_dt, model.timestep)
+    shaping = _shaping(args, source)
     options = ViewerOptions(
         speed=args.speed, ghost=not args.no_ghost, path=not args.no_path, stop_after=args.seconds
     )
@@ -148,7 +155,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
             "the live viewer needs a display (DISPLAY is unset); without one run it under a virtual X server: "
             f"xvfb-run -a python -m snake view {args.scenario} --seconds 1"
         )
-    report = view_live(LiveRun(scenario, model, ghost=options.ghost), options)
+    report = view_live(LiveRun(scenario, model, ghost=options.ghost, shaping=shaping), options)
     print(
         f"{scenario.name} view: {report.steps} control steps, {report.sim_time:.2f} s simulated in "
         f"{report.wall_time:.2f} s wall, {report.frames} frames ({report.paused_frames} paused), "
@@ -163,7 +170,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from snake.tools.convergence import convergence_study
 
     out = Path(args.dir)
-    metrics = compare_existing(out)
+    metrics = compare_existing(out, limits=args.limits)
     print(json.dumps(headline(metrics)))
     if args.convergence:
         report = convergence_study(out, progress=not args.quiet)
@@ -283,9 +290,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--pipeline",
         choices=("default", "bare"),
-        default="default",
         help="command shaping between the law and both backends: default (start ramp, joint range, motor "
-        "limit) or bare (the paper's model: none)",
+        "limit) or bare (the paper's model: none); default: a scenario file's [pipeline] preset, else default",
+    )
+    run.add_argument(
+        "--limits",
+        choices=("avoid", "clip"),
+        help="how the law meets the joint range: avoid (default: the law resolves its redundancy inside the "
+        "range, the head's task kept; docs/limits.md) or clip (the law unchanged, its joint rates cut)",
     )
     run.add_argument("--start-ramp", type=float, help="start-ramp length [s] of the pipeline (default 0.5)")
     run.add_argument(
@@ -330,6 +342,10 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--geometry", help="geometry preset paper or clear (default: the file's, else paper)")
     view.add_argument("--terrain", help="ground: flat (default), slope:DEG, rough:A[:WAVELENGTH[:SEED]], "
                       "steps:HEIGHT, pegs:SPACING (docs/terrain.md)")
+    view.add_argument("--pipeline", choices=("default", "bare"),
+                      help="command shaping: default or bare (default: the file's [pipeline] preset, else default)")
+    view.add_argument("--limits", choices=("avoid", "clip"),
+                      help="how the law meets the joint range: avoid (default) or clip (docs/limits.md)")
     view.add_argument("--no-ghost", action="store_true", help="do not draw the ideal snake")
     view.add_argument("--no-path", action="store_true", help="do not draw the desired head path")
     view.set_defaults(func=_cmd_view)
@@ -340,6 +356,8 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="rerun the MuJoCo side at half the timestep and report how much each metric moves",
     )
+    compare.add_argument("--limits", choices=("avoid", "clip"),
+                         help="check that DIR's logs were run with this joint-limit handling (docs/limits.md)")
     compare.add_argument("--quiet", action="store_true", help="no progress bar")
     compare.set_defaults(func=_cmd_compare)
     preview = sub.add_parser(

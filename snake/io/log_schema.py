@@ -59,6 +59,10 @@ COMMON: tuple[LogField, ...] = (
     LogField("motion_group", (), _I, "1", "the law's discrete state: 0-based motion group (grouped alternation), "
              "else -1"),
     LogField("det_ATA_motion", (), _F, "m^2", "det(A_m^T A_m) of the motion group (grouped alternation), else nan"),
+    LogField("task_scale", (), _F, "1", "share of the law's task D u its limit-aware resolution kept (1 = full "
+             "task; docs/limits.md)"),
+    LogField("limit_saturated", (), _I, "1", "inputs the limit-aware resolution saturated at their bounds (0: u is "
+             "the law's own)"),
 )
 
 #: the MuJoCo backend's own fields

@@ -54,7 +54,7 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
                   R, sigma_threshold, lambda_max, target_pose, target_rate, q, k_begin, k_end, n_samples, dt,
                   log_t, log_omega, log_omega_d, log_phi, log_gamma, log_u, log_u_applied, log_ramp, log_scale,
                   log_at_limit, log_omegadot, log_det, log_residual, log_damped, log_group, log_det_motion,
-                  switch_times, n_switches):
+                  log_task_scale, log_saturated, switch_times, n_switches):
     """Samples k_begin..k_end - 1 of a run of n_samples: advance, observe (log row k), RK4 step (not after the
     last sample). Rows go into the log_* arrays (first axis: sample), switch times into switch_times;
     target_pose, target_rate: :func:`target_table` of these samples (first axis: k - k_begin).
@@ -85,8 +85,8 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
             phi = qs[3:3 + n]
             gamma = qs[3 + n:]
             c = stage_column[s]
-            u, law_damped, _, det_motion, A, B = law_command(tag, common, floats, index_a, index_b, state,
-                                                             target_pose[row, c], target_rate[row, c], qs[:3], phi)
+            u, law_damped, _, det_motion, A, B, task_scale, saturated = law_command(
+                tag, common, floats, index_a, index_b, state, target_pose[row, c], target_rate[row, c], qs[:3], phi)
             finite = True
             for x in range(2 * n):
                 finite = finite and math.isfinite(u[x])
@@ -123,6 +123,8 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
             log_damped[k] = head_damped or law_damped
             log_group[k] = state
             log_det_motion[k] = det_motion
+            log_task_scale[k] = task_scale
+            log_saturated[k] = saturated
             if k == n_samples - 1:
                 return OK, k_end, q, state, n_switches, np.nan
         q = rk4_combine(q, dt, ks[0], ks[1], ks[2], ks[3])
@@ -178,6 +180,8 @@ def python_rollout_steps(controller: ShapedController, backend: KinematicBackend
             log["damped"][k] = bool(head_damped) or info.damped
             log["motion_group"][k] = info.motion_group
             log["det_ATA_motion"][k] = info.det_ATA_motion
+            log["task_scale"][k] = info.task_scale
+            log["limit_saturated"][k] = info.limit_saturated
             if k == n_samples - 1:
                 return OK, k_end, q, math.nan, None
         q = rk4_combine(q, dt, ks[0], ks[1], ks[2], ks[3])
@@ -276,7 +280,7 @@ def _batch_kernel(tag, members, common, floats, n_floats, index_a, n_a, index_b,
                   lo, hi, limit, shell, C, reuse, l, R, sigma_threshold, lambda_max, target_pose, target_rate, q0,
                   n_samples, dt, log_t, log_omega, log_omega_d, log_phi, log_gamma, log_u, log_u_applied, log_ramp,
                   log_scale, log_at_limit, log_omegadot, log_det, log_residual, log_damped, log_group,
-                  log_det_motion, switch_times, n_switches, status, filled):
+                  log_det_motion, log_task_scale, log_saturated, switch_times, n_switches, status, filled):
     """Runs members (int64 indices into the first axis of every other array) of the law of ``tag``."""
     for j in prange(members.size):
         b = members[j]
@@ -286,7 +290,7 @@ def _batch_kernel(tag, members, common, floats, n_floats, index_a, n_a, index_b,
             sigma_threshold, lambda_max, target_pose[b], target_rate[b], q0[b].copy(), 0, n_samples, n_samples, dt,
             log_t[b], log_omega[b], log_omega_d[b], log_phi[b], log_gamma[b], log_u[b], log_u_applied[b],
             log_ramp[b], log_scale[b], log_at_limit[b], log_omegadot[b], log_det[b], log_residual[b],
-            log_damped[b], log_group[b], log_det_motion[b], switch_times[b], 0)
+            log_damped[b], log_group[b], log_det_motion[b], log_task_scale[b], log_saturated[b], switch_times[b], 0)
         status[b] = st
         filled[b] = fi
         n_switches[b] = ns
@@ -318,6 +322,9 @@ def batched_ideal_rollouts(laws: Sequence, initial_states: Sequence[np.ndarray],
     n = (q0.shape[1] - 3) // 2
     if q0.shape[1] != 3 + 2 * n or any(law.n_units != n for law in laws):
         raise ValueError(f"every law and initial state must have the same n units, got state size {q0.shape[1]}")
+    limits = pipeline.law_limits()
+    for law in laws:  # as ShapedController does: each law resolves its u inside the pipeline's limits
+        law.limits = limits
     args = [_law_arguments(law) for law in laws]
     kinds = [type(a[0]) for a in args]
     common = np.array([a[1] for a in args])

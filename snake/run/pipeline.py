@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.base import Controller
+from controllers.limits import LIMIT_MODES, LimitSettings
 from snake.core.jit import njit
 from snake.core.kinematics import joint_angles_kernel
 from snake.model.bend_range import collision_free_range
@@ -64,11 +65,16 @@ class PipelineSettings:
         lag behind the desired state (20 % of 5 rad/s corrects 0.05 rad at the servo's 20 1/s). With 1.0 the
         motors saturate while the joints lag and fig10's units tip by 2.8 deg in its first second; with 0.8 its
         whole 60 s run stays within 1.8 deg (docs/paper-notes.md, "Motor rate limit").
+
+    limits: ``avoid`` (default): the law resolves its redundancy inside the joint range and the motor budget
+        (controllers.limits: saturation in the null space of eq. (7), the task D u kept); ``clip``: the law's u
+        unchanged, the joint range met by step 2's cut alone (eq. (7) broken where it cuts).
     """
 
     start_ramp: float = 0.5
     joint_limit_margin: float | None = 0.35
     motor_rate_budget: float | None = 0.8
+    limits: str = "avoid"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.start_ramp) and self.start_ramp >= 0.0):
@@ -79,11 +85,15 @@ class PipelineSettings:
         budget = self.motor_rate_budget
         if budget is not None and not (math.isfinite(budget) and 0.0 < budget <= 1.0):
             raise ValueError(f"PipelineSettings.motor_rate_budget={budget!r}: need None or a share in (0, 1]")
+        if self.limits not in LIMIT_MODES:
+            raise ValueError(f"PipelineSettings.limits={self.limits!r}: need one of {', '.join(LIMIT_MODES)}")
 
     @classmethod
-    def bare(cls) -> PipelineSettings:
-        """No shaping at all: the backends receive the law's u unchanged (the paper's model)."""
-        return cls(start_ramp=0.0, joint_limit_margin=None, motor_rate_budget=None)
+    def bare(cls, limits: str = "avoid") -> PipelineSettings:
+        """No shaping at all: the backends receive the law's u unchanged (the paper's model). With
+        ``limits="avoid"`` the law keeps its joints inside the decoupling's +-pi/2 (the paper's eps and xi
+        adjusted to the relative-angle limits, controllers.limits); ``"clip"``: the unadjusted law."""
+        return cls(start_ramp=0.0, joint_limit_margin=None, motor_rate_budget=None, limits=limits)
 
 
 @njit
@@ -119,6 +129,10 @@ def motor_rates_kernel(phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: flo
     phi (n,) rad, world rolls gamma (n,) rad: eq. (1)-(3) at both ends, differenced, then the coupled drive C."""
     return motor_rates_from(joint_angles_kernel(phi, gamma, shell), phi, gamma, u, h, shell, C)
 
+
+DECOUPLING_MARGIN = 0.05
+"""rad: on the bare model (no joint range of the pipeline) the law's joints stay this far inside +-pi/2, where the
+decoupling of eq. (2)-(3) ends (:meth:`CommandPipeline.law_limits`)."""
 
 BOUND_MAX_YAW = 1.4
 """rad: :func:`motor_rate_bound` gives up (returns inf) where a joint's yaw reaches this over the step; its
@@ -265,6 +279,24 @@ class CommandPipeline:
                               self.params.layout == "shell", np.ascontiguousarray(self._coupling, dtype=np.float64))
         return self._compiled
 
+    def law_limits(self) -> LimitSettings | None:
+        """The limits a law resolves its redundancy inside (controllers.limits), None with ``limits="clip"`` or
+        for a robot without rolls (the wheeled twin: no roll can take over a saturated joint's motion).
+
+        Range: the pipeline's joint range (step 2) where it has one; on the bare model the decoupling's range,
+        min(yaw range, +-pi/2) shrunk by DECOUPLING_MARGIN (beyond pi/2 eq. (2) flips the pitch by pi). Rate:
+        motor_rate_budget * ctrl_limit on every joint and roll rate (inf without a motor limit); the coupled
+        drive's motor rates stay step 3's to check (a limit the law does not see)."""
+        if self.settings.limits == "clip" or self.params.robot != "omni":
+            return None
+        lo, hi = self.joint_range
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            lo = max(self.params.yaw_range[0], -math.pi / 2) + DECOUPLING_MARGIN
+            hi = min(self.params.yaw_range[1], math.pi / 2) - DECOUPLING_MARGIN
+        budget = self.settings.motor_rate_budget
+        rate = math.inf if budget is None else budget * self.params.ctrl_limit
+        return LimitSettings(lo=lo, hi=hi, rate_limit=rate)
+
     def ramp(self, t: float) -> float:
         """Start-ramp factor r(t) in [0, 1] at time t s (1 without a ramp)."""
         return float(start_ramp_factor(float(t), float(self.settings.start_ramp)))
@@ -298,6 +330,8 @@ class ShapedController:
         self.law = law
         self.pipeline = pipeline
         self.last: ShapedCommand | None = None
+        if hasattr(law, "limits"):  # a compiled law resolves its redundancy inside the pipeline's limits
+            law.limits = pipeline.law_limits()
 
     @property
     def geometry(self):  # noqa: ANN201  (controllers.base.Geometry)

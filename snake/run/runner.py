@@ -259,13 +259,20 @@ def load_config(out_dir: str | os.PathLike) -> tuple[Scenario, ModelParams | Non
 
 
 def pipeline_settings_of(config: dict) -> PipelineSettings:
-    """The command-pipeline settings recorded in a run's config.json (its ``pipeline`` entry)."""
-    return PipelineSettings(**config["pipeline"])
+    """The command-pipeline settings recorded in a run's config.json (its ``pipeline`` entry); a run recorded
+    before the ``limits`` setting existed clipped its joints (``limits="clip"``)."""
+    return PipelineSettings(**{"limits": "clip", **config["pipeline"]})
 
 
-def compare_existing(out_dir: str | os.PathLike) -> dict:
-    """Recompute DIR/comparison.json and .png from the logs of a finished `run --backend both`."""
-    scenario, model, _, _ = load_config(out_dir)
+def compare_existing(out_dir: str | os.PathLike, limits: str | None = None) -> dict:
+    """Recompute DIR/comparison.json and .png from the logs of a finished `run --backend both`; ``limits``
+    (avoid or clip, None: any) must be how those logs were run (ValueError otherwise: compare reads the logs,
+    it does not rerun them)."""
+    scenario, model, _, config = load_config(out_dir)
+    recorded = pipeline_settings_of(config).limits
+    if limits is not None and limits != recorded:
+        raise ValueError(f"{out_dir} was run with --limits {recorded}, not {limits}: rerun it with `python -m snake "
+                         f"run {scenario.name} --backend both --limits {limits} --out {out_dir} --force`")
     model = model or model_params_for(scenario)
     return compare_dir(
         out_dir,

@@ -125,6 +125,7 @@ def step_loop(scenario: Scenario, backend: Backend, controller: ShapedController
             "det_ATA": record.det_ATA,
             "residual": record.residual, "damped": record.damped,
             "motion_group": controller.info.motion_group, "det_ATA_motion": controller.info.det_ATA_motion,
+            "task_scale": controller.info.task_scale, "limit_saturated": controller.info.limit_saturated,
             **record.extra,
         }
         if not buffers:

@@ -38,6 +38,7 @@ from controllers import LAWS, is_law_reference, resolve_law
 from controllers.base import Geometry
 from snake.core.targets import make_target
 from snake.model.params import GEOMETRIES, ModelParams
+from snake.run.pipeline import PipelineSettings
 from snake.scenarios.catalog import SCENARIOS, ControllerSpec, Scenario, paper_initial_angles
 
 __all__ = [
@@ -66,7 +67,10 @@ TOP_LEVEL_KEYS = {
     "target": "table: the desired head path omega_d(t) (snake.core.targets)",
     "controller": "table: law and its options",
     "model": "table: geometry (a preset of snake.model.params.GEOMETRIES) and ModelParams fields",
+    "pipeline": "table: preset (default or bare) and PipelineSettings fields (start_ramp, joint_limit_margin, "
+                "motor_rate_budget, limits); \"none\" for a field that may be None",
 }
+PIPELINE_PRESETS = ("default", "bare")
 _GEOMETRY_KEYS = ("n_units", "half_length", "roll_radius")  # ModelParams fields that are also Geometry's
 
 
@@ -81,6 +85,13 @@ class ScenarioFile:
     model: tuple[tuple[str, Any], ...] = ()
     geometry_preset: str | None = None  # [model] geometry
     roll_radius_given: bool = False  # [model] roll_radius
+    pipeline: tuple[tuple[str, Any], ...] = ()  # [pipeline] keys, preset included
+
+    def pipeline_settings(self, preset: str | None = None, **overrides: Any) -> PipelineSettings:
+        """The command pipeline (snake.run.pipeline.PipelineSettings) of this file: preset ``preset`` (else the
+        file's [pipeline] preset, else "default"), then the file's [pipeline] fields, then ``overrides``
+        (the command line's flags)."""
+        return pipeline_settings_from(dict(self.pipeline), preset, **overrides)
 
     def resolve(self, geometry: str | None = None, **overrides: Any) -> tuple[Scenario, ModelParams]:
         """(scenario, MuJoCo model) with geometry preset ``geometry`` (else the file's [model] geometry, else
@@ -105,6 +116,18 @@ class ScenarioFile:
     def to_dict(self) -> dict[str, str]:
         """What config.json records: the path and the file's full content."""
         return {"path": self.source, "content": self.text}
+
+
+def pipeline_settings_from(table: dict[str, Any], preset: str | None = None,
+                           **overrides: Any) -> PipelineSettings:
+    """PipelineSettings of a [pipeline] table's keys (preset and fields), preset ``preset`` taking precedence
+    over the table's, then ``overrides`` (None values ignored)."""
+    fields = {k: v for k, v in table.items() if k != "preset"}
+    chosen = preset or table.get("preset", "default")
+    if chosen not in PIPELINE_PRESETS:
+        raise ValueError(f"pipeline preset must be one of {', '.join(PIPELINE_PRESETS)}, got {chosen!r}")
+    base = PipelineSettings.bare() if chosen == "bare" else PipelineSettings()
+    return dataclasses.replace(base, **{**fields, **{k: v for k, v in overrides.items() if v is not None}})
 
 
 def is_scenario_file(argument: str) -> bool:
@@ -244,8 +267,9 @@ def _build(table: dict[str, Any], source: str, name: str, text: str, base_dir: P
         law = changes.get("controller", base.controller if base else None).law
         text = " ".join(str(exc).split())
         raise _KeyError(f"controller: law {law} failed to start: {type(exc).__name__}: {text[:200]}") from None
+    pipeline = _pipeline_table(table.get("pipeline", {}))
     file = ScenarioFile(source=source, text=text, scenario=scenario, model=tuple(sorted(model.items())),
-                        geometry_preset=preset, roll_radius_given=roll_radius_given)
+                        geometry_preset=preset, roll_radius_given=roll_radius_given, pipeline=pipeline)
     try:
         file.model_params()
     except ValueError as exc:  # ModelParams' own range checks ("ModelParams.kv = ... is invalid: allowed ...")
@@ -292,6 +316,33 @@ def _model_table(table: Any) -> list[tuple[str, Any]]:
             )
         out.append((key, _convert(f"model.{key}", value, hints[key])))
     return out
+
+
+def _pipeline_table(table: Any) -> tuple[tuple[str, Any], ...]:
+    """[pipeline] keys: preset ("default" or "bare") and PipelineSettings fields ("none" for None), checked by
+    building the settings."""
+    if not isinstance(table, dict):
+        raise _KeyError(f"pipeline must be a table of preset and PipelineSettings fields, got {table!r}")
+    fields = {f.name for f in dataclasses.fields(PipelineSettings)}
+    hints = typing.get_type_hints(PipelineSettings)
+    out = {}
+    for key, value in table.items():
+        if key == "preset":
+            if value not in PIPELINE_PRESETS:
+                raise _KeyError(f"pipeline.preset must be one of {', '.join(map(repr, PIPELINE_PRESETS))}, "
+                                f"got {value!r}")
+            out[key] = value
+        elif key in fields:
+            may_be_none = type(None) in typing.get_args(hints[key])
+            out[key] = None if value == "none" and may_be_none else _convert(f"pipeline.{key}", value, hints[key])
+        else:
+            raise _KeyError(f"pipeline.{key} is not a pipeline setting (unknown key); allowed: preset, "
+                            f"{', '.join(sorted(fields))}")
+    try:
+        pipeline_settings_from(out)
+    except ValueError as exc:  # PipelineSettings' own checks ("PipelineSettings.start_ramp=... : need ...")
+        raise _KeyError("pipeline." + str(exc).removeprefix("PipelineSettings.")) from None
+    return tuple(sorted(out.items()))
 
 
 def _controller(table: Any, base: ControllerSpec | None, base_dir: Path) -> ControllerSpec:

@@ -195,8 +195,7 @@ def _law_calls(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d
     for _ in range(reps):
         g = law_advance(tag, common, floats, index_a, index_b, state, omega, phi)
         for _ in range(4):
-            u, _, _, _, _, _ = law_command(tag, common, floats, index_a, index_b, g, omega_d, omegadot_d, omega,
-                                           phi)
+            u = law_command(tag, common, floats, index_a, index_b, g, omega_d, omegadot_d, omega, phi)[0]
             acc += u[0]
     return acc
 

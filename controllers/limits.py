@@ -1,0 +1,272 @@
+"""Limit-aware redundancy resolution: every law's u kept inside the joints' range and the motors' rate limit
+while eq. (7), A omegadot = D u, keeps the law's right-hand side exactly (docs/limits.md derives and measures it).
+
+A law of the paper returns u = [thetadot; gammadot] (2n,) rad/s with D u = A w, w the head motion it commands
+(w = v for the exact laws). Clipping u afterwards (the command pipeline's joint range) breaks that equation: the
+head leaves the target and the cut joints freeze at the boundary. Here instead the law's u is the *preferred*
+solution of the task D u = x, x = D u_law, and the joint bounds are met by **saturation in the null space**
+(Flacco, De Luca and Khatib, "Control of redundant robots under hard joint constraints: saturation in the null
+space", IEEE T-RO 31(3), 2015, Algorithm 1 with the law's u as the null-space velocity):
+
+    u = u_N + (D W)^+ (s x - D u_N),
+
+W the diagonal selection of the inputs still free, u_N the law's u with every saturated input set to its bound,
+s in [0, 1] the task scale. Starting from W = I (u = u_law exactly), the input that limits the task scale most is
+saturated, one at a time, until u is inside its bounds. D = [B, R E] keeps full row rank n as long as the rolls
+are free (the roll columns R E alone span every row), so every joint can be saturated and s stays 1: the range
+of the joints never scales the task. Only a roll rate bound (the motors' rate budget) can make the task
+infeasible; then s < 1 is the largest scale the saturated set admits (Flacco's s*), and the run logs it
+(``task_scale``). (D W)^+ = (D W)^T (D W W D^T)^-1 with the n x n Gram matrix B_F B_F^T + R^2 E_F, F the free
+inputs: positive definite while a roll is free in every row, factorised by Cholesky.
+
+The bounds are velocity dampers of the position range (Faverjon and Tournassoud 1987, the position limits of
+Flacco's bounds): joint i may move at most at ``damper`` times its distance to the range shrunk by ``buffer``,
+
+    lower_i = damper (lo + buffer - phi_i),  upper_i = damper (hi - buffer - phi_i),
+
+each clipped to +-rate_limit (the rolls: +-rate_limit). Inside the shrunk range a joint may approach its edge
+only exponentially (time constant 1 / damper); in the buffer between the shrunk range and the range itself the
+bounds pull it back inwards, so a joint the law pushes outwards settles inside the buffer, never at the range.
+
+This is the paper's "eps and xi adjusted according to the limits on the relative angles" (section 4) in general
+form: where eq. (11)'s null-space pull eps eta would carry a joint out of the range it is replaced by the joint's
+bound, and the part of the motion the saturated joints no longer deliver goes to the other joints and the rolls
+(a larger xi, joint by joint instead of one number). The range is the paper's +-pi/2 (the yaw joint and the
+decoupling of eq. (2)-(3)) on the paper's bare model and the robot's collision-free bend with the pipeline
+(snake.run.pipeline.CommandPipeline.law_limits).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from snake.core.jit import njit
+
+__all__ = ["LIMIT_MODES", "LimitSettings", "joint_rate_bounds", "saturate_in_null_space", "DEFAULT_BUFFER",
+           "DEFAULT_DAMPER"]
+
+LIMIT_MODES = ("avoid", "clip")
+"""How a law meets the joint range: ``avoid`` (this module: inside the law, eq. (7) kept) or ``clip`` (the law
+unchanged; the command pipeline cuts the joint rates at the range, eq. (7) broken where it does)."""
+
+DEFAULT_BUFFER = 0.05
+"""rad: how far inside the range a joint the law pushes outwards settles (the bounds pull it back from there).
+At the paper geometry's 39.6 deg collision-free bend this keeps 2.9 deg between neighbouring rings."""
+
+DEFAULT_DAMPER = 5.0
+"""1/s: a joint approaches the shrunk range's edge with this rate constant at most (time constant 0.2 s, 20
+control steps of the paper's 0.01 s, so the bound changes smoothly over the steps and the RK4 stages)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class LimitSettings:
+    """The limits a law resolves its redundancy inside (module docstring).
+
+    lo, hi: rad, the joints' range (lo < hi; infinite: none); buffer: rad in [0, (hi - lo) / 2), how far inside
+    it a pushed joint settles; damper: 1/s > 0, the velocity damper's rate constant; rate_limit: rad/s > 0 on
+    every joint and roll rate (inf: none).
+    """
+
+    lo: float
+    hi: float
+    buffer: float = DEFAULT_BUFFER
+    damper: float = DEFAULT_DAMPER
+    rate_limit: float = math.inf
+
+    def __post_init__(self) -> None:
+        if math.isnan(self.lo) or math.isnan(self.hi) or not self.lo < self.hi:
+            raise ValueError(f"LimitSettings.lo={self.lo!r}, hi={self.hi!r} rad: need lo < hi")
+        width = self.hi - self.lo
+        if not (math.isfinite(self.buffer) and 0.0 <= self.buffer and 2.0 * self.buffer < width):
+            raise ValueError(f"LimitSettings.buffer={self.buffer!r} rad: need 0 <= buffer < (hi - lo) / 2")
+        if not (math.isfinite(self.damper) and self.damper > 0.0):
+            raise ValueError(f"LimitSettings.damper={self.damper!r} 1/s: need a finite value > 0")
+        if math.isnan(self.rate_limit) or not self.rate_limit > 0.0:
+            raise ValueError(f"LimitSettings.rate_limit={self.rate_limit!r} rad/s: need a value > 0 (inf: none)")
+
+    def packed(self) -> tuple[float, float, float, float, float]:
+        """(lo, hi, buffer, damper, rate_limit): the entries of the law's packed common parameters."""
+        return float(self.lo), float(self.hi), float(self.buffer), float(self.damper), float(self.rate_limit)
+
+
+@njit
+def joint_rate_bounds(phi: np.ndarray, lo: float, hi: float, buffer: float, damper: float,
+                      rate_limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds (lower (2n,), upper (2n,)) rad/s on u = [thetadot; gammadot] at the shape phi (n,) rad: the
+    velocity dampers of the joints' range [lo, hi] rad shrunk by ``buffer`` rad, rate constant ``damper`` 1/s,
+    and +-rate_limit rad/s on every input (module docstring). lower <= upper everywhere."""
+    n = phi.size
+    lower = np.empty(2 * n)
+    upper = np.empty(2 * n)
+    for i in range(n):
+        a = damper * (lo + buffer - phi[i]) if math.isfinite(lo) else -math.inf
+        b = damper * (hi - buffer - phi[i]) if math.isfinite(hi) else math.inf
+        a = min(max(a, -rate_limit), rate_limit)
+        b = min(max(b, -rate_limit), rate_limit)
+        lower[i] = min(a, b)
+        upper[i] = max(a, b)
+        lower[n + i] = -rate_limit
+        upper[n + i] = rate_limit
+    return lower, upper
+
+
+@njit
+def _drive_product(B: np.ndarray, R: float, u: np.ndarray) -> np.ndarray:
+    """D u (n,) for D = [B, R E] (eq. (7)); B (n, n) lower triangular, u (2n,)."""
+    n = B.shape[0]
+    out = np.empty(n)
+    for r in range(n):
+        acc = R * u[n + r]
+        for j in range(r + 1):
+            acc += B[r, j] * u[j]
+        out[r] = acc
+    return out
+
+
+@njit
+def _free_gram_factor(B: np.ndarray, R: float, free: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Cholesky factor L (n, n) of D W D^T = B_F B_F^T + R^2 E_F (F: the free inputs, free (2n,) bool), and
+    whether it is positive definite (relative pivot tolerance 1e-12 of the largest diagonal entry)."""
+    n = B.shape[0]
+    G = np.zeros((n, n))
+    for r in range(n):
+        for c in range(r + 1):
+            acc = 0.0
+            for j in range(c + 1):  # B lower triangular: B[c, j] = 0 for j > c
+                if free[j]:
+                    acc += B[r, j] * B[c, j]
+            G[r, c] = acc
+        if free[n + r]:
+            G[r, r] += R * R
+    top = 0.0
+    for r in range(n):
+        top = max(top, G[r, r])
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = G[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 1e-12 * top:
+            return L, False
+        L[j, j] = math.sqrt(d)
+        for i in range(j + 1, n):
+            acc = G[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / L[j, j]
+    return L, True
+
+
+@njit
+def _free_pinv_apply(B: np.ndarray, R: float, free: np.ndarray, L: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(D W)^+ r (2n,) = W D^T (D W D^T)^-1 r, with L the Cholesky factor of :func:`_free_gram_factor`."""
+    n = B.shape[0]
+    y = np.empty(n)
+    for i in range(n):  # L y = r
+        acc = r[i]
+        for k in range(i):
+            acc -= L[i, k] * y[k]
+        y[i] = acc / L[i, i]
+    for i in range(n - 1, -1, -1):  # L^T y = y
+        acc = y[i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * y[k]
+        y[i] = acc / L[i, i]
+    out = np.zeros(2 * n)
+    for j in range(n):
+        if free[j]:
+            acc = 0.0
+            for row in range(j, n):
+                acc += B[row, j] * y[row]
+            out[j] = acc
+        if free[n + j]:
+            out[n + j] = R * y[j]
+    return out
+
+
+@njit
+def _largest_scale(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray, free: np.ndarray) -> float:
+    """Flacco et al.'s task scaling factor: with u = s a + b, the largest s in [0, 1] that keeps every free input
+    inside [lower, upper]; 0 where none does (b itself out of bounds)."""
+    s_max = 1.0
+    s_min = 0.0
+    for i in range(a.size):
+        if not free[i]:
+            continue
+        if abs(a[i]) > 1e-300:
+            lo_i = (lower[i] - b[i]) / a[i]
+            hi_i = (upper[i] - b[i]) / a[i]
+            if a[i] < 0.0:
+                lo_i, hi_i = hi_i, lo_i
+            s_max = min(s_max, hi_i)
+            s_min = max(s_min, lo_i)
+        elif not lower[i] <= b[i] <= upper[i]:
+            return 0.0
+    return s_max if s_min <= s_max and s_max >= 0.0 else 0.0
+
+
+@njit
+def saturate_in_null_space(u_law: np.ndarray, B: np.ndarray, R: float, lower: np.ndarray,
+                           upper: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """The law's u (2n,) rad/s moved inside [lower, upper] (2n,) rad/s with D u = s D u_law (eq. (7), D = [B, R E],
+    B (n, n) m, R m): saturation in the null space (module docstring) with u_law as the null-space velocity.
+    Returns (u (2n,) rad/s, task scale s in [0, 1], inputs saturated). u_law itself (s = 1, 0 saturated) where it
+    is already inside its bounds.
+
+    Each pass saturates the input that is furthest out of its bounds at its bound and solves the task with the
+    others (Flacco et al. saturate the one that limits the task scale most; here the law's u, the null-space
+    velocity, may itself be out of bounds, where that choice is undefined). Where saturating it would leave the
+    free inputs unable to span eq. (7)'s rows, the pass before is kept with the task scaled to the largest s that
+    keeps its free inputs inside (Flacco's task scaling); whatever is still out of bounds then is clipped.
+    """
+    size = u_law.size
+    inside = True
+    for i in range(size):
+        inside = inside and lower[i] <= u_law[i] <= upper[i]
+    if inside:
+        return u_law, 1.0, 0
+    x = _drive_product(B, R, u_law)
+    free = np.ones(size, dtype=np.bool_)
+    u_null = u_law.copy()
+    scale = 1.0
+    saturated = 0
+    best_scale = -1.0  # Flacco's s*: the best task scale of the passes so far, with its free set
+    best_u = u_law.copy()
+    L, ok = _free_gram_factor(B, R, free)
+    u = u_law.copy()
+    for _ in range(size + 1):  # each pass saturates one input or ends; rank runs out before all are
+        u = u_null + _free_pinv_apply(B, R, free, L, x - _drive_product(B, R, u_null))
+        worst = -1
+        excess = 0.0
+        for i in range(size):
+            out = max(u[i] - upper[i], lower[i] - u[i])
+            if out > excess:
+                excess = out
+                worst = i
+        if worst < 0:
+            break
+        fixed = np.zeros(size)  # Flacco's u_N: the saturated inputs at their bounds, the free ones at 0
+        for i in range(size):
+            if not free[i]:
+                fixed[i] = u_null[i]
+        a = _free_pinv_apply(B, R, free, L, x)
+        b = fixed - _free_pinv_apply(B, R, free, L, _drive_product(B, R, fixed))
+        s_fit = _largest_scale(a, b, lower, upper, free)
+        if s_fit > best_scale:
+            best_scale = s_fit
+            best_u = b + s_fit * a
+        free[worst] = False
+        L_next, ok = _free_gram_factor(B, R, free)
+        if not ok:  # no free input left to take the task over in some row: the best scaled pass
+            scale = best_scale
+            u = best_u
+            break
+        L = L_next
+        u_null[worst] = upper[worst] if u[worst] > upper[worst] else lower[worst]
+        saturated += 1
+    for i in range(size):  # what no free input could absorb: the bounds win
+        u[i] = min(max(u[i], lower[i]), upper[i])
+    return u, scale, saturated
