@@ -22,7 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from controllers.limits import LimitSettings, joint_rate_bounds, saturate_in_null_space
+from controllers.limits import LimitSettings, resolve_in_limits
 from snake.core.angles import wrap_angle_scalar
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
@@ -158,16 +158,17 @@ def common_parameters(geometry: Geometry, gain: np.ndarray, solve: SolveSettings
 
 @njit
 def resolve_with_common(u: np.ndarray, phi: np.ndarray, B: np.ndarray, common: np.ndarray):
-    """The law's u (2n,) rad/s resolved inside the limits packed in ``common`` (controllers.limits: saturation
-    in the null space of eq. (7)'s D at the shape phi (n,) rad, B (n, n) m): (u (2n,) rad/s, task scale in
-    [0, 1], inputs saturated). u itself, 1, 0 where ``common`` holds no limits."""
+    """The law's u (2n,) rad/s resolved inside the limits packed in ``common`` (controllers.limits.resolve_in_limits:
+    saturation in the null space of eq. (7)'s D at the shape phi (n,) rad, B (n, n) m, then the roll-rate
+    scale): (u (2n,) rad/s, task scale in [0, 1], inputs saturated). u itself, 1, 0 where ``common`` holds no
+    limits."""
     lo = common[C_LIMIT_LO]
     hi = common[C_LIMIT_HI]
     rate = common[C_LIMIT_RATE]
     if not (math.isfinite(lo) or math.isfinite(hi) or math.isfinite(rate)):
         return u, 1.0, 0
-    lower, upper = joint_rate_bounds(phi, lo, hi, common[C_LIMIT_BUFFER], common[C_LIMIT_DAMPER], rate)
-    return saturate_in_null_space(u, B, common[C_ROLL_RADIUS], lower, upper)
+    return resolve_in_limits(u, phi, B, common[C_ROLL_RADIUS], lo, hi, common[C_LIMIT_BUFFER],
+                             common[C_LIMIT_DAMPER], rate)
 
 
 @dataclass

@@ -14,9 +14,10 @@ W the diagonal selection of the inputs still free, u_N the law's u with every sa
 s in [0, 1] the task scale. Starting from W = I (u = u_law exactly), the input that limits the task scale most is
 saturated, one at a time, until u is inside its bounds. D = [B, R E] keeps full row rank n as long as the rolls
 are free (the roll columns R E alone span every row), so every joint can be saturated and s stays 1: the range
-of the joints never scales the task. Only a roll rate bound (the motors' rate budget) can make the task
-infeasible; then s < 1 is the largest scale the saturated set admits (Flacco's s*), and the run logs it
-(``task_scale``). (D W)^+ = (D W)^T (D W W D^T)^-1 with the n x n Gram matrix B_F B_F^T + R^2 E_F, F the free
+of the joints never scales the task. The rolls are left free: where a roll rate passes the rate limit the whole
+u is scaled down, direction kept (a roll-only law keeps its rigid shape, no joint is recruited), and the run
+logs the scale (``task_scale``). (With bounded inputs whose saturation would cost rank, the task scale is
+Flacco's s*, the largest scale the passes admit; the joints alone never reach that case.) (D W)^+ = (D W)^T (D W W D^T)^-1 with the n x n Gram matrix B_F B_F^T + R^2 E_F, F the free
 inputs: positive definite while a roll is free in every row, factorised by Cholesky.
 
 The bounds are velocity dampers of the position range (Faverjon and Tournassoud 1987, the position limits of
@@ -45,8 +46,8 @@ import numpy as np
 
 from snake.core.jit import njit
 
-__all__ = ["LIMIT_MODES", "LimitSettings", "joint_rate_bounds", "saturate_in_null_space", "DEFAULT_BUFFER",
-           "DEFAULT_DAMPER"]
+__all__ = ["LIMIT_MODES", "LimitSettings", "joint_rate_bounds", "saturate_in_null_space", "resolve_in_limits",
+           "DEFAULT_BUFFER", "DEFAULT_DAMPER"]
 
 LIMIT_MODES = ("avoid", "clip")
 """How a law meets the joint range: ``avoid`` (this module: inside the law, eq. (7) kept) or ``clip`` (the law
@@ -95,9 +96,9 @@ class LimitSettings:
 @njit
 def joint_rate_bounds(phi: np.ndarray, lo: float, hi: float, buffer: float, damper: float,
                       rate_limit: float) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds (lower (2n,), upper (2n,)) rad/s on u = [thetadot; gammadot] at the shape phi (n,) rad: the
-    velocity dampers of the joints' range [lo, hi] rad shrunk by ``buffer`` rad, rate constant ``damper`` 1/s,
-    and +-rate_limit rad/s on every input (module docstring). lower <= upper everywhere."""
+    """Bounds (lower (2n,), upper (2n,)) rad/s on u = [thetadot; gammadot] at the shape phi (n,) rad: on the
+    joints the velocity dampers of their range [lo, hi] rad shrunk by ``buffer`` rad, rate constant ``damper``
+    1/s, within +-rate_limit rad/s; the rolls unbounded (module docstring). lower <= upper everywhere."""
     n = phi.size
     lower = np.empty(2 * n)
     upper = np.empty(2 * n)
@@ -108,9 +109,32 @@ def joint_rate_bounds(phi: np.ndarray, lo: float, hi: float, buffer: float, damp
         b = min(max(b, -rate_limit), rate_limit)
         lower[i] = min(a, b)
         upper[i] = max(a, b)
-        lower[n + i] = -rate_limit
-        upper[n + i] = rate_limit
+        lower[n + i] = -math.inf  # the rolls' rate limit scales the task (resolve_in_limits), it saturates nothing
+        upper[n + i] = math.inf
     return lower, upper
+
+
+@njit
+def resolve_in_limits(u_law: np.ndarray, phi: np.ndarray, B: np.ndarray, R: float, lo: float, hi: float,
+                      buffer: float, damper: float, rate_limit: float) -> tuple[np.ndarray, float, int]:
+    """The law's u (2n,) rad/s resolved inside the limits (module docstring): the joints saturated in the null
+    space of eq. (7) inside their dampers and +-rate_limit (:func:`saturate_in_null_space`; the rolls free, so
+    the task is kept whole), then the whole u scaled down, direction kept, where a roll rate passes
+    rate_limit rad/s (the task scale). phi: (n,) rad; B: (n, n) m; R: m. Returns (u, task scale, saturated)."""
+    lower, upper = joint_rate_bounds(phi, lo, hi, buffer, damper, rate_limit)
+    u, scale, saturated = saturate_in_null_space(u_law, B, R, lower, upper)
+    n = phi.size
+    peak = 0.0
+    for i in range(n, 2 * n):
+        peak = max(peak, abs(u[i]))
+    if peak > rate_limit:
+        shrink = rate_limit / peak
+        if u is u_law:
+            u = u_law.copy()
+        for i in range(2 * n):
+            u[i] *= shrink
+        scale *= shrink
+    return u, scale, saturated
 
 
 @njit

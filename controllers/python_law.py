@@ -26,7 +26,8 @@ from typing import Any
 import numpy as np
 
 from controllers.base import (ControlInfo, Geometry, SolveSettings, TargetPath, check_gain, common_parameters,
-                              tracking_kernel)
+                              resolve_with_common, tracking_kernel)
+from controllers.limits import LimitSettings
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import all_finite
 from snake.core.targets import LineTarget
@@ -82,7 +83,9 @@ class PythonLawController:
         self.geometry = geometry
         self.target = target if target is not None else LineTarget()
         self.gain = gain = check_gain(gain)
-        self._common = common_parameters(geometry, gain, SolveSettings())  # the gain for v; no limits
+        self.limits: LimitSettings | None = None  # set by the command pipeline (ShapedController)
+        self._common_key: LimitSettings | None = None
+        self._common = common_parameters(geometry, gain, SolveSettings())  # the gain for v, the limits
         self.state = -1
         self.switch_times: list[float] = []
         self.info = ControlInfo()
@@ -141,6 +144,12 @@ class PythonLawController:
             bad = int(np.flatnonzero(~np.isfinite(u))[0])
             raise LawFailed(f"law {self.source} returned a non-finite value (u[{bad}] = {u[bad]}) at "
                             f"t = {t:.6g} s")
+        if self.limits != self._common_key:
+            self._common = common_parameters(self.geometry, self.gain, SolveSettings(), self.limits)
+            self._common_key = self.limits
+        u, task_scale, saturated = resolve_with_common(np.ascontiguousarray(u), phi, B, self._common)
+        self.info.task_scale = float(task_scale)
+        self.info.limit_saturated = int(saturated)
         return u
 
 

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controllers.limits import LimitSettings, joint_rate_bounds, saturate_in_null_space
+from controllers.limits import LimitSettings, joint_rate_bounds, resolve_in_limits, saturate_in_null_space
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.run.pipeline import DECOUPLING_MARGIN, PipelineSettings
 from snake.run.runner import make_backend
@@ -53,18 +53,29 @@ def test_saturation_keeps_the_task_and_the_bounds(seed, n):
         assert u is u_law or np.array_equal(u, u_law)
 
 
-def test_a_task_the_rate_bounds_cannot_carry_is_scaled_not_broken():
-    """Every input bounded at 0.05 rad/s and a law output 100 times that: the bounds hold and D u is the law's
-    D u_law scaled by the logged s in (0, 1)."""
+def test_a_task_the_rate_limit_cannot_carry_is_scaled_not_broken():
+    """Every rate limited to 0.05 rad/s and a law output 100 times that: the joints saturate (the rolls take over
+    their part), then the whole u is scaled down to the roll limit: every bound holds and D u is the law's
+    D u_law times the logged s in (0, 1)."""
     n = 6
     phi = np.array([0.3, -0.2, 0.1, 0.4, -0.3, 0.2])
     _, B = constraint_matrices_kernel(np.pi, phi, L)
     u_law = np.linspace(-5.0, 5.0, 2 * n)
-    lower, upper = joint_rate_bounds(phi, -0.7, 0.7, 0.05, 5.0, 0.05)
-    u, scale, _ = saturate_in_null_space(u_law, B, R, lower, upper)
-    assert np.all(u >= lower - 1e-15) and np.all(u <= upper + 1e-15)
-    assert 0.0 < scale < 1.0
+    u, scale, saturated = resolve_in_limits(u_law, phi, B, R, -0.7, 0.7, 0.05, 5.0, 0.05)
+    assert np.abs(u).max() <= 0.05 * (1 + 1e-12)
+    assert 0.0 < scale < 1.0 and saturated > 0
     np.testing.assert_allclose(drive(B, u), scale * drive(B, u_law), rtol=0, atol=1e-9)
+
+
+def test_a_roll_only_command_keeps_its_shape_under_the_rate_limit():
+    """u1 = 0 (eq. (13) alone) with rolls beyond the rate limit: scaled, never joints recruited."""
+    n = 6
+    phi = np.full(n, 0.2)
+    _, B = constraint_matrices_kernel(np.pi, phi, L)
+    u_law = np.concatenate([np.zeros(n), np.full(n, 8.0)])
+    u, scale, _ = resolve_in_limits(u_law, phi, B, R, -0.7, 0.7, 0.05, 5.0, 4.0)
+    assert np.array_equal(u[:n], np.zeros(n)) and scale == 0.5
+    np.testing.assert_allclose(u[n:], 4.0, rtol=1e-15)
 
 
 def test_limit_settings_reject_bad_values():
@@ -99,8 +110,9 @@ def _commanded_v(scenario, log):
 def test_the_joints_stay_inside_the_bend_and_the_task_rows_stay_exact(name):
     """The paper geometry's collision-free bend (39.6 deg, where fig9-fig11 sat 99-100 % of the time when
     clipped): with the default pipeline the ideal joints never pass the range, the pipeline never cuts a joint
-    rate, and wherever the resolution saturates a joint the head still moves at v exactly (after the start
-    ramp, which scales u on purpose). 20 s: every scenario reaches its range within 5 s."""
+    rate, and the head moves at task_scale x v exactly wherever the resolution saturates a joint (after the start
+    ramp, which scales u on purpose; task_scale < 1 only where the rolls' rate limit scales the task, in the
+    first seconds of fig10's large roll commands). 20 s: every scenario reaches its range within 5 s."""
     scenario, pipeline, log = _run(name, None, duration=20.0)
     lo, hi = pipeline.joint_range
     assert log["phi"].max() <= hi + 1e-9 and log["phi"].min() >= lo - 1e-9
@@ -108,10 +120,11 @@ def test_the_joints_stay_inside_the_bend_and_the_task_rows_stay_exact(name):
     after = log["t"] >= PipelineSettings().start_ramp
     saturated = after & (log["limit_saturated"] > 0)
     assert saturated.sum() > 100  # the limits are active: this test is about them
-    # omegadot is the ideal model's least-squares solve of A omegadot = D u: exact to ~1e-14 m/s when D u = A v
-    np.testing.assert_allclose(log["omegadot"][saturated], _commanded_v(scenario, log)[saturated], rtol=0,
-                               atol=1e-9)
-    assert np.all(log["task_scale"][after] == 1.0)
+    # omegadot is the ideal model's least-squares solve of A omegadot = D u: exact to ~1e-14 m/s when
+    # D u = s A v
+    expected = log["task_scale"][:, None] * _commanded_v(scenario, log)
+    np.testing.assert_allclose(log["omegadot"][saturated], expected[saturated], rtol=0, atol=1e-9)
+    assert np.all(log["task_scale"][log["t"] >= 5.0] == 1.0)
 
 
 @pytest.mark.parametrize("name", ["fig10", "fig11"])

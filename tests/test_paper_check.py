@@ -73,7 +73,8 @@ def test_the_check_on_the_papers_model_reports_every_claim_and_exits_by_them():
     held = {r["claim"]: r["holds"] for r in rows}
     # the claims the paper's equations reproduce as they are (docs/paper-check.md)
     for claim in ("fig7-singular-stop", "fig8-rigid", "fig8-rolls-move", "fig8-tracks", "fig9-tracks",
-                  "fig10-tracks", "fig11-rolls-carry", "fig12-tracks", "case3-last-link"):
+                  "fig10-tracks", "fig11-rolls-carry", "fig12-tracks", "case3-last-link", "angle-limits",
+                  "fig12-spacing", "fig12-order", "fig12-alternates"):
         assert held[claim], claim
     done = subprocess.run([sys.executable, "-m", "snake", "paper-check", "--json", "--quiet", "--claim",
                            "fig8-rigid", "--claim", "fig12-alternates"], capture_output=True, text=True,
@@ -112,3 +113,23 @@ def test_the_cycle_takeover_makes_fig12_regular_and_keeps_it_exact():
     assert switch_order_period(paper_check._groups_after_switches(log), 3)
     assert tracking(log)[0] < paper_check.TRACK_TOL
     assert log["det_ATA"].min() >= paper_check.SINGULAR
+
+
+def test_the_readings_table_runs_each_combination_against_every_claim(monkeypatch):
+    """Two takeover readings and one limits setting: two combinations, each a full check; only 'cycle' keeps
+    section 5's regularity claims, and the table marks the default combination."""
+    from snake.tools import paper_readings
+
+    monkeypatch.setattr(paper_readings, "READINGS", {
+        "limits": {"avoid": ((), {"limits": "avoid"})},
+        "takeover": {"cycle": (("fig12",), {"takeover": "cycle"}), "best": (("fig12",), {"takeover": "best"})},
+    })
+    monkeypatch.setattr(paper_readings, "DEFAULT", {"limits": "avoid", "takeover": "cycle"})
+    rows = paper_readings.reading_rows()
+    by_takeover = {r["takeover"]: r for r in rows}
+    assert set(by_takeover) == {"cycle", "best"}
+    assert "fig12-spacing" not in by_takeover["cycle"]["failing"]
+    assert "fig12-spacing" in by_takeover["best"]["failing"]
+    assert by_takeover["cycle"]["held"] > by_takeover["best"]["held"]
+    text = paper_readings.readings_table(rows)
+    assert "**cycle**" in text and text.index("**cycle**") < text.index("| avoid | best |")

@@ -39,7 +39,7 @@ import numpy as np
 from controllers.compiled import law_advance, law_command
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices
-from snake.run.pipeline import PipelineSettings
+from snake.run.pipeline import CommandPipeline, PipelineSettings
 from snake.run.runner import make_backend, model_params_for, scenario_for_geometry
 from snake.run.simulate import pipeline_for, simulate
 from snake.scenarios import SCENARIOS, ControllerSpec, Scenario, get_scenario
@@ -58,13 +58,20 @@ class Runs:
     """The logs the claims read, computed once each: scenario name -> (scenario, log) on one backend.
 
     backend: "kinematic" (the paper's model: bare pipeline) or "mujoco" (default pipeline); geometry: the MuJoCo
-    model's preset (None: the scenario's, "paper"); duration: s (default the scenarios' 60 s)."""
+    model's preset (None: the scenario's, "paper"); duration: s (default the scenarios' 60 s); options: per
+    scenario name, law options replacing the catalog's (a reading of the paper, snake.tools.paper_readings);
+    limits: how the laws meet the joint range (snake.run.pipeline.PipelineSettings.limits); cache: a dict shared
+    between Runs so that runs of the same scenario, options and settings are computed once."""
 
     def __init__(self, backend: str = "kinematic", geometry: str | None = None, duration: float | None = None,
-                 progress: bool = False) -> None:
+                 progress: bool = False, *, options: dict[str, dict[str, Any]] | None = None,
+                 limits: str = "avoid", cache: dict | None = None) -> None:
         if backend not in ("kinematic", "mujoco"):
             raise ValueError(f"backend must be kinematic or mujoco, got {backend!r}")
         self.backend, self.geometry, self.duration, self.progress = backend, geometry, duration, progress
+        self.options = options or {}
+        self.limits = limits
+        self._cache = cache if cache is not None else {}
         self._logs: dict[str, tuple[Scenario, dict[str, np.ndarray]]] = {}
 
     def scenario(self, name: str, **options: Any) -> Scenario:
@@ -82,17 +89,21 @@ class Runs:
 
     def get(self, name: str) -> tuple[Scenario, dict[str, np.ndarray]]:
         if name not in self._logs:
-            scenario = self.scenario(name)
-            if self.backend == "kinematic":
-                backend = make_backend("kinematic", scenario)
-                pipeline = pipeline_for(scenario, PipelineSettings.bare())
-            else:
-                model = model_params_for(scenario, geometry=self.geometry)
-                backend = make_backend("mujoco", scenario, model)
-                pipeline = None
-            log = simulate(scenario, backend, pipeline=pipeline, progress=self.progress,
-                           label=f"paper-check {name} {self.backend}")
-            self._logs[name] = (scenario, log)
+            options = self.options.get(name, {})
+            key = (self.backend, self.geometry, self.duration, self.limits, name, repr(sorted(options.items())))
+            if key not in self._cache:
+                scenario = self.scenario(name, **options)
+                if self.backend == "kinematic":
+                    backend = make_backend("kinematic", scenario)
+                    pipeline = pipeline_for(scenario, PipelineSettings.bare(limits=self.limits))
+                else:
+                    model = model_params_for(scenario, geometry=self.geometry)
+                    backend = make_backend("mujoco", scenario, model)
+                    pipeline = CommandPipeline(PipelineSettings(limits=self.limits), model, scenario.control_dt)
+                log = simulate(scenario, backend, pipeline=pipeline, progress=self.progress,
+                               label=f"paper-check {name} {self.backend}")
+                self._cache[key] = (scenario, log)
+            self._logs[name] = self._cache[key]
         return self._logs[name]
 
     def log(self, name: str) -> dict[str, np.ndarray]:

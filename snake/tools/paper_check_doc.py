@@ -130,6 +130,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     parser.add_argument("--doc", type=Path, help="write the generated page (docs/paper-check.md) to this path: "
                         "runs the ideal, MuJoCo clear and MuJoCo paper columns")
+    parser.add_argument("--readings", action="store_true", help="run every combination of the readings of the "
+                        "paper's open points against the whole check (snake.tools.paper_readings) and print the table")
+    parser.add_argument("--notes", type=Path, help="with --readings: write the table into this file (between its "
+                        "generated-table markers: docs/paper-notes.md)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -143,6 +147,18 @@ def run(args: argparse.Namespace) -> int:
     if args.geometry is not None and args.backend != "mujoco":
         print("error: --geometry applies to --backend mujoco only (the paper's model has no rings)", file=sys.stderr)
         return 2
+    if args.notes is not None and not args.readings:
+        print("error: --notes writes the readings table: give --readings too", file=sys.stderr)
+        return 2
+    if args.readings:
+        from snake.tools.paper_readings import reading_rows, readings_table, write_notes
+
+        rows = reading_rows(progress=False)
+        if args.notes is not None:
+            write_notes(args.notes, rows)
+            print(f"wrote the readings table into {args.notes}")
+        print(readings_table(rows))
+        return 0
     if args.doc is not None:
         rows = write_doc(args.doc, progress=not args.quiet)
         print(f"wrote {args.doc}")
