@@ -176,13 +176,14 @@ def test_grouped_motion_group_rolls_are_zero_and_rows_hold():
 
 
 def test_grouped_switches_to_best_group_below_threshold():
-    ctrl = build("grouped", 9, threshold=1e-3)
+    """takeover="best": the group with the largest det takes over, only if it beats the current one."""
+    ctrl = build("grouped", 9, threshold=1e-3, takeover="best")
     omega, phi = np.array([0.0, 0.0, np.pi]), np.array(paper_initial_angles(9))
     ctrl.reset(0.0, omega, phi, np.zeros(9))
     A, _ = constraint_matrices(omega, phi, L)
     dets = [np.linalg.det(A[g].T @ A[g]) for g in motion_groups(ctrl)]
     assert ctrl.motion_group == int(np.argmax(dets))
-    ctrl = build("grouped", 9, threshold=10.0 * max(dets))  # every group below: keep the best one, no switch
+    ctrl = build("grouped", 9, threshold=10.0 * max(dets), takeover="best")  # every group below: keep the best
     ctrl.reset(0.0, omega, phi, np.zeros(9))
     assert ctrl.motion_group == int(np.argmax(dets))
     ctrl.advance(0.1, omega, phi, np.zeros(9))
@@ -445,7 +446,7 @@ def test_defaults_are_the_papers_section_4_values():
         np.testing.assert_array_equal(ctrl(0.0, omega0, phi, np.zeros(6)), explicit(0.0, omega0, phi, np.zeros(6)))
     assert make_controller("eq8", geometry=geometry).options.drive == "joints"
     grouped = make_controller("grouped", geometry=Geometry(n_units=9))
-    assert (grouped.options.threshold, grouped.options.takeover) == (1e-3, "best")
+    assert (grouped.options.threshold, grouped.options.takeover) == (1e-3, "cycle")  # docs/paper-notes.md, decision 6
     assert grouped.options.groups == ((1, 4, 7), (2, 5, 8), (3, 6, 9))
     np.testing.assert_array_equal(composite.gain, [1.0, 1.0, 1.0])
     assert isinstance(composite, Controller)

@@ -12,7 +12,7 @@ from snake.model.bend_range import collision_free_range
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
 from snake.model.pose import qpos_for_planar_state
-from snake.render.scenario_video import LIMIT_NOTE_TOL, limit_note
+from snake.render.scenario_video import LIMIT_NOTE_TOL, limit_note, resolution_note
 from snake.render.video import VideoOptions, iter_frames
 
 # Pixels that differ by more than this (0-255, any channel) count as changed; the contact markers are drawn
@@ -43,6 +43,13 @@ def test_contacts_between_rings_are_drawn_and_floor_contacts_are_not(gl):
         changed[name] = int(np.sum(np.abs(a.astype(int) - b.astype(int)).max(axis=2) > PIXEL_CHANGE))
     assert changed["straight"] == 0
     assert changed["bent"] > 20
+
+
+def test_resolution_note_names_the_joints_the_limit_aware_resolution_holds():
+    limit = math.radians(39.6)
+    assert resolution_note(0, limit) == ""
+    assert resolution_note(1, limit) == "limit-aware: 1 joint held inside the 40 deg bend"
+    assert resolution_note(3, limit).startswith("limit-aware: 3 joints held")
 
 
 def test_limit_note_names_the_joint_at_or_past_the_limit():

@@ -6,7 +6,8 @@
   its centre line on the ground, VideoOptions.ghost_style)
   (when the kinematic log exists) and the desired head path as a line on the ground.
 Both carry a caption with scenario, backend and simulated time, and a note while the shape sits at the
-geometry's collision-free bend limit (snake.model.bend_range) or past it (the ideal backend has no rings).
+geometry's collision-free bend limit (snake.model.bend_range) or past it (the ideal backend has no rings), or
+while the limit-aware resolution (``--limits avoid``, docs/limits.md) holds joints inside it.
 With ``VideoOptions(show_contacts=True)`` (CLI ``--show-contacts``) contacts between parts of the robot are
 drawn with their forces.
 """
@@ -57,6 +58,15 @@ def limit_note(phi: np.ndarray, bend_limit: float) -> str:
     return f"joint {k + 1} {where} bend limit: {math.degrees(a):.0f} deg (limit {math.degrees(bend_limit):.0f})"
 
 
+def resolution_note(held: int, bend_limit: float) -> str:
+    """Caption note while the limit-aware resolution (controllers.limits, ``--limits avoid``) holds ``held``
+    joints at their bound inside the range (bend_limit rad); '' when it holds none."""
+    if held <= 0:
+        return ""
+    joints = "joint" if held == 1 else "joints"
+    return f"limit-aware: {held} {joints} held inside the {math.degrees(bend_limit):.0f} deg bend"
+
+
 def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices: np.ndarray) -> np.ndarray:
     """qpos (len(indices), nq) of the model posed at the log's planar states (omega, phi, gamma).
 
@@ -98,12 +108,14 @@ def _frame_inputs(
 
     bend_limit = collision_free_range(params).bend_limit
     phi = log["phi"][idx]
+    held = log["limit_saturated"][idx] if "limit_saturated" in log else np.zeros(idx.size, dtype=np.int64)
     shown = times[idx]
 
     def caption(k: int, t: float) -> str:
         shown_ghost = "  (green: ideal)" if ghost is not None or ghost_xy is not None else ""
         text = f"{scenario_name}  {backend}{shown_ghost}  t = {t:5.2f} s"
-        note = limit_note(phi[int(sample_indices(shown, np.array([t]))[0])], bend_limit)
+        at = int(sample_indices(shown, np.array([t]))[0])
+        note = limit_note(phi[at], bend_limit) or resolution_note(int(held[at]), bend_limit)
         return f"{text}  {note}" if note else text
 
     return model, times[idx], qpos, ghost, ghost_xy, log["omega_d"][:, :2], caption

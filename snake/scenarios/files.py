@@ -38,7 +38,7 @@ from controllers import LAWS, is_law_reference, resolve_law
 from controllers.base import Geometry
 from snake.core.targets import make_target
 from snake.model.params import GEOMETRIES, ModelParams
-from snake.run.pipeline import PipelineSettings
+from snake.scenarios.pipeline_settings import PipelineSettings
 from snake.scenarios.catalog import SCENARIOS, ControllerSpec, Scenario, paper_initial_angles
 
 __all__ = [
