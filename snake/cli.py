@@ -129,6 +129,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     from snake.backends.mujoco_backend import check_rates
     from snake.render.video import GLUnavailableError
     from snake.render.viewer import ViewerOptions, view_live
+    from snake.run.budget import check_view
     from snake.run.live import LiveRun
 
     scenario, source = _load_scenario(args.scenario)
@@ -143,6 +144,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     options = ViewerOptions(
         speed=args.speed, ghost=not args.no_ghost, path=not args.no_path, stop_after=args.seconds
     )
+    # units and steps (snake.run.budget), before the display is looked for and before any window opens
+    check_view(scenario, model, ghost=options.ghost, seconds=options.stop_after)
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise GLUnavailableError(
             "the live viewer needs a display (DISPLAY is unset); without one run it under a virtual X server: "

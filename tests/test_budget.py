@@ -270,3 +270,179 @@ def test_a_user_law_whose_constructor_raises_is_one_line(tmp_path):
     assert re.fullmatch(r"error: .*bad\.toml: controller: law .*bad_laws\.py:FailsToStart failed to start: "
                         r"ZeroDivisionError: division by zero", one_error_line(result))
     assert result.returncode == 2 and not (tmp_path / "out").exists()
+
+
+# ------------------------------------------------------------------------------------------ the live viewer
+@pytest.fixture
+def in_process(monkeypatch):
+    """``python -m snake`` in this process: the SIGTERM handler main installs is put back afterwards, and the
+    viewer itself, should a check let a command through to it, fails the test instead of opening a window."""
+    import signal
+
+    import snake.render.viewer as viewer
+    import snake.run.live as live
+
+    def no_window(*args, **kwargs):
+        raise AssertionError("the viewer was reached: the check should have refused first")
+
+    monkeypatch.setattr(viewer, "view_live", no_window)
+    monkeypatch.setattr(live, "LiveRun", no_window)
+    previous = signal.getsignal(signal.SIGTERM)
+    yield
+    signal.signal(signal.SIGTERM, previous)
+
+
+def main_lines(argv: list[str], capfd) -> tuple[int, list[str]]:
+    from snake.cli import main
+
+    capfd.readouterr()
+    status = main(argv)
+    return status, capfd.readouterr().err.strip().splitlines()
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["view", "fig9", "--timestep", "1e-9", "--seconds", "1"],
+     "error: fig9 view on mujoco needs 1e+09 physics steps (--seconds 1 s / timestep 1e-09 s), more than the "
+     "limit 1e+08; set OMNISNAKE_MAX_STEPS to raise it"),
+    (["view", "fig9", "--duration", "1e9"],
+     "error: fig9 view on mujoco needs 5e+11 physics steps (duration 1e+09 s / timestep 0.002 s), more than the "
+     "limit 1e+08; set OMNISNAKE_MAX_STEPS to raise it"),
+])
+def test_view_over_the_step_bound_is_refused_before_a_window_opens(argv, message, in_process, capfd, monkeypatch):
+    monkeypatch.setenv("DISPLAY", ":99")  # a display that is never used: the check comes first
+    status, lines = main_lines(argv, capfd)
+    assert (status, lines) == (2, [message])
+
+
+def test_view_step_bound_counts_the_shown_window_and_the_ghost(in_process, capfd, monkeypatch):
+    """fig9 for 1 s: 500 MuJoCo steps (0.002 s) and 100 ideal RK4 steps of the ghost (0.01 s). At a limit of
+    500 the check passes and the command goes on to look for a display (none here: exit 4); at 499 it refuses;
+    a long scenario shown for 1 s (--seconds) is 1 s of steps."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", "500")
+    status, lines = main_lines(["view", "fig9", "--seconds", "1"], capfd)
+    assert status == 4 and "needs a display" in lines[0]
+    status, lines = main_lines(["view", "fig9", "--duration", "1e6", "--seconds", "1"], capfd)
+    assert status == 4 and "needs a display" in lines[0]
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", "499")
+    status, lines = main_lines(["view", "fig9", "--seconds", "1"], capfd)
+    assert status == 2 and lines == ["error: fig9 view on mujoco needs 500 physics steps (--seconds 1 s / "
+                                     "timestep 0.002 s), more than the limit 499; set OMNISNAKE_MAX_STEPS to "
+                                     "raise it"]
+    from snake.run.budget import check_view
+
+    scenario = get_scenario("fig9")
+    model = model_params_for(scenario)
+    assert check_view(scenario, model, seconds=1.0, limits=Limits()) == {"mujoco": 500.0, "kinematic": 100.0}
+    assert check_view(scenario, model, ghost=False, limits=Limits()) == {"mujoco": scenario.duration / 0.002}
+
+
+def test_view_of_more_units_than_mujoco_supports_is_refused(in_process, capfd, monkeypatch, tmp_path):
+    monkeypatch.setenv("DISPLAY", ":99")
+    path = tmp_path / "n40.toml"
+    path.write_text('base = "fig9"\n[model]\nn_units = 40\n')
+    status, lines = main_lines(["view", str(path)], capfd)
+    assert (status, lines) == (2, ["error: n_units = 40 is outside the range the mujoco backend supports: "
+                                   "3..29 units"])
+
+
+def test_a_bad_limit_variable_stops_the_view_in_one_line(in_process, capfd, monkeypatch):
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", "-1")
+    assert main_lines(["view", "fig9"], capfd) == (
+        2, ["error: OMNISNAKE_MAX_STEPS = '-1': need a number > 0 (for example 1e9)"])
+
+
+# ------------------------------------------------------------------------------------------ a whole sweep
+SWEEP_SPEC = 'base = "fig9"\nbackend = "kinematic"\nduration = 0.5\n[grid]\ncontroller.eps = [0.02, 0.04, 0.06, 0.08]\n'
+#: one point of SWEEP_SPEC: 0.5 s / 0.01 s = 50 RK4 steps; its log 51 samples
+POINT_STEPS = 50
+
+
+def sweep_cli(tmp_path, capfd, monkeypatch, *extra: str) -> tuple[int, list[str]]:
+    """``python -m snake sweep`` in this process on SWEEP_SPEC, as if Ray were not installed: a sweep the
+    bounds refuse never gets to Ray; one they pass stops at the missing-Ray line."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SWEEP_SPEC)
+    monkeypatch.setitem(sys.modules, "ray", None)
+    return main_lines(["sweep", str(spec), "--out", str(tmp_path / "sw"), *extra], capfd)
+
+
+NO_RAY = 'error: python -m snake sweep needs ray, which is not installed: pip install "omnisnake[sweep]"'
+
+
+def test_sweep_whose_points_fit_but_whose_total_does_not_is_refused(tmp_path, capfd, monkeypatch, in_process):
+    from snake.run.runner import check_inputs
+    from snake.tools.sweep import build_point, expand_points, load_spec
+
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", str(3 * POINT_STEPS))
+    (tmp_path / "spec.toml").write_text(SWEEP_SPEC)
+    spec = load_spec(tmp_path / "spec.toml")
+    for point in expand_points(spec):  # each point alone is within the bound
+        scenario, model, _, _ = build_point(spec, point)
+        assert check_inputs(scenario, ["kinematic"], model).steps == {"kinematic": POINT_STEPS}
+    status, lines = sweep_cli(tmp_path, capfd, monkeypatch)
+    assert (status, lines) == (2, [
+        "error: sweep fig9 (4 points on kinematic) needs 200 steps in all (MuJoCo physics steps and ideal RK4 "
+        "steps of every run added), more than the limit 150; set OMNISNAKE_MAX_STEPS to raise it"])
+    assert not (tmp_path / "sw").exists()
+    # at the total the bound passes, and the sweep goes on to need Ray (still nothing written)
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", str(4 * POINT_STEPS))
+    assert sweep_cli(tmp_path, capfd, monkeypatch) == (2, [NO_RAY])
+    assert not (tmp_path / "sw").exists()
+
+
+def test_sweep_memory_is_the_logs_of_the_points_that_run_at_once(tmp_path, capfd, monkeypatch, in_process):
+    """Between one point's log and two: --workers 2 is refused, --workers 1 passes (on to the missing Ray)."""
+    model = model_params_for(get_scenario("fig9"))
+    one_log = (POINT_STEPS + 1) * sample_bytes("kinematic", model)
+    monkeypatch.setenv("OMNISNAKE_MAX_LOG_BYTES", str(1.5 * one_log))
+    status, lines = sweep_cli(tmp_path, capfd, monkeypatch, "--workers", "2")
+    assert status == 2 and len(lines) == 1
+    assert re.fullmatch(r"error: sweep fig9 \(4 points on kinematic\) needs [\d.]+ MB of memory for the logs of the 2 "
+                        r"runs at once, more than the limit [\d.]+ MB; pass --workers below 2, or set "
+                        r"OMNISNAKE_MAX_LOG_BYTES to raise it \(bytes\)", lines[0]), lines
+    assert sweep_cli(tmp_path, capfd, monkeypatch, "--workers", "1") == (2, [NO_RAY])
+    assert not (tmp_path / "sw").exists()
+
+
+def test_sweep_disk_is_every_point_with_the_table_and_plots(tmp_path, capfd, monkeypatch, in_process):
+    """Each point writes its log and one figure; the sweep adds a row per point and a plot per varied key and
+    the heatmap: above one point's disk, below the four together (and --no-plots takes the plots off)."""
+    from snake.run.budget import FIGURE_BYTES
+    from snake.tools.sweep import ROW_BYTES, check_sweep, load_spec
+
+    model = model_params_for(get_scenario("fig9"))
+    point = (POINT_STEPS + 1) * sample_bytes("kinematic", model) + FIGURE_BYTES
+    total = 4 * (point + ROW_BYTES) + 2 * FIGURE_BYTES
+    (tmp_path / "spec.toml").write_text(SWEEP_SPEC)
+    spec = load_spec(tmp_path / "spec.toml")
+    assert check_sweep(spec, tmp_path / "sw", limits=Limits()).disk_bytes == pytest.approx(total, rel=1e-12)
+    monkeypatch.setenv("OMNISNAKE_MAX_DISK_BYTES", str(total - 1))
+    status, lines = sweep_cli(tmp_path, capfd, monkeypatch)
+    assert status == 2 and re.fullmatch(
+        r"error: sweep fig9 \(4 points on kinematic\) needs about [\d.]+ MB of disk in all, more than the limit "
+        r"[\d.]+ MB \(OMNISNAKE_MAX_DISK_BYTES\); free space, or set OMNISNAKE_MAX_DISK_BYTES to raise it "
+        r"\(bytes\)", lines[0]), lines
+    assert point < total - 1
+    assert sweep_cli(tmp_path, capfd, monkeypatch, "--no-plots") == (2, [NO_RAY])
+    assert not (tmp_path / "sw").exists()
+
+
+def test_sweep_estimate_leaves_out_refused_and_finished_points(tmp_path):
+    """A point its own checks refuse (n_units beyond the range) costs nothing; nor do the points an earlier run
+    of the sweep finished (results.csv); a point over a bound on its own makes the sweep over it."""
+    from snake.tools.sweep import check_sweep, expand_points, parse_spec, point_id
+
+    spec = parse_spec({"base": "fig9", "backend": "kinematic", "duration": 0.5,
+                       "grid": {"model.n_units": [6, 400], "controller.eps": [0.02, 0.04]}})
+    assert check_sweep(spec, tmp_path, limits=Limits()).runs == 2
+    done = [p for p in expand_points(spec) if p["model.n_units"] == 6][0]
+    (tmp_path / "results.csv").write_text(f"point,status\n{point_id(done)},ok\n")
+    est = check_sweep(spec, tmp_path, limits=Limits())
+    assert (est.runs, est.steps) == (1, POINT_STEPS)
+    long = parse_spec({"base": "fig9", "backend": "kinematic", "duration": 0.5,
+                       "grid": {"scenario.duration": [0.5, 1e9]}})
+    with pytest.raises(ValueError, match=r"needs 1e\+11 steps in all"):
+        check_sweep(long, tmp_path / "other", limits=Limits())

@@ -4,6 +4,8 @@ keep: the supported number of units per backend, physics steps, log memory, vide
 :func:`check_run` is called by :func:`snake.run.runner.run_scenario` after the other checks and before the output
 directory is touched; a run over a limit is refused with one ValueError line giving the estimate, the limit and
 the environment variable that raises it (:class:`Limits`, docs/robustness.md, "Resource bounds").
+:func:`check_view` holds the live viewer (``python -m snake view``) to the units and steps before any window
+opens; :func:`check_runs` holds many runs together (a sweep: snake.tools.sweep.check_sweep) to the same limits.
 
 The estimates:
 
@@ -27,8 +29,9 @@ from pathlib import Path
 
 from snake.io.log_schema import COMMON, MUJOCO
 
-__all__ = ["N_UNITS_RANGE", "Limits", "RunEstimate", "check_sizes", "estimate_run", "check_run", "sample_bytes",
-           "LIMIT_VARIABLES", "FIGURE_BYTES", "VIDEO_BYTES_PER_PIXEL", "MEMORY_SHARE"]
+__all__ = ["N_UNITS_RANGE", "Limits", "RunEstimate", "TotalEstimate", "check_sizes", "estimate_run", "check_run",
+           "check_view", "check_runs", "disk_limit_of", "sample_bytes", "LIMIT_VARIABLES", "FIGURE_BYTES",
+           "VIDEO_BYTES_PER_PIXEL", "MEMORY_SHARE"]
 
 #: backend -> (fewest, most) units n it supports. Fewest: eq. (7) needs n >= 3 rows (controllers.base.Geometry).
 #: Most on MuJoCo: 29, the collision bits of the self-collision model (snake.model.builder: units 29 apart
@@ -206,6 +209,19 @@ def _bytes(x: float) -> str:
     return f"{x / 1e9:.3g} GB" if x >= 1e8 else f"{x / 1e6:.3g} MB"
 
 
+def _check_steps(where: str, span: str, control_dt: float, steps: Mapping[str, float], model,  # noqa: ANN001
+                 limits: Limits) -> None:
+    """ValueError (one line: estimate, how it comes about, limit) where a backend's steps exceed max_steps;
+    ``span``: the simulated time they cover, as the message names it ("duration 60 s")."""
+    for name, count in steps.items():
+        if not count <= limits.max_steps:
+            how = (f"{span} / timestep {model.timestep:g} s" if name == "mujoco"
+                   else f"{span} / control_dt {control_dt:g} s")
+            kind = "physics steps" if name == "mujoco" else "control steps"
+            raise ValueError(f"{where} on {name} needs {count:.3g} {kind} ({how}), more than the limit "
+                             f"{limits.max_steps:.3g}; {_raise_it('max_steps')}")
+
+
 def check_run(scenario, backends: Sequence[str], model, video=None, out_dir=None,  # noqa: ANN001
               limits: Limits | None = None) -> RunEstimate:
     """Refuse (ValueError, one line with the estimate and the limit) a run of ``scenario`` on ``backends`` that
@@ -215,14 +231,7 @@ def check_run(scenario, backends: Sequence[str], model, video=None, out_dir=None
     limits = limits or Limits.from_env()
     est = estimate_run(scenario, backends, model, video)
     where = scenario.name
-    for name in backends:
-        steps = est.steps[name]
-        if not steps <= limits.max_steps:
-            how = (f"duration {scenario.duration:g} s / timestep {model.timestep:g} s" if name == "mujoco"
-                   else f"duration {scenario.duration:g} s / control_dt {scenario.control_dt:g} s")
-            kind = "physics steps" if name == "mujoco" else "control steps"
-            raise ValueError(f"{where} on {name} needs {steps:.3g} {kind} ({how}), more than the limit "
-                             f"{limits.max_steps:.3g}; {_raise_it('max_steps')}")
+    _check_steps(where, f"duration {scenario.duration:g} s", scenario.control_dt, est.steps, model, limits)
     memory = sum(est.log_bytes.values())
     if not memory <= limits.max_log_bytes:
         raise ValueError(f"{where} needs {_bytes(memory)} of memory for its logs ({est.control_steps + 1:.3g} "
@@ -232,11 +241,91 @@ def check_run(scenario, backends: Sequence[str], model, video=None, out_dir=None
         raise ValueError(f"{where} needs {est.frames:.3g} video frames per backend ({video.fps:g} fps), more than "
                          f"the limit {limits.max_frames:.3g}; pass --no-video, a shorter --t-start/--t-end window, "
                          f"or {_raise_it('max_frames')}")
-    disk_limit, source = limits.max_disk_bytes, LIMIT_VARIABLES["max_disk_bytes"]
-    if disk_limit is None:
-        disk_limit = _free_disk(Path(out_dir)) if out_dir is not None else math.inf
-        source = "the free space where the output directory is"
+    disk_limit, source = disk_limit_of(limits, out_dir)
     if not est.disk_bytes <= disk_limit:
         raise ValueError(f"{where} needs about {_bytes(est.disk_bytes)} of disk, more than the limit "
                          f"{_bytes(disk_limit)} ({source}); free space, or {_raise_it('max_disk_bytes')} (bytes)")
     return est
+
+
+def disk_limit_of(limits: Limits, out_dir=None) -> tuple[float, str]:  # noqa: ANN001
+    """(bytes that may be written under ``out_dir``, where that limit comes from): max_disk_bytes where set,
+    else the free space of the file system that holds ``out_dir`` (inf without one)."""
+    if limits.max_disk_bytes is not None:
+        return limits.max_disk_bytes, LIMIT_VARIABLES["max_disk_bytes"]
+    return (_free_disk(Path(out_dir)) if out_dir is not None else math.inf,
+            "the free space where the output directory is")
+
+
+def check_view(scenario, model, *, ghost: bool = True, seconds: float | None = None,  # noqa: ANN001
+               limits: Limits | None = None) -> dict[str, float]:
+    """Refuse (ValueError, one line) a live view (snake.run.live.LiveRun) of ``scenario`` on the MuJoCo robot
+    ``model`` that exceeds the supported units or the step limit; {backend: steps} otherwise.
+
+    The view steps MuJoCo (and the ideal backend as a ghost, when ``ghost``) over min(duration, ``seconds``) s,
+    seconds the viewer's --seconds [s] or None (the whole scenario); a restart repeats that, paced by the user.
+    A view writes nothing and logs nothing, so the log, frame and disk limits do not apply."""
+    backends = ["mujoco", "kinematic"] if ghost else ["mujoco"]
+    check_sizes(scenario.geometry.n_units, backends)
+    limits = limits or Limits.from_env()
+    if seconds is None or seconds >= scenario.duration:
+        window, span = scenario.duration, f"duration {scenario.duration:g} s"
+    else:
+        window, span = seconds, f"--seconds {seconds:g} s"
+    control_steps = window / scenario.control_dt
+    steps = {name: control_steps * (scenario.control_dt / model.timestep if name == "mujoco" else 1.0)
+             for name in backends}
+    _check_steps(f"{scenario.name} view", span, scenario.control_dt, steps, model, limits)
+    return steps
+
+
+@dataclass(frozen=True)
+class TotalEstimate:
+    """The cost of many runs together (a sweep): runs: how many; steps: all their steps, MuJoCo physics steps
+    and ideal RK4 steps added; log_bytes: all their logs, bytes (each run holds its own in memory, then writes
+    it); concurrent: runs at once (0: not known here, memory not checked as a whole); concurrent_log_bytes:
+    bytes of the ``concurrent`` largest logs, the memory they may hold at once; disk_bytes: bytes written, the
+    runs' outputs plus the extra of :func:`check_runs`."""
+
+    runs: int
+    steps: float
+    log_bytes: float
+    concurrent: int
+    concurrent_log_bytes: float
+    disk_bytes: float
+
+
+def check_runs(where: str, estimates: Sequence[RunEstimate], *, concurrent: int = 0, out_dir=None,  # noqa: ANN001
+               extra_disk_bytes: float = 0.0, fewer: str = "run fewer at once",
+               limits: Limits | None = None) -> TotalEstimate:
+    """Refuse (ValueError, one line with the estimate and the limit) runs whose :func:`estimate_run`s
+    ``estimates`` together exceed a :class:`Limits` (default :meth:`Limits.from_env`): all their steps against
+    max_steps, the logs of the ``concurrent`` (>= 0; 0: unknown, not checked) largest against max_log_bytes,
+    their disk plus ``extra_disk_bytes`` [B] against max_disk_bytes (default: the free space where ``out_dir``
+    is). ``where`` names them in the message ("sweep fig9 (12 points)"), ``fewer`` says how to run fewer at once
+    (said where more than one run at a time is too many).
+    The :class:`TotalEstimate` otherwise."""
+    limits = limits or Limits.from_env()
+    logs = sorted((sum(e.log_bytes.values()) for e in estimates), reverse=True)
+    total = TotalEstimate(
+        runs=len(estimates),
+        steps=sum(sum(e.steps.values()) for e in estimates),
+        log_bytes=sum(logs),
+        concurrent=min(concurrent, len(estimates)),
+        concurrent_log_bytes=sum(logs[:concurrent]),
+        disk_bytes=sum(e.disk_bytes for e in estimates) + extra_disk_bytes,
+    )
+    if not total.steps <= limits.max_steps:
+        raise ValueError(f"{where} needs {total.steps:.3g} steps in all (MuJoCo physics steps and ideal RK4 steps "
+                         f"of every run added), more than the limit {limits.max_steps:.3g}; "
+                         f"{_raise_it('max_steps')}")
+    if total.concurrent and not total.concurrent_log_bytes <= limits.max_log_bytes:
+        raise ValueError(f"{where} needs {_bytes(total.concurrent_log_bytes)} of memory for the logs of the "
+                         f"{total.concurrent} runs at once, more than the limit {_bytes(limits.max_log_bytes)}; "
+                         f"{fewer + ', or ' if fewer and total.concurrent > 1 else ''}"
+                         f"{_raise_it('max_log_bytes')} (bytes)")
+    disk_limit, source = disk_limit_of(limits, out_dir)
+    if not total.disk_bytes <= disk_limit:
+        raise ValueError(f"{where} needs about {_bytes(total.disk_bytes)} of disk in all, more than the limit "
+                         f"{_bytes(disk_limit)} ({source}); free space, or {_raise_it('max_disk_bytes')} (bytes)")
+    return total

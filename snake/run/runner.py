@@ -30,7 +30,7 @@ from snake.model.query import unit_weight
 from snake.render.figures import plot_run
 from snake.render.scenario_video import render_run_videos
 from snake.render.video import GLUnavailableError, VideoOptions, gl_unavailable_reason
-from snake.run.budget import check_run
+from snake.run.budget import Limits, RunEstimate, check_run, check_sizes, estimate_run
 from snake.run.pipeline import CommandPipeline, PipelineSettings
 from snake.run.simulate import RunAborted, simulate
 from snake.scenarios import SCENARIOS, Scenario, get_scenario
@@ -42,6 +42,7 @@ __all__ = [
     "model_params_for",
     "scenario_for_geometry",
     "prepare_output_dir",
+    "check_inputs",
     "run_scenario",
     "output_files",
     "summarize",
@@ -129,6 +130,44 @@ def prepare_output_dir(
     return out
 
 
+def check_inputs(
+    scenario: Scenario,
+    backends: Sequence[str],
+    model: ModelParams,
+    video: VideoOptions | None = None,
+    out_dir: str | os.PathLike | None = None,
+    limits: Limits | None = None,
+    *,
+    bounds: bool = True,
+) -> RunEstimate:
+    """Every check :func:`run_scenario` makes of its inputs before it touches ``out_dir`` (except GL for video):
+    the backend names, flat ground on the ideal backend, the MuJoCo rates and geometry, the supported units and
+    (``bounds``) the resource bounds of snake.run.budget (``limits``, default from the environment). ValueError
+    (one line) for the first that fails; the run's :class:`~snake.run.budget.RunEstimate` otherwise (with
+    ``bounds=False`` whatever it is: a sweep holds many runs' estimates to the bounds together)."""
+    for name in backends:
+        if name not in BACKENDS:
+            raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
+    if "kinematic" in backends and model.terrain != "flat":
+        raise ValueError(
+            f"the kinematic backend models flat ground only; terrain {model.terrain!r} needs --backend mujoco"
+        )
+    if "mujoco" in backends:
+        check_rates(scenario.control_dt, model.timestep)
+        g = scenario.geometry
+        ours = (model.n_units, model.half_length, model.roll_radius)
+        theirs = (g.n_units, g.half_length, g.roll_radius)
+        if ours != theirs:
+            raise ValueError(
+                f"model (n_units, half_length, roll_radius) = {ours} must equal the scenario's {theirs}"
+            )
+    if not bounds:
+        check_sizes(scenario.geometry.n_units, backends)
+        return estimate_run(scenario, backends, model, video)
+    # sizes, steps, memory, frames, disk (snake.run.budget)
+    return check_run(scenario, backends, model, video, out_dir, limits)
+
+
 def run_scenario(
     scenario: Scenario,
     backends: Sequence[str],
@@ -150,26 +189,10 @@ def run_scenario(
     the same pipeline (``shaping``, default PipelineSettings(), for the robot ``model``). Everything that can be
     checked (names, sizes and resource bounds of snake.run.budget, output directory, GL for video) is checked
     before anything runs."""
-    for name in backends:
-        if name not in BACKENDS:
-            raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)} or both")
     model = model or model_params_for(scenario)
     settings = settings or MujocoSettings()
     shaping = shaping or PipelineSettings()
-    if "kinematic" in backends and model.terrain != "flat":
-        raise ValueError(
-            f"the kinematic backend models flat ground only; terrain {model.terrain!r} needs --backend mujoco"
-        )
-    if "mujoco" in backends:
-        check_rates(scenario.control_dt, model.timestep)
-        g = scenario.geometry
-        ours = (model.n_units, model.half_length, model.roll_radius)
-        theirs = (g.n_units, g.half_length, g.roll_radius)
-        if ours != theirs:
-            raise ValueError(
-                f"model (n_units, half_length, roll_radius) = {ours} must equal the scenario's {theirs}"
-            )
-    check_run(scenario, backends, model, video, out_dir)  # sizes, steps, memory, frames, disk (snake.run.budget)
+    check_inputs(scenario, backends, model, video, out_dir)
     if video is not None and (reason := gl_unavailable_reason()) is not None:
         raise GLUnavailableError(f"video was asked for but {reason}")
     out = prepare_output_dir(out_dir, backends, force=force, video=video is not None)

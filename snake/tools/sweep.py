@@ -35,7 +35,8 @@ Every key and the type of every value are checked when the spec is read, before 
 a wrong type or an empty list is one error line naming the key. Values of the right type that the model or the
 scenario refuse (``model.n_rollers = 2``) are not checked here: the point becomes a row with status ``failed``
 and the one-line error, and the sweep goes on; a run the backend stops (divergence, a unit tipping over) is a
-row with status ``diverged``.
+row with status ``diverged``. Then the points still to run are held together to the resource bounds
+(:func:`check_sweep`), before anything is written and before Ray is imported.
 
 Results: ``DIR/sweep.json`` (the normalised spec; a rerun with another spec into the same DIR is refused),
 ``DIR/results.csv`` (header, then one row per finished point, appended and fsync'ed as the point finishes, so
@@ -65,6 +66,7 @@ import json
 import math
 import os
 import signal
+import sys
 import threading
 import time
 import tomllib
@@ -99,6 +101,7 @@ __all__ = [
     "run_point",
     "point_metrics",
     "run_sweep",
+    "check_sweep",
     "csv_columns",
     "add_arguments",
     "run",
@@ -635,6 +638,67 @@ def _prepare(spec: SweepSpec, out: Path) -> set[str]:
     return {r["point"] for r in rows if r["status"] in STATUSES}
 
 
+# ------------------------------------------------------------------------------------------- resource bounds
+#: bytes allowed per row of results.csv (about 40 columns; a point's error is cut to 500 characters)
+ROW_BYTES = 2000
+
+
+def _done_points(out: Path) -> set[str]:
+    """Ids of the points an earlier run of the sweep finished (DIR/results.csv, read without changing it)."""
+    try:
+        _, rows = read_results(out / "results.csv")
+    except (OSError, UnicodeDecodeError, ValueError):
+        return set()
+    return {r["point"] for r in rows if r.get("status") in STATUSES}
+
+
+def check_sweep(
+    spec: SweepSpec,
+    out_dir: str | os.PathLike,
+    *,
+    points: list[dict[str, Any]] | None = None,
+    workers: int | None = None,
+    address: str | None = None,
+    plots: bool = True,
+    limits: Any = None,
+) -> Any:
+    """Refuse (ValueError, one line with the estimate and the limit) a sweep whose runs together exceed the
+    resource bounds of snake.run.budget (``limits``: a budget.Limits, default from the environment), before
+    anything is written or Ray is imported; its budget.TotalEstimate otherwise.
+
+    Each point still to run (``points``, default every point, less those already in DIR/results.csv) is built
+    and estimated as run_scenario estimates it (snake.run.runner.check_inputs); a point its own checks refuse
+    (a value the model refuses, units outside the backend's range) costs nothing (it becomes a ``failed`` row)
+    and is left out, but one over a bound on its own is counted, so it makes the sweep over that bound too and
+    the sweep is refused before it starts. All the points' steps are held against
+    OMNISNAKE_MAX_STEPS; the logs of the points that run at once (``workers``, default os.cpu_count(), on this
+    machine; not checked with a cluster ``address`` or RAY_ADDRESS, whose nodes check their own points)
+    against OMNISNAKE_MAX_LOG_BYTES; the disk of every point, :data:`ROW_BYTES` per row and (``plots``) one
+    figure per varied key and the heatmap against OMNISNAKE_MAX_DISK_BYTES, else the free space where
+    ``out_dir`` is."""
+    from snake.run.budget import FIGURE_BYTES, Limits, check_runs
+    from snake.run.runner import check_inputs
+
+    limits = limits or Limits.from_env()
+    out = Path(out_dir)
+    if points is None:
+        done = _done_points(out)
+        points = [p for p in expand_points(spec) if point_id(p) not in done]
+    estimates = []
+    for params in points:
+        try:
+            scenario, model, _, _ = build_point(spec, params)
+            estimates.append(check_inputs(scenario, spec.backends, model, bounds=False))
+        except ValueError:  # the point is refused when it runs: a failed row, no cost
+            continue
+    cluster = address or os.environ.get("RAY_ADDRESS")
+    concurrent = 0 if cluster else (workers or os.cpu_count() or 1)
+    extra = len(points) * ROW_BYTES + (FIGURE_BYTES * (len(spec.varied) + 1) if plots else 0.0)
+    where = f"sweep {spec.base} ({len(points)} points on {spec.backend})"
+    return check_runs(where, estimates, concurrent=concurrent, out_dir=out, extra_disk_bytes=extra,
+                      fewer=f"pass --workers below {min(concurrent, len(estimates))}", limits=limits)
+
+
 # ------------------------------------------------------------------------------------------- Ray driver
 def shipped_folders(spec: SweepSpec) -> list[str]:
     """Folders a sweep on a cluster sends with the job besides the packages: the folder of a scenario-file base
@@ -653,10 +717,15 @@ def shipped_folders(spec: SweepSpec) -> list[str]:
     return list(dict.fromkeys(folders))
 
 
-def _ray_init(address: str | None, workers: int | None, folders: list[str] | None = None) -> bool:
+def _ray_init(address: str | None, workers: int | None, folders: list[str] | None = None,
+              quiet: bool = False) -> bool:
     """Connect to (``address``, sending the packages and ``folders`` with the job) or start (local, ``workers``
-    CPUs) Ray; True if this call started it."""
+    CPUs) Ray; True if this call started it. ``quiet``: Ray's own INFO lines (the instance it started) off."""
+    import logging
+
     import ray
+
+    level = logging.WARNING if quiet else logging.INFO
 
     if ray.is_initialized():
         return False
@@ -666,10 +735,10 @@ def _ray_init(address: str | None, workers: int | None, folders: list[str] | Non
         import snake
 
         code = [os.path.dirname(m.__file__) for m in (snake, controllers)] + list(folders or [])
-        ray.init(address=address, runtime_env={"py_modules": code}, log_to_driver=True)
+        ray.init(address=address, runtime_env={"py_modules": code}, log_to_driver=True, logging_level=level)
     else:
         ray.init(address="local", num_cpus=workers or os.cpu_count(), include_dashboard=False,
-                 log_to_driver=True)
+                 log_to_driver=True, logging_level=level)
     return True
 
 
@@ -680,19 +749,33 @@ def run_sweep(
     address: str | None = None,
     workers: int | None = None,
     say: Callable[[str], None] = print,
+    plots: bool = True,
+    quiet: bool = False,
 ) -> dict[str, Any]:
     """Run every point of ``spec`` not yet in ``DIR/results.csv`` as a Ray task, appending each row as it
-    finishes. Returns {"points", "skipped", "ran", "by_status", "wall_s"}. KeyboardInterrupt (SIGTERM through
-    the CLI) cancels the pending tasks and propagates after the finished rows are on disk."""
+    finishes; ``say`` gets the progress lines (a header, then one line per finished point). The points still to
+    run are first held together to the resource bounds (:func:`check_sweep`; ``plots``: whether the plots will
+    be drawn, for the disk estimate): ValueError, nothing written, Ray not imported. ``quiet``: Ray's own INFO
+    lines off too (``say`` is the caller's). Returns {"points",
+    "skipped", "ran", "by_status", "wall_s"}. KeyboardInterrupt (SIGTERM through the CLI) cancels the pending
+    tasks and propagates after the finished rows are on disk."""
     if workers is not None and workers < 1:
         raise SweepError(f"--workers {workers}: need >= 1")
     out = Path(out_dir)
     points = expand_points(spec)
+    # the resource bounds of every point still to run, together: before anything is written or Ray imported
+    done = _done_points(out)
+    cost = check_sweep(spec, out, points=[p for p in points if point_id(p) not in done], workers=workers,
+                       address=address, plots=plots)
+    from snake.run.extras import require
+
+    require("ray", "python -m snake sweep")  # the sweep extra: one line saying what to install, exit 2
     done = _prepare(spec, out)
     todo = [p for p in points if point_id(p) not in done]
     skipped = len(points) - len(todo)
     say(f"sweep {spec.base} ({spec.backend}): {len(points)} points, {skipped} already in "
-        f"{out / 'results.csv'} (skipped), {len(todo)} to run")
+        f"{out / 'results.csv'} (skipped), {len(todo)} to run: about {cost.steps:.3g} steps, "
+        f"{cost.disk_bytes / 1e6:.3g} MB of disk")
     columns = csv_columns(spec)
     by_status = {s: 0 for s in STATUSES}
     t0 = time.perf_counter()
@@ -704,7 +787,7 @@ def run_sweep(
         previous = signal.getsignal(signal.SIGTERM)
         main_thread = threading.current_thread() is threading.main_thread()
         try:
-            started = _ray_init(address, workers, shipped_folders(spec))
+            started = _ray_init(address, workers, shipped_folders(spec), quiet=quiet)
             if main_thread:  # after ray.init, which installs its own (fatal) SIGTERM handler in the driver
                 signal.signal(signal.SIGTERM, _interrupt)
             task = ray.remote(num_cpus=1, max_retries=0)(run_point)
@@ -768,17 +851,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--address", help="Ray cluster address (default: RAY_ADDRESS, else a local instance)")
     parser.add_argument("--workers", type=int, help="local Ray CPUs = parallel points (default: all cores)")
     parser.add_argument("--no-plots", action="store_true", help="skip the plots (sweep-report draws them)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines (the header and one per point)")
+
+
+def _progress(line: str) -> None:
+    """A progress line of the CLI's sweep: on stderr, as the progress of every command, so stdout holds the
+    summary and the table."""
+    print(line, file=sys.stderr, flush=True)
 
 
 def run(args: argparse.Namespace) -> int:
     """``python -m snake sweep``: run the sweep, then draw its plots and print its table."""
-    from snake.run.extras import require
     from snake.tools import sweep_report
 
-    require("ray", "python -m snake sweep")  # the sweep extra: one line saying what to install, exit 2
-
     spec = load_spec(args.spec)
-    summary = run_sweep(spec, args.out, address=args.address, workers=args.workers)
+    # the resource bounds, then Ray (the sweep extra: one line saying what to install), then the runs
+    summary = run_sweep(spec, args.out, address=args.address, workers=args.workers,
+                        say=(lambda _: None) if args.quiet else _progress, plots=not args.no_plots,
+                        quiet=args.quiet)
     counts = ", ".join(f"{n} {s}" for s, n in summary["by_status"].items())
     print(f"ran {summary['ran']} points ({counts}) in {summary['wall_s']:.1f} s; skipped {summary['skipped']}")
     if not args.no_plots:
