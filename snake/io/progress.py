@@ -11,7 +11,10 @@ __all__ = ["Progress"]
 class Progress:
     """``with Progress(total, "fig9 kinematic") as bar: bar.update(k)``; prints at most ~10 times a second.
 
-    Silent when ``enabled`` is False. On a non-terminal stderr it prints a line every 10 %.
+    Silent when ``enabled`` is False. On a non-terminal stderr it prints a line every 10 %. On a terminal the bar
+    is one line redrawn in place; leaving the ``with`` block always ends that line ("done in", or "stopped
+    after" where :meth:`stop` was called or an exception leaves the block), so what is printed next (the
+    one-line error of a failed command) starts on a line of its own.
     """
 
     def __init__(self, total: int, label: str, *, enabled: bool = True, unit: str = "steps") -> None:
@@ -23,6 +26,7 @@ class Progress:
         self._start = time.perf_counter()
         self._last_print = -1.0
         self._last_decile = -1
+        self._stopped = False
 
     def __enter__(self) -> Progress:
         return self
@@ -50,8 +54,14 @@ class Progress:
                 self._last_decile = decile
                 sys.stderr.write(f"{self.label}: {100 * frac:.0f}%\n")
 
-    def __exit__(self, *exc: object) -> None:
+    def stop(self) -> None:
+        """The work stopped before its end (a run that failed): the bar's last line says so."""
+        self._stopped = True
+
+    def __exit__(self, exc_type: object, *exc: object) -> None:
         if self.enabled and self.tty:
+            how = "stopped after" if self._stopped or exc_type is not None else "done in"
             sys.stderr.write(
-                f"\r{self.label}: done in {time.perf_counter() - self._start:.1f} s" + " " * 40 + "\n"
+                f"\r{self.label}: {how} {time.perf_counter() - self._start:.1f} s" + " " * 40 + "\n"
             )
+            sys.stderr.flush()

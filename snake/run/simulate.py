@@ -91,6 +91,8 @@ def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *
             log, failure = ideal_rollout(backend, controller, n_samples, bar.update)
         else:
             log, failure = step_loop(scenario, backend, controller, n_samples, bar.update)
+        if failure is not None:
+            bar.stop()
     log.setdefault("t", np.zeros(0))
     log["switch_times"] = np.asarray(getattr(controller.law, "switch_times", []), dtype=float)
     if failure is not None:
