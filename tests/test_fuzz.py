@@ -15,7 +15,6 @@ import math
 import re
 import shutil
 import signal
-import tomllib
 from pathlib import Path
 
 import pytest
@@ -89,9 +88,11 @@ def toml_key(k: str) -> str:
 
 
 def toml_text(table: dict) -> str:
-    """TOML of a table whose values are scalars, lists, inline tables or (one level of) sub-tables."""
-    top = [f"{toml_key(k)} = {toml_value(v)}" for k, v in table.items() if not isinstance(v, dict)]
-    subs = [f"[{json.dumps(k)}]\n" + "\n".join(f"{toml_key(a)} = {toml_value(b)}" for a, b in v.items())
+    """TOML of a table whose values are scalars, lists, inline tables or (one level of) sub-tables; a key whose
+    value is None (an option whose default is None) is left out, as TOML has no null."""
+    top = [f"{toml_key(k)} = {toml_value(v)}" for k, v in table.items() if not isinstance(v, dict) and v is not None]
+    subs = [f"[{json.dumps(k)}]\n" + "\n".join(f"{toml_key(a)} = {toml_value(b)}" for a, b in v.items()
+                                               if b is not None)
             for k, v in table.items() if isinstance(v, dict)]
     return "\n".join(top + subs) + "\n"
 
@@ -320,7 +321,8 @@ SWEEP_KEYS = {"model.n_rollers": 8, "model.contact_timeconst": 0.01, "model.n_un
 
 
 @st.composite
-def sweep_specs(draw) -> dict:
+def perturbed_sweep_specs(draw) -> dict:
+    """Any spec: every top-level key near its valid value or of any type, sections with real and unknown keys."""
     base = draw(st.integers(0, 5).flatmap(
         lambda k: st.sampled_from(["fig9", "fig10", "fig8"]) if k < 5 else st.one_of(NAMES, SCALARS)))
     spec: dict = {"base": base}
@@ -348,26 +350,86 @@ def sweep_specs(draw) -> dict:
     return spec
 
 
-def check_spec(spec: dict, tmp_path: Path) -> None:
-    """A spec as the sweep reads it (the TOML text, then its points and each point's scenario and model):
-    a SweepError or ValueError of one line, or points that build."""
-    from snake.tools.sweep import build_point, load_spec
+#: sweep key -> its values of the right type, some of which the model or the bounds refuse (units beyond the
+#: range, 2 rollers, a duration of 1e9 s): a spec of these keys always parses; its points build or not
+VALID_SWEEP_VALUES = {
+    "model.n_rollers": st.sampled_from([2, 3, 6, 8, 12]),
+    "model.contact_timeconst": st.sampled_from([0.004, 0.01, 0.02, 1e-9]),
+    "model.n_units": st.sampled_from([3, 6, 9, 29, 30, 100, 101, 400]),
+    "model.kv": st.floats(0.1, 20.0),
+    "controller.eps": st.floats(0.0, 0.3),
+    "controller.xi": st.floats(0.0, 2.0),
+    "scenario.duration": st.sampled_from([0.05, 0.1, 1e9]),
+    "scenario.control_dt": st.sampled_from([0.01, 0.02, 0.004, 0.003]),
+    "pipeline.start_ramp": st.floats(0.0, 1.0),
+    "pipeline.motor_rate_budget": st.one_of(st.floats(0.1, 1.0), st.just("none")),
+    "mujoco.max_tilt": st.floats(0.1, 1.0),
+}
 
+
+@st.composite
+def valid_sweep_specs(draw) -> dict:
+    """A spec of known keys and values of the right type (fig9 and fig10 have the composite law, whose
+    options the controller keys are): [grid] lists, [random] choices or ranges, [fixed]."""
+    from snake.tools.sweep_io import metrics_for
+
+    backend = draw(st.sampled_from(["kinematic", "mujoco", "both"]))
+    spec: dict = {"base": draw(st.sampled_from(["fig9", "fig10"])), "backend": backend,
+                  "duration": draw(st.floats(0.02, 0.2))}
+    if draw(st.booleans()):
+        spec["geometry"] = draw(st.sampled_from(["paper", "clear"]))
+    if draw(st.booleans()):
+        spec["metrics"] = draw(st.lists(st.sampled_from(metrics_for(backend)), max_size=2, unique=True))
+    keys = draw(st.lists(st.sampled_from(list(VALID_SWEEP_VALUES)), min_size=1, max_size=3, unique=True))
+    varied, fixed = keys[:2], keys[2:]
+    if draw(st.booleans()):
+        spec["grid"] = {k: draw(st.lists(VALID_SWEEP_VALUES[k], min_size=1, max_size=3)) for k in varied}
+    else:
+        table: dict = {"n": draw(st.integers(1, 3)), "seed": draw(st.integers(0, 2**32))}
+        for k in varied:
+            a, b = draw(VALID_SWEEP_VALUES[k]), draw(VALID_SWEEP_VALUES[k])
+            if isinstance(a, str) or isinstance(b, str) or draw(st.booleans()):
+                table[k] = {"choices": [a, b]}
+            else:
+                table[k] = {"low": min(a, b), "high": max(a, b)}
+        spec["random"] = table
+    if fixed:
+        spec["fixed"] = {k: draw(VALID_SWEEP_VALUES[k]) for k in fixed}
+    return spec
+
+
+def sweep_specs() -> st.SearchStrategy:
+    """Half specs of valid keys and types (whose points are built), half anything (mostly refused)."""
+    return st.one_of(valid_sweep_specs().map(lambda spec: (True, spec)),
+                     perturbed_sweep_specs().map(lambda spec: (False, spec)))
+
+
+def check_spec(drawn: tuple[bool, dict], tmp_path: Path) -> None:
+    """A spec as the sweep reads it (the TOML text, then its points and each point's scenario and model, then
+    the whole sweep's resource estimate): a SweepError or ValueError of one line, or points that build; a spec
+    of valid keys and types always parses."""
+    from snake.run.budget import Limits
+    from snake.tools.sweep import build_point, check_sweep, load_spec
+
+    valid, spec = drawn
     path = tmp_path / "spec.toml"
     text = toml_text(spec)
     path.write_text(text, encoding="utf-8")
     try:
-        tomllib.loads(text)
-    except tomllib.TOMLDecodeError:
-        pass
-    try:
         parsed = load_spec(path)
     except (SweepError, ValueError) as exc:
         assert "\n" not in str(exc), repr(exc)
+        assert not valid, f"a spec of valid keys and types was refused: {exc}\n{text}"
         event("spec refused")
         return
-    for point in expand_points(parsed)[:4]:
+    event("valid spec parsed" if valid else "perturbed spec parsed")
+    points = expand_points(parsed)[:4]
+    for point in points:
         event("point builds" if one_line_value_error(lambda p=point: build_point(parsed, p)) else "point refused")
+    # the whole sweep's estimate (snake.tools.sweep.check_sweep) at the default limits: a total or one line
+    ok = one_line_value_error(lambda: check_sweep(parsed, tmp_path / "out", points=points, limits=Limits()))
+    event("sweep within the bounds" if ok else "sweep over a bound")
+    assert not (tmp_path / "out").exists()
 
 
 @settings(max_examples=100, **CI)
