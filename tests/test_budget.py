@@ -3,6 +3,7 @@ user laws: each refused or stopped run gives one line on stderr, and a refused o
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -446,3 +447,41 @@ def test_sweep_estimate_leaves_out_refused_and_finished_points(tmp_path):
                        "grid": {"scenario.duration": [0.5, 1e9]}})
     with pytest.raises(ValueError, match=r"needs 1e\+11 steps in all"):
         check_sweep(long, tmp_path / "other", limits=Limits())
+
+
+# ------------------------------------------------------------------------------------------ env-view
+@pytest.fixture
+def no_env_window(monkeypatch):
+    from dm_control import viewer
+
+    def no_window(*args, **kwargs):
+        raise AssertionError("the dm_control viewer was reached: the check should have refused first")
+
+    monkeypatch.setattr(viewer, "launch", no_window)
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--time-limit", "nan"], "error: --time-limit must be a finite number > 0 s, got nan"),
+    (["--time-limit", "-1", "--headless"], "error: --time-limit must be a finite number > 0 s, got -1.0"),
+    (["--time-limit", "0", "--headless"], "error: --time-limit must be a finite number > 0 s, got 0.0"),
+    (["--time-limit", "1e9"], "error: fig9 env-view on mujoco needs 5e+11 physics steps (--time-limit 1e+09 s / "
+                              "timestep 0.002 s), more than the limit 1e+08; set OMNISNAKE_MAX_STEPS to raise it"),
+])
+def test_env_view_episode_length_and_steps_are_checked_first(argv, message, in_process, no_env_window, capfd):
+    """A NaN or huge --time-limit ran without end, and 0 or -1 ran a one-step episode."""
+    assert main_lines(["env-view", "fig9", *argv], capfd) == (2, [message])
+
+
+def test_env_view_headless_steps_count_every_episode(in_process, no_env_window, capfd, monkeypatch):
+    """Two episodes of 0.02 s: 2 x 10 MuJoCo steps; at a limit of 20 they run, at 19 they are refused."""
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", "19")
+    argv = ["env-view", "fig9", "--headless", "--time-limit", "0.02", "--episodes", "2"]
+    assert main_lines(argv, capfd) == (2, [
+        "error: fig9 env-view on mujoco needs 20 physics steps (2 episodes x --time-limit 0.02 s / timestep "
+        "0.002 s), more than the limit 19; set OMNISNAKE_MAX_STEPS to raise it"])
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", "20")
+    from snake.cli import main
+
+    capfd.readouterr()
+    assert main(argv) == 0
+    assert [json.loads(line)["steps"] for line in capfd.readouterr().out.splitlines()] == [2, 2]

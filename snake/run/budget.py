@@ -258,24 +258,29 @@ def disk_limit_of(limits: Limits, out_dir=None) -> tuple[float, str]:  # noqa: A
 
 
 def check_view(scenario, model, *, ghost: bool = True, seconds: float | None = None,  # noqa: ANN001
+               episodes: int = 1, what: str = "view", duration_name: str = "duration",
                limits: Limits | None = None) -> dict[str, float]:
     """Refuse (ValueError, one line) a live view (snake.run.live.LiveRun) of ``scenario`` on the MuJoCo robot
     ``model`` that exceeds the supported units or the step limit; {backend: steps} otherwise.
 
     The view steps MuJoCo (and the ideal backend as a ghost, when ``ghost``) over min(duration, ``seconds``) s,
-    seconds the viewer's --seconds [s] or None (the whole scenario); a restart repeats that, paced by the user.
-    A view writes nothing and logs nothing, so the log, frame and disk limits do not apply."""
+    seconds the viewer's --seconds [s] or None (the whole scenario), ``episodes`` (>= 1) times (env-view
+    --headless); a restart repeats that, paced by the user. A view writes nothing and logs nothing, so the log,
+    frame and disk limits do not apply. ``what`` names the command in the message ("view", "env-view"), and
+    ``duration_name`` the scenario's duration (env-view: "--time-limit", which sets it)."""
     backends = ["mujoco", "kinematic"] if ghost else ["mujoco"]
     check_sizes(scenario.geometry.n_units, backends)
     limits = limits or Limits.from_env()
     if seconds is None or seconds >= scenario.duration:
-        window, span = scenario.duration, f"duration {scenario.duration:g} s"
+        window, span = scenario.duration, f"{duration_name} {scenario.duration:g} s"
     else:
         window, span = seconds, f"--seconds {seconds:g} s"
-    control_steps = window / scenario.control_dt
+    if episodes > 1:
+        span = f"{episodes} episodes x {span}"
+    control_steps = episodes * window / scenario.control_dt
     steps = {name: control_steps * (scenario.control_dt / model.timestep if name == "mujoco" else 1.0)
              for name in backends}
-    _check_steps(f"{scenario.name} view", span, scenario.control_dt, steps, model, limits)
+    _check_steps(f"{scenario.name} {what}", span, scenario.control_dt, steps, model, limits)
     return steps
 
 

@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["add_arguments", "run", "make_policy", "run_episode", "POLICIES"]
+__all__ = ["add_arguments", "run", "check_episodes", "make_policy", "run_episode", "POLICIES"]
 
 POLICIES = ("controller", "random", "zero")
 
@@ -75,6 +75,27 @@ def run_episode(env, policy: Callable) -> dict:
     return out
 
 
+def check_episodes(args: argparse.Namespace) -> None:
+    """ValueError (one line) unless --time-limit is a finite number > 0 s and the episodes' MuJoCo steps
+    (--episodes of them with --headless, else one) keep to the units and steps of snake.run.budget: checked
+    before the environment is built and before any window opens."""
+    import math
+
+    from snake.env import resolve_scenario
+    from snake.run.budget import check_view
+    from snake.run.runner import model_params_for
+
+    if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise ValueError(f"--time-limit must be a finite number > 0 s, got {args.time_limit!r}")
+    scenario = resolve_scenario(args.scenario)
+    if args.time_limit is not None:
+        scenario = scenario.replace(duration=args.time_limit)
+    overrides = {k: v for k, v in (("terrain", args.terrain), ("robot", args.robot)) if v is not None}
+    check_view(scenario, model_params_for(scenario, **overrides), ghost=False,
+               episodes=args.episodes if args.headless else 1, what="env-view",
+               duration_name="duration" if args.time_limit is None else "--time-limit")
+
+
 def run(args: argparse.Namespace) -> int:
     """``python -m snake env-view``."""
     from snake import env as snake_env
@@ -86,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    check_episodes(args)
     env = snake_env.load(args.scenario, args.task, time_limit=args.time_limit, random_state=args.seed,
                          task_kwargs={"action": args.action}, terrain=args.terrain, robot=args.robot)
     policy = make_policy(env, args.policy, args.seed)
