@@ -485,3 +485,21 @@ def test_env_view_headless_steps_count_every_episode(in_process, no_env_window, 
     capfd.readouterr()
     assert main(argv) == 0
     assert [json.loads(line)["steps"] for line in capfd.readouterr().out.splitlines()] == [2, 2]
+
+
+# ------------------------------------------------------------------------------------------ convergence
+def test_the_half_timestep_rerun_is_held_to_the_step_bound(tmp_path, capfd, monkeypatch, in_process):
+    """fig8 for 0.1 s: 50 MuJoCo steps at 0.002 s, so 100 for the rerun at 0.001 s: refused at a limit of 99
+    (nothing written), run at 100."""
+    out = tmp_path / "out"
+    assert main_lines(["run", "fig8", "--duration", "0.1", "--backend", "both", "--no-video", "--quiet",
+                       "--out", str(out)], capfd) == (0, [])
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", "99")
+    for command in (["compare", str(out), "--convergence", "--quiet"], ["convergence", str(out), "--quiet"]):
+        assert main_lines(command, capfd) == (2, [
+            "error: fig8 on mujoco needs 100 physics steps (duration 0.1 s / timestep 0.001 s), more than the "
+            "limit 99; set OMNISNAKE_MAX_STEPS to raise it"])
+    assert not (out / "half_timestep").exists() and not (out / "convergence.json").exists()
+    monkeypatch.setenv("OMNISNAKE_MAX_STEPS", "100")
+    assert main_lines(["convergence", str(out), "--quiet"], capfd) == (0, [])
+    assert (out / "half_timestep" / "mujoco.npz").exists()

@@ -91,3 +91,4 @@ def test_on_a_terminal_the_bar_is_ended_before_the_error(tmp_path: Path, monkeyp
     assert bar and "\n" not in bar.rstrip(" ") and error.endswith("\n") and "\n" not in error[:-1], repr(text)
     # the bar's last state, on the line the error follows, says the run stopped rather than finished
     assert re.search(r"\rbad kinematic: stopped after [\d.]+ s *$", bar), repr(text)
+

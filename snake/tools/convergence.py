@@ -1,7 +1,8 @@
 """Timestep convergence of the comparison: rerun the MuJoCo side at half the physics timestep and report how
 much each metric moved (``python -m snake compare DIR --convergence``).
 
-The rerun goes to ``DIR/half_timestep/mujoco.npz``; ``DIR/convergence.json`` holds both metric sets and, per
+The rerun, held to the resource bounds of snake.run.budget first (twice the run's physics steps), goes to
+``DIR/half_timestep/mujoco.npz``; ``DIR/convergence.json`` holds both metric sets and, per
 scalar metric, the absolute and relative change.
 """
 
@@ -17,7 +18,7 @@ from snake.analysis.compare import comparison_metrics, load_log
 from snake.io.atomic import write_json, write_npz
 from snake.model.query import unit_weight
 from snake.run.pipeline import CommandPipeline
-from snake.run.runner import load_config, make_backend, model_params_for, pipeline_settings_of
+from snake.run.runner import check_inputs, load_config, make_backend, model_params_for, pipeline_settings_of
 from snake.run.simulate import simulate
 
 __all__ = ["convergence_study", "flatten_scalars", "metric_changes"]
@@ -74,6 +75,8 @@ def convergence_study(out_dir: str | os.PathLike, *, progress: bool = True) -> d
     fine_model = dataclasses.replace(
         model, timestep=model.timestep / 2, contact_timeconst=max(model.contact_timeconst, model.timestep)
     )
+    # the rerun takes twice the run's physics steps: held to the resource bounds before it starts
+    check_inputs(scenario, ["mujoco"], fine_model, None, out / "half_timestep")
     kin, coarse_log = load_log(out / "kinematic.npz"), load_log(out / "mujoco.npz")
     fine_log = simulate(
         scenario,
