@@ -73,7 +73,7 @@ def limit_measures(log: dict[str, np.ndarray]) -> dict[str, float]:
 
 def limits_table(dirs: list[Path]) -> str:
     """One markdown row per run directory and backend log."""
-    header = ("run", "limits", "backend", "at range [%]", "rates cut [%]", "task scaled [%] (min)",
+    header = ("scenario", "geometry", "limits", "backend", "at range [%]", "rates cut [%]", "task scaled [%] (min)",
               "saturated [%]", "final head error [mm]", "min det(A^T A) [m^2]", "max abs(phi) [rad]",
               "ring force max / mean [N]", "reversals j2, j4 [1/s]", "largest joint range [rad]")
     rows = []
@@ -88,7 +88,7 @@ def limits_table(dirs: list[Path]) -> str:
             with np.load(path) as data:
                 m = limit_measures({k: data[k] for k in data.files})
             rows.append((
-                str(d), limits, backend, f"{100 * m['at_limit']:.1f}", f"{100 * m['cut']:.1f}",
+                config.get("scenario_name", str(d)), f"`{config.get('geometry') or 'paper'}`", limits, backend, f"{100 * m['at_limit']:.1f}", f"{100 * m['cut']:.1f}",
                 f"{100 * m['scaled']:.1f} ({m['task_scale_min']:.2f})", f"{100 * m['saturated']:.1f}",
                 f"{m['final_error_mm']:.3g}", f"{m['det_min']:.2e}", f"{m['max_abs_phi']:.3f}",
                 "-" if np.isnan(m["ring_force_max_N"]) else f"{m['ring_force_max_N']:.2f} / {m['ring_force_mean_N']:.3f}",
