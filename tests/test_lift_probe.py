@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from snake.tools.lift_probe import LiftProbeSettings, lift_probe, support_margin
+from snake.tools.lift_probe import LiftProbeSettings, lift_probe, support_margin, sway_period
 
 
 def test_support_margin_is_the_signed_distance_to_the_hull():
@@ -16,6 +16,17 @@ def test_support_margin_is_the_signed_distance_to_the_hull():
     assert support_margin(np.array([2.0, 0.5]), square) == pytest.approx(-1.0)
     assert support_margin(np.array([2.0, 2.0]), square) == pytest.approx(-math.sqrt(2))
     assert support_margin(np.array([0.5, 0.5]), square[:2]) == -math.inf
+
+
+def test_sway_period_of_a_noisy_decaying_sine():
+    dt = 0.002
+    t = np.arange(0, 10, dt)
+    signal = np.exp(-0.2 * t) * np.sin(2 * np.pi * t / 3.1) + 0.01 * np.random.default_rng(0).normal(size=t.size)
+    # a decaying signal's mean is off its equilibrium, which shifts the later crossings: 3 % here
+    assert sway_period(signal, dt) == pytest.approx(3.1, rel=0.03)
+    steady = np.sin(2 * np.pi * t / 3.1) + 0.01 * np.random.default_rng(1).normal(size=t.size)
+    assert sway_period(steady, dt) == pytest.approx(3.1, rel=0.005)
+    assert math.isnan(sway_period(t, dt))  # a ramp crosses its mean once
 
 
 def test_settings_are_validated():

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from snake.core.angles import wrap_angle
 from snake.core.lifted import elevations, joint_angles_lifted, reduced_constraint_matrices, tent_lift
 from snake.model import names
 from snake.model.builder import build_model
@@ -46,7 +47,7 @@ from snake.model.query import actuator_ids
 from snake.run.runner import model_params_for, scenario_for_geometry
 from snake.scenarios.catalog import get_scenario
 
-__all__ = ["LiftProbeSettings", "lift_probe", "support_margin", "main"]
+__all__ = ["LiftProbeSettings", "lift_probe", "support_margin", "sway_period", "main"]
 
 #: a ground contact carries load above this normal force [N] (it enters the support polygon)
 LOADED = 1e-3
@@ -129,6 +130,26 @@ def support_margin(point: np.ndarray, contacts: np.ndarray) -> float:
         t = min(1.0, max(0.0, float(np.dot(point - a, e) / np.dot(e, e))))
         best = min(best, float(np.linalg.norm(point - (a + t * e))))
     return -best
+
+
+def sway_period(signal: np.ndarray, dt: float) -> float:
+    """Mean period [s] of an oscillating ``signal`` (k,) sampled every ``dt`` s: the mean spacing of its upward
+    crossings of its mean (linearly interpolated), each counted once the signal has gone from below -h to
+    above +h, h = 0.2 standard deviations (against noise); nan with fewer than 2 crossings."""
+    x = np.asarray(signal, dtype=float) - np.mean(signal)
+    band = 0.2 * float(np.std(x))
+    crossings = []
+    armed = False
+    last_up = math.nan
+    for k in range(1, x.size):
+        if x[k - 1] <= 0.0 < x[k]:
+            last_up = k - 1 + x[k - 1] / (x[k - 1] - x[k])
+        if x[k] < -band:
+            armed = True
+        elif x[k] > band and armed:
+            crossings.append(last_up)
+            armed = False
+    return float(np.mean(np.diff(crossings)) * dt) if len(crossings) >= 2 else math.nan
 
 
 class _Probe:
@@ -235,15 +256,23 @@ class _Probe:
 
 
 def lift_probe(settings: LiftProbeSettings | None = None) -> dict:
-    """Run the probe (module docstring). Returns a dict: the settings, the snake's weight [N] and one entry per
-    level with the lift angle e [rad], commanded and measured elevations (n,) rad, ground normal force per unit
-    (n,) N and on the head (its three supports too), the ring clearance (n,) m, which units are off the ground
-    (normal force below LOADED and clearance > 0), the grounded units' load share, the head tilt [rad], the stability margin
-    [m], head and centre-of-mass drift over the hold [m] (head: also its largest excursion [m] and heading
-    excursion [rad] from the start of the hold; head_offset [m]: its mean over the averaged window from where it
-    stood after settling, heading_offset [rad] likewise), the grounded units' world rolls rho (n,) rad, the ring-ring contact force [N], the largest motor
-    force [N m] and pitch tracking error [rad]; all averaged over the end of the hold (minima for the clearance
-    and margin, maxima for the errors and forces)."""
+    """Run the probe (module docstring). Returns a dict: the settings, the snake's weight [N], the tented and the
+    grounded units (1-based), and one entry per level with
+
+    * lift e [rad]; elevation_commanded, elevation_measured (n,) rad;
+    * normal_force (n,) N per unit, head_force N and head_support_force (3,) N; total_normal N;
+    * clearance (n,) m, the lowest point of each ring (minimum over the window); off_ground: 1-based units with
+      normal force below LOADED and clearance > 0; grounded_share, head_share of the total normal force;
+    * grounded_tilt_max, head_tilt, head_elevation [rad]; margin [m] (minimum over the window, :func:`support_margin`);
+    * over the hold: head_drift, com_drift [m] (start to end), head_excursion [m] and heading_excursion [rad] (the
+      largest distance from the start), heading_pp_start, heading_pp_end [rad] (peak-to-peak over the first and the
+      last averaging window), sway_period [s] (:func:`sway_period` of the heading);
+    * head_offset [m], heading_offset [rad]: the window's mean head point and heading from where they stood after
+      settling; rho (n,) rad, the world rolls the grounded units were given;
+    * self_contact_force [N] (ring-ring, maximum), motor_force_max [N m], pitch_error_max [rad].
+
+    Forces and elevations are averaged over the last average_time of the hold.
+    """
     s = settings or LiftProbeSettings()
     probe = _Probe(s)
     m, d = probe.model, probe.data
@@ -289,10 +318,11 @@ def lift_probe(settings: LiftProbeSettings | None = None) -> dict:
             if k >= hold - window:
                 samples.append(probe.sample())
                 pitch_error = max(pitch_error, float(np.max(np.abs(q[:, 1] - d.qpos[probe.qadr[:, 1]]))))
+        path[:, 2] = np.unwrap(path[:, 2])  # continuous through +-pi
         offset = float(np.linalg.norm(np.mean(path[-window:, :2], axis=0) - origin))
         levels.append(_summarise(probe, e, samples, path, start_com, pitch_error)
                       | {"rho": rho.tolist(), "head_offset": offset,
-                         "heading_offset": float(np.mean(path[-window:, 2]) - heading0)})
+                         "heading_offset": float(wrap_angle(np.mean(path[-window:, 2]) - heading0))})
         previous = e
     return {
         "settings": dataclasses.asdict(s),
@@ -306,6 +336,7 @@ def lift_probe(settings: LiftProbeSettings | None = None) -> dict:
 
 def _summarise(probe: _Probe, e: float, samples: list[dict], path: np.ndarray, start_com: np.ndarray,
                pitch_error: float) -> dict:
+    window = len(samples)  # the averaged steps, the last of the hold
     normal = np.mean([x["normal"] for x in samples], axis=0)
     clearance = np.min([x["clearance"] for x in samples], axis=0)
     off = (normal[1:] < LOADED) & (clearance > 0.0)
@@ -330,6 +361,9 @@ def _summarise(probe: _Probe, e: float, samples: list[dict], path: np.ndarray, s
         "head_drift": float(np.linalg.norm(path[-1, :2] - path[0, :2])),
         "head_excursion": float(np.max(np.linalg.norm(path[:, :2] - path[0, :2], axis=1))),
         "heading_excursion": float(np.max(np.abs(path[:, 2] - path[0, 2]))),
+        "heading_pp_start": float(np.ptp(path[:window, 2])),
+        "heading_pp_end": float(np.ptp(path[-window:, 2])),
+        "sway_period": sway_period(path[:, 2], probe.model.opt.timestep),
         "com_drift": float(np.linalg.norm(last["com"] - start_com)),
         "self_contact_force": float(np.max([x["self_force"] for x in samples])),
         "motor_force_max": float(np.max([x["motor"] for x in samples])),
@@ -355,7 +389,8 @@ def _format(result: dict) -> str:
             f"{100 * (x['grounded_share'] + x['head_share']):.1f} % | "
             f"{1e3 * np.min(np.array(x['clearance'])[lifted]):.2f} | {1e3 * err:.2f} | {1e3 * x['head_tilt']:.2f} | "
             f"{1e3 * x['margin']:.1f} | {1e3 * x['head_drift']:.3f}/{1e3 * x['com_drift']:.3f} | "
-            f"{1e3 * x['head_excursion']:.3f}/{1e3 * x['heading_excursion']:.2f} | {1e3 * x['head_offset']:.2f}/{1e3 * x['heading_offset']:.2f} | "
+            f"{1e3 * x['head_excursion']:.3f}/{1e3 * x['heading_excursion']:.2f} | "
+            f"{1e3 * x['head_offset']:.2f}/{1e3 * x['heading_offset']:.2f} | "
             f"{x['self_contact_force']:.2f} | {x['motor_force_max']:.3f}"
         )
     return "\n".join(lines)
@@ -367,7 +402,8 @@ def _numbers(text: str, kind):
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m snake.tools.lift_probe``: print the probe's table (or its dict as JSON)."""
-    parser = argparse.ArgumentParser(prog="python -m snake.tools.lift_probe", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m snake.tools.lift_probe",
+                                     description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="fig12")
     parser.add_argument("--geometry", default=None, help="geometry preset (default: the scenario's, paper)")
     parser.add_argument("--group", default="2,5,8", help="1-based units to lift as tents (default 2,5,8)")
