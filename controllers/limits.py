@@ -138,159 +138,129 @@ def resolve_in_limits(u_law: np.ndarray, phi: np.ndarray, B: np.ndarray, R: floa
 
 
 @njit
-def _drive_product(B: np.ndarray, R: float, u: np.ndarray) -> np.ndarray:
-    """D u (n,) for D = [B, R E] (eq. (7)); B (n, n) lower triangular, u (2n,)."""
+def _factor_free_gram(B: np.ndarray, R: float, free: np.ndarray, L: np.ndarray) -> bool:
+    """L (n, n) <- the Cholesky factor of D W D^T = B_F B_F^T + R^2 E_F (F: the free inputs, free (2n,) bool),
+    in place; whether it is positive definite (relative pivot tolerance 1e-12 of the largest diagonal entry).
+    B is lower triangular, so B_F B_F^T[r, c] sums over the free joints j <= min(r, c)."""
     n = B.shape[0]
-    out = np.empty(n)
-    for r in range(n):
-        acc = R * u[n + r]
-        for j in range(r + 1):
-            acc += B[r, j] * u[j]
-        out[r] = acc
-    return out
-
-
-@njit
-def _free_gram_factor(B: np.ndarray, R: float, free: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Cholesky factor L (n, n) of D W D^T = B_F B_F^T + R^2 E_F (F: the free inputs, free (2n,) bool), and
-    whether it is positive definite (relative pivot tolerance 1e-12 of the largest diagonal entry)."""
-    n = B.shape[0]
-    G = np.zeros((n, n))
+    top = 0.0
     for r in range(n):
         for c in range(r + 1):
             acc = 0.0
-            for j in range(c + 1):  # B lower triangular: B[c, j] = 0 for j > c
+            for j in range(c + 1):
                 if free[j]:
                     acc += B[r, j] * B[c, j]
-            G[r, c] = acc
-        if free[n + r]:
-            G[r, r] += R * R
-    top = 0.0
-    for r in range(n):
-        top = max(top, G[r, r])
-    L = np.zeros((n, n))
+            if r == c and free[n + r]:
+                acc += R * R
+            L[r, c] = acc  # the lower triangle of the Gram matrix, factorised in place below
+        top = max(top, L[r, r])
     for j in range(n):
-        d = G[j, j]
+        d = L[j, j]
         for k in range(j):
             d -= L[j, k] * L[j, k]
         if not d > 1e-12 * top:
-            return L, False
-        L[j, j] = math.sqrt(d)
+            return False
+        d = math.sqrt(d)
+        L[j, j] = d
         for i in range(j + 1, n):
-            acc = G[i, j]
+            acc = L[i, j]
             for k in range(j):
                 acc -= L[i, k] * L[j, k]
-            L[i, j] = acc / L[j, j]
-    return L, True
+            L[i, j] = acc / d
+    return True
 
 
 @njit
-def _free_pinv_apply(B: np.ndarray, R: float, free: np.ndarray, L: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """(D W)^+ r (2n,) = W D^T (D W D^T)^-1 r, with L the Cholesky factor of :func:`_free_gram_factor`."""
+def _solve_free(B: np.ndarray, R: float, free: np.ndarray, L: np.ndarray, u_null: np.ndarray, x: np.ndarray,
+                y: np.ndarray, u: np.ndarray) -> None:
+    """u (2n,) <- u_null + (D W)^+ (x - D u_null), (D W)^+ = W D^T (D W D^T)^-1 with L its Gram matrix's
+    Cholesky factor (:func:`_factor_free_gram`); y (n,) is workspace. D = [B, R E], B lower triangular."""
     n = B.shape[0]
-    y = np.empty(n)
-    for i in range(n):  # L y = r
-        acc = r[i]
+    for r in range(n):  # y = x - D u_null
+        acc = x[r] - R * u_null[n + r]
+        for j in range(r + 1):
+            acc -= B[r, j] * u_null[j]
+        y[r] = acc
+    for i in range(n):  # L z = y
+        acc = y[i]
         for k in range(i):
             acc -= L[i, k] * y[k]
         y[i] = acc / L[i, i]
-    for i in range(n - 1, -1, -1):  # L^T y = y
+    for i in range(n - 1, -1, -1):  # L^T w = z
         acc = y[i]
         for k in range(i + 1, n):
             acc -= L[k, i] * y[k]
         y[i] = acc / L[i, i]
-    out = np.zeros(2 * n)
-    for j in range(n):
+    for j in range(n):  # u = u_null + W D^T w
+        acc = u_null[j]
         if free[j]:
-            acc = 0.0
             for row in range(j, n):
                 acc += B[row, j] * y[row]
-            out[j] = acc
-        if free[n + j]:
-            out[n + j] = R * y[j]
-    return out
-
-
-@njit
-def _largest_scale(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray, free: np.ndarray) -> float:
-    """Flacco et al.'s task scaling factor: with u = s a + b, the largest s in [0, 1] that keeps every free input
-    inside [lower, upper]; 0 where none does (b itself out of bounds)."""
-    s_max = 1.0
-    s_min = 0.0
-    for i in range(a.size):
-        if not free[i]:
-            continue
-        if abs(a[i]) > 1e-300:
-            lo_i = (lower[i] - b[i]) / a[i]
-            hi_i = (upper[i] - b[i]) / a[i]
-            if a[i] < 0.0:
-                lo_i, hi_i = hi_i, lo_i
-            s_max = min(s_max, hi_i)
-            s_min = max(s_min, lo_i)
-        elif not lower[i] <= b[i] <= upper[i]:
-            return 0.0
-    return s_max if s_min <= s_max and s_max >= 0.0 else 0.0
+        u[j] = acc
+        u[n + j] = u_null[n + j] + (R * y[j] if free[n + j] else 0.0)
 
 
 @njit
 def saturate_in_null_space(u_law: np.ndarray, B: np.ndarray, R: float, lower: np.ndarray,
                            upper: np.ndarray) -> tuple[np.ndarray, float, int]:
-    """The law's u (2n,) rad/s moved inside [lower, upper] (2n,) rad/s with D u = s D u_law (eq. (7), D = [B, R E],
+    """The law's u (2n,) rad/s moved inside [lower, upper] (2n,) rad/s with D u = D u_law (eq. (7), D = [B, R E],
     B (n, n) m, R m): saturation in the null space (module docstring) with u_law as the null-space velocity.
-    Returns (u (2n,) rad/s, task scale s in [0, 1], inputs saturated). u_law itself (s = 1, 0 saturated) where it
-    is already inside its bounds.
+    Returns (u (2n,) rad/s, task scale, inputs saturated). u_law itself (scale 1, 0 saturated) where it is
+    already inside its bounds.
 
-    Each pass saturates the input that is furthest out of its bounds at its bound and solves the task with the
-    others (Flacco et al. saturate the one that limits the task scale most; here the law's u, the null-space
-    velocity, may itself be out of bounds, where that choice is undefined). Where saturating it would leave the
-    free inputs unable to span eq. (7)'s rows, the pass before is kept with the task scaled to the largest s that
-    keeps its free inputs inside (Flacco's task scaling); whatever is still out of bounds then is clipped.
-    """
+    Each pass saturates every input out of its bounds at the bound it passed and solves the task with the
+    inputs still free, u = u_N + (D W)^+ (x - D u_N), until a pass leaves every input inside (Flacco et al.
+    saturate one input per pass, the one that limits the task scale most; here the task is never scaled while a
+    roll is free in every row, and saturating all the offenders at once needs fewer passes: one or two where the
+    joints sit at their bounds). The task scale is 1 while the free inputs span eq. (7)'s rows, which the free
+    rolls guarantee (:func:`resolve_in_limits` never bounds them); should a saturation cost rank, the pass
+    before is kept, clipped to the bounds, and the scale reported is the share of D u_law that clipped u still
+    delivers along D u_law (0 .. 1)."""
     size = u_law.size
     inside = True
     for i in range(size):
         inside = inside and lower[i] <= u_law[i] <= upper[i]
     if inside:
         return u_law, 1.0, 0
-    x = _drive_product(B, R, u_law)
+    n = B.shape[0]
+    x = np.empty(n)
+    for r in range(n):  # x = D u_law
+        acc = R * u_law[n + r]
+        for j in range(r + 1):
+            acc += B[r, j] * u_law[j]
+        x[r] = acc
     free = np.ones(size, dtype=np.bool_)
     u_null = u_law.copy()
-    scale = 1.0
-    saturated = 0
-    best_scale = -1.0  # Flacco's s*: the best task scale of the passes so far, with its free set
-    best_u = u_law.copy()
-    L, ok = _free_gram_factor(B, R, free)
     u = u_law.copy()
-    for _ in range(size + 1):  # each pass saturates one input or ends; rank runs out before all are
-        u = u_null + _free_pinv_apply(B, R, free, L, x - _drive_product(B, R, u_null))
-        worst = -1
-        excess = 0.0
+    L = np.empty((n, n))
+    y = np.empty(n)
+    saturated = 0
+    exact = True
+    for _ in range(size):  # each pass saturates at least one more input or ends
+        grew = False
         for i in range(size):
-            out = max(u[i] - upper[i], lower[i] - u[i])
-            if out > excess:
-                excess = out
-                worst = i
-        if worst < 0:
+            if free[i] and not lower[i] <= u[i] <= upper[i]:
+                free[i] = False
+                u_null[i] = upper[i] if u[i] > upper[i] else lower[i]
+                saturated += 1
+                grew = True
+        if not grew:
             break
-        fixed = np.zeros(size)  # Flacco's u_N: the saturated inputs at their bounds, the free ones at 0
-        for i in range(size):
-            if not free[i]:
-                fixed[i] = u_null[i]
-        a = _free_pinv_apply(B, R, free, L, x)
-        b = fixed - _free_pinv_apply(B, R, free, L, _drive_product(B, R, fixed))
-        s_fit = _largest_scale(a, b, lower, upper, free)
-        if s_fit > best_scale:
-            best_scale = s_fit
-            best_u = b + s_fit * a
-        free[worst] = False
-        L_next, ok = _free_gram_factor(B, R, free)
-        if not ok:  # no free input left to take the task over in some row: the best scaled pass
-            scale = best_scale
-            u = best_u
+        if not _factor_free_gram(B, R, free, L):
+            exact = False
             break
-        L = L_next
-        u_null[worst] = upper[worst] if u[worst] > upper[worst] else lower[worst]
-        saturated += 1
+        _solve_free(B, R, free, L, u_null, x, y, u)
     for i in range(size):  # what no free input could absorb: the bounds win
         u[i] = min(max(u[i], lower[i]), upper[i])
+    scale = 1.0
+    if not exact:
+        kept = 0.0
+        norm = 0.0
+        for r in range(n):
+            acc = R * u[n + r]
+            for j in range(r + 1):
+                acc += B[r, j] * u[j]
+            kept += acc * x[r]
+            norm += x[r] * x[r]
+        scale = min(max(kept / norm, 0.0), 1.0) if norm > 0.0 else 1.0
     return u, scale, saturated
