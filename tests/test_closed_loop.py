@@ -115,11 +115,13 @@ def test_cli_both_backends_smoke(tmp_path):
 
 
 def test_commands_beyond_the_motor_limit_are_scaled_and_units_stay_upright():
-    """fig10 starts with roll commands of ~13 rad/s against the motors' 5 rad/s: the backend scales the whole
-    command down (logged as command_scale < 1) instead of letting the desired state run ahead of the joints,
+    """fig10 starts with roll commands of ~13 rad/s against the motors' 5 rad/s: the law (task_scale) or the
+    pipeline (command_scale) scales the whole command down instead of letting the desired state run ahead of the joints,
     which tipped units by 6 deg before; here the start stays within the 2 deg tilt bound."""
     scenario = get_scenario("fig10").replace(duration=1.5)
     log = simulate(scenario, make_backend("mujoco", scenario), progress=False)
-    assert log["command_scale"].min() < 0.9
-    assert np.all((log["command_scale"] > 0) & (log["command_scale"] <= 1))
+    # scaled by the law's limit-aware resolution (its rate limit, task_scale) or by the pipeline's motor stage
+    scale = log["command_scale"] * log["task_scale"]
+    assert scale.min() < 0.9
+    assert np.all((scale > 0) & (scale <= 1))
     assert np.abs(log["tilt"]).max() < TILT_TOL

@@ -75,6 +75,12 @@ def runs():
     return out
 
 
+def at_range(log):
+    """(T,) bool: the joint range shapes the command at this sample: the pipeline cut a joint rate there, or the
+    law's limit-aware resolution held a joint at its bound (controllers.limits)."""
+    return log["phi_at_limit"].any(axis=1) | (log["limit_saturated"] > 0)
+
+
 def head_deviation(logs):
     return np.linalg.norm(logs["mujoco"]["omega"][:, :2] - logs["kinematic"]["omega"][:, :2], axis=1)
 
@@ -113,7 +119,8 @@ def test_mujoco_head_contracts_onto_the_ideal_head(runs, name):
 
 def test_geometry_premise(runs):
     """The per-scenario geometry: the ideal run stays inside the paper rings' collision-free bend exactly where
-    the paper geometry is used, and the contraction test's scenarios never meet the pipeline's joint range."""
+    the paper geometry is used, and the contraction test's scenarios never meet the joint range (neither the
+    pipeline's cut nor the law's resolution)."""
     from snake.backends.joint_servo import robot_joint_limit
 
     paper_limit = robot_joint_limit(model_params_for(get_scenario("fig9")))
@@ -121,9 +128,9 @@ def test_geometry_premise(runs):
         beyond = np.abs(logs["kinematic"]["phi"]).max() > paper_limit
         assert beyond == (GEOMETRY.get(name, DEFAULT_GEOMETRY) == "clear"), name
     for name in ("fig8", "fig9", "fig12"):
-        assert not runs[name][1]["kinematic"]["phi_at_limit"].any(), name
+        assert not at_range(runs[name][1]["kinematic"]).any(), name
     for name in ("fig10", "fig11"):
-        assert runs[name][1]["kinematic"]["phi_at_limit"].any(), name
+        assert at_range(runs[name][1]["kinematic"]).any(), name
 
 
 def test_fig7_mujoco_reaches_a_singular_shape_and_loses_the_target_like_the_ideal(runs):
@@ -174,7 +181,7 @@ def test_mujoco_tracks_the_target_as_well_as_the_joint_range_lets_the_ideal(runs
     shortfall is the ideal run's plus the contact disturbance (see RANGE_FROM_S)."""
     scenario, logs = runs[name]
     kin, mj = logs["kinematic"], logs["mujoco"]
-    assert kin["phi_at_limit"].any(axis=1).mean() > 0.5  # the premise: the range shapes most of the run
+    assert at_range(kin).mean() > 0.5  # the premise: the range shapes most of the run
     t = kin["t"]
     k0 = int(np.searchsorted(t, RANGE_FROM_S))
     K = np.asarray(scenario.gain, dtype=float)
