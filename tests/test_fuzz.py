@@ -274,6 +274,7 @@ RUN_FLAGS = {
     "--start-ramp": flag("0", "0.5"),
     "--motor-rate-budget": flag("0.8", "1"),
     "--joint-limit-margin": flag("0.35", "0"),
+    "--limits": flag("avoid", "clip"),
     "--width": flag("320", "640"), "--height": flag("240", "480"), "--fps": flag("10", "30"),
     "--camera": flag("side", "track", "top"), "--ghost": flag("line", "solid", "none"),
     "--t-start": flag("0", "0.02"), "--t-end": flag("0.05", "0.1"),
@@ -363,6 +364,7 @@ VALID_SWEEP_VALUES = {
     "scenario.control_dt": st.sampled_from([0.01, 0.02, 0.004, 0.003]),
     "pipeline.start_ramp": st.floats(0.0, 1.0),
     "pipeline.motor_rate_budget": st.one_of(st.floats(0.1, 1.0), st.just("none")),
+    "pipeline.limits": st.sampled_from(["avoid", "clip"]),
     "mujoco.max_tilt": st.floats(0.1, 1.0),
 }
 
