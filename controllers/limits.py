@@ -11,21 +11,23 @@ space", IEEE T-RO 31(3), 2015, Algorithm 1 with the law's u as the null-space ve
     u = u_N + (D W)^+ (s x - D u_N),
 
 W the diagonal selection of the inputs still free, u_N the law's u with every saturated input set to its bound,
-s in [0, 1] the task scale. Starting from W = I (u = u_law exactly), the input that limits the task scale most is
-saturated, one at a time, until u is inside its bounds. D = [B, R E] keeps full row rank n as long as the rolls
-are free (the roll columns R E alone span every row), so every joint can be saturated and s stays 1: the range
-of the joints never scales the task. The rolls are left free: where a roll rate passes the rate limit the whole
-u is scaled down, direction kept (a roll-only law keeps its rigid shape, no joint is recruited), and the run
-logs the scale (``task_scale``). (With bounded inputs whose saturation would cost rank, the task scale is
-Flacco's s*, the largest scale the passes admit; the joints alone never reach that case.) (D W)^+ = (D W)^T (D W W D^T)^-1 with the n x n Gram matrix B_F B_F^T + R^2 E_F, F the free
-inputs: positive definite while a roll is free in every row, factorised by Cholesky.
+s in [0, 1] the task scale. Starting from W = I (u = u_law exactly), every input out of its bounds is saturated
+at the bound it passed, pass after pass, until u is inside (Flacco et al. saturate one input per pass, the one
+that limits the task scale most; all offenders at once needs one or two passes where joints sit at their bounds).
+D = [B, R E] keeps full row rank n while the rolls are free (the roll columns R E alone span every row), so every
+joint can be saturated and s stays 1: the range of the joints never scales the task. The rolls are left free:
+where a roll rate passes the rate limit the whole u is scaled down, direction kept (a roll-only law keeps its
+rigid shape, no joint is recruited), and the run logs the scale (``task_scale``). (D W)^+ = (D W)^T (D W D^T)^-1
+with the n x n Gram matrix B_F B_F^T + R^2 E_F, F the free inputs: positive definite while the rolls are free,
+factorised by Cholesky; should a saturation ever cost rank (bounded rolls), the pass before is kept, clipped, and
+the share of the task it still delivers is reported as the scale.
 
 The bounds are velocity dampers of the position range (Faverjon and Tournassoud 1987, the position limits of
 Flacco's bounds): joint i may move at most at ``damper`` times its distance to the range shrunk by ``buffer``,
 
     lower_i = damper (lo + buffer - phi_i),  upper_i = damper (hi - buffer - phi_i),
 
-each clipped to +-rate_limit (the rolls: +-rate_limit). Inside the shrunk range a joint may approach its edge
+each clipped to +-rate_limit; the rolls are not bounded here (their rate limit scales the task). Inside the shrunk range a joint may approach its edge
 only exponentially (time constant 1 / damper); in the buffer between the shrunk range and the range itself the
 bounds pull it back inwards, so a joint the law pushes outwards settles inside the buffer, never at the range.
 
