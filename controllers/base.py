@@ -191,6 +191,15 @@ class ControlInfo:
     # them at the same state reuses them instead of building them again (read-only by convention)
     A: np.ndarray | None = field(default=None, repr=False, compare=False)
     B: np.ndarray | None = field(default=None, repr=False, compare=False)
+    # a law that lifts units with the pitch joints (controllers.python_law, "Lifting laws"; None: a planar law):
+    # the relative lifts (n,) rad, their rates (n,) rad/s and the lifted units (n,) bool at the state of the
+    # call, which both backends apply (the ideal model drops the lifted rows, eq. (7'); MuJoCo's joint servo
+    # realises the lifts), and eq. (6')'s lift-rate matrix L (n, n) m (A and B above are then eq. (6')'s,
+    # with projected lengths)
+    lift: np.ndarray | None = field(default=None, repr=False, compare=False)
+    lift_rate: np.ndarray | None = field(default=None, repr=False, compare=False)
+    lifted: np.ndarray | None = field(default=None, repr=False, compare=False)
+    L: np.ndarray | None = field(default=None, repr=False, compare=False)
 
 
 def check_gain(gain: Any) -> np.ndarray:

@@ -82,6 +82,7 @@ def _shaping(args: argparse.Namespace, source):
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from snake.run.runner import BACKENDS, run_scenario
+    from snake.scenarios.catalog import default_camera
     from snake.scenarios.script import report_run
 
     scenario, source = _load_scenario(args.scenario)
@@ -108,7 +109,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             width=args.width,
             height=args.height,
             fps=args.fps,
-            camera=args.camera,
+            camera=args.camera or default_camera(scenario),
             ghost_style=args.ghost,
             t_start=args.t_start,
             t_end=args.t_end,
@@ -189,6 +190,7 @@ def _cmd_preview(args: argparse.Namespace) -> int:
     from snake.analysis.compare import load_log
     from snake.render.scenario_video import render_preview_gif
     from snake.render.video import VideoOptions
+    from snake.scenarios.catalog import default_camera
     from snake.run.runner import load_config, model_params_for
 
     out = Path(args.dir)
@@ -209,7 +211,7 @@ def _cmd_preview(args: argparse.Namespace) -> int:
         fps=args.fps,
         t_start=args.t_start,
         t_end=args.t_end,
-        camera=args.camera,
+        camera=args.camera or default_camera(scenario),
         msaa_samples=4,
         caption_px=13,
     )
@@ -234,6 +236,7 @@ TOOL_COMMANDS = {
     "paper-check": ("snake.tools.paper_check_doc", "every claim the paper makes of its figures, measured (exit 0: all hold)"),
     "results": ("snake.analysis.results", "the README's MuJoCo-vs-ideal table from finished runs"),
     "limits-table": ("snake.analysis.limits_table", "how the joints met their range in finished runs (docs/limits.md)"),
+    "lift-table": ("snake.analysis.lift_table", "sinus-lifting against the planar law in finished MuJoCo runs"),
     "endurance": ("snake.tools.endurance", "one long MuJoCo run: drift, memory, NaNs"),
     "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
     "overlap": ("snake.tools.overlap", "deepest overlap of neighbouring rings in a run, posed on models/scene7.xml"),
@@ -316,7 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--height", type=int, default=480, help="video height [px] (even)")
     run.add_argument("--fps", type=float, default=30.0, help="video frame rate [1/s]")
     run.add_argument(
-        "--camera", default="side", help="video camera: side (from the robot's right, default), track or top"
+        "--camera", default=None,
+        help="video camera: side (from the robot's right; the default), low (from the right near the ground; the "
+             "default of a law that lifts units), track or top"
     )
     run.add_argument(
         "--ghost",
@@ -376,7 +381,9 @@ def build_parser() -> argparse.ArgumentParser:
     preview.add_argument("--width", type=int, default=400)
     preview.add_argument("--height", type=int, default=300)
     preview.add_argument(
-        "--camera", default="side", help="side (from the robot's right, default), track (oblique) or top"
+        "--camera", default=None,
+        help="side (from the robot's right; the default), low (near the ground; a lifting law's default), track "
+             "(oblique) or top"
     )
     preview.set_defaults(func=_cmd_preview)
     convergence = sub.add_parser(

@@ -30,11 +30,13 @@ import numpy as np
 
 from snake.core.jit import njit
 from snake.core.kinematics import joint_angles_kernel
+from snake.core.lifted import joint_angles_lifted_kernel
 from snake.model.bend_range import collision_free_range
 from snake.model.coupling import actuator_targets_kernel, coupling_matrix
 from snake.model.params import ModelParams
 
-__all__ = ["JointServo", "robot_joint_limit", "servo_step_kernel", "hold_kernel", "joint_targets_kernel"]
+__all__ = ["JointServo", "robot_joint_limit", "servo_step_kernel", "servo_step_lifted_kernel", "hold_kernel",
+           "joint_targets_kernel"]
 
 
 def robot_joint_limit(params: ModelParams, enabled: bool = True) -> float:
@@ -90,6 +92,28 @@ def servo_step_kernel(phi_d: np.ndarray, rho_d: np.ndarray, u: np.ndarray, q_mea
     return new_phi, new_rho, _motor_ctrl(feedforward + gain * (now - q_measured), wheeled, C)
 
 
+@njit
+def servo_step_lifted_kernel(phi_d: np.ndarray, rho_d: np.ndarray, u: np.ndarray, lift: np.ndarray,
+                             lift_rate: np.ndarray, q_measured: np.ndarray, h: float, gain: float, phi_limit: float,
+                             shell: bool, C: np.ndarray):
+    """:func:`servo_step_kernel` of the omni robot with lifted units (a lifting law, docs/sinus-lifting.md): the
+    joint targets are eq. (2')-(3')'s chained decoupling with the relative lifts (snake.core.lifted.
+    joint_angles_lifted_kernel), lift (n,) rad at t and lift + h lift_rate at t + h (the law's lifts are a
+    function of time: its rate is held over the step as u is); otherwise the same step. Returns (phi_d (n,),
+    rho_d (n,), ctrl (n, 3) rad/s)."""
+    n = phi_d.shape[0]
+    now = joint_angles_lifted_kernel(phi_d, lift, rho_d, shell)
+    new_phi = np.empty(n)
+    new_rho = np.empty(n)
+    new_lift = np.empty(n)
+    for i in range(n):
+        new_phi[i] = min(max(phi_d[i] + h * u[i], -phi_limit), phi_limit)
+        new_rho[i] = rho_d[i] + h * u[n + i]
+        new_lift[i] = lift[i] + h * lift_rate[i]
+    feedforward = (joint_angles_lifted_kernel(new_phi, new_lift, new_rho, shell) - now) / h
+    return new_phi, new_rho, actuator_targets_kernel(feedforward + gain * (now - q_measured), C)
+
+
 class JointServo:
     """Joint servo of one snake. params: the robot; control_dt: h s; position_gain: 1/s, >= 0; phi_limit: rad,
     > 0, the desired relative angles stay within +-phi_limit (inf: no limit)."""
@@ -128,10 +152,21 @@ class JointServo:
         return hold_kernel(targets, np.ascontiguousarray(q_measured, dtype=np.float64), self.position_gain,
                            self.wheeled, self._coupling)
 
-    def step(self, u: np.ndarray, q_measured: np.ndarray) -> np.ndarray:
+    def step(self, u: np.ndarray, q_measured: np.ndarray, lift: np.ndarray | None = None,
+             lift_rate: np.ndarray | None = None) -> np.ndarray:
         """Advance the desired state by one control step of u (2n,) rad/s and return the motor ctrl (n, 3)
         rad/s for that step (module docstring). q_measured: (n, 3) rad joint angles (roll, pitch, yaw); wheeled:
-        (n, 1) yaw, ctrl (n, 1), gammadot ignored."""
+        (n, 1) yaw, ctrl (n, 1), gammadot ignored. lift, lift_rate: a lifting law's relative lifts (n,) rad at
+        the step's start and their rates (n,) rad/s (:func:`servo_step_lifted_kernel`); None: planar."""
+        if lift is not None:
+            if self.wheeled:
+                raise ValueError("the wheeled robot has no pitch joints: a lifting law needs the omni robot")
+            self.phi_desired, self.rho_desired, ctrl = servo_step_lifted_kernel(
+                self.phi_desired, self.rho_desired, np.ascontiguousarray(u, dtype=np.float64),
+                np.ascontiguousarray(lift, dtype=np.float64), np.ascontiguousarray(lift_rate, dtype=np.float64),
+                np.ascontiguousarray(q_measured, dtype=np.float64), self.control_dt, self.position_gain,
+                self.phi_limit, self.layout == "shell", self._coupling)
+            return ctrl
         self.phi_desired, self.rho_desired, ctrl = servo_step_kernel(
             self.phi_desired, self.rho_desired, np.ascontiguousarray(u, dtype=np.float64),
             np.ascontiguousarray(q_measured, dtype=np.float64), self.control_dt, self.position_gain,

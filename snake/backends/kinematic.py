@@ -26,10 +26,11 @@ from controllers.base import Controller, SolveSettings
 from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
+from snake.core.lifted import constraint_matrices_lifted_kernel
 from snake.core.linalg import damped_pinv_from_svd, jacobi_rows, transpose
 
 __all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel", "model_derivative",
-           "rk4_stage_state", "rk4_combine"]
+           "lifted_model_derivative", "rk4_stage_state", "rk4_combine"]
 
 
 NORMAL_EQUATIONS_MIN_RATIO = 1e-4
@@ -160,6 +161,32 @@ def model_derivative(q: np.ndarray, u: np.ndarray, A: np.ndarray, B: np.ndarray,
     return qdot, residual, det, damped
 
 
+def lifted_model_derivative(q: np.ndarray, u: np.ndarray, lift: np.ndarray, lift_rate: np.ndarray,
+                            lifted: np.ndarray, l: float, R: float, sigma_threshold: float, lambda_max: float):
+    """One RK4 stage of the ideal model with lifted units: eq. (7') of docs/sinus-lifting.md,
+
+        A_G omegadot = D_G u + L_G liftdot     (G: the grounded units, ~lifted),
+
+    A, B, L of eq. (6') built here from the state q (3 + 2n,), the relative lifts lift (n,) rad and l [m]
+    (never the law's own matrices: the model checks the law), solved for omegadot by the planar head solve
+    (:func:`head_velocity_det_kernel`, its normal equations or damped SVD, on the grounded rows: the right side
+    y = D_G u + L_G liftdot is passed as its u2 with B = 0 and R = 1). u: (2n,) rad/s; lift_rate: (n,) rad/s;
+    lifted: (n,) bool; R: m. Returns (qdot [omegadot, u] (3 + 2n,), residual |A_G omegadot - y| m/s,
+    det(A_G^T A_G) m^2, damped head solve)."""
+    n = u.size // 2
+    A, B, L = constraint_matrices_lifted_kernel(float(q[2]), np.ascontiguousarray(q[3:3 + n]), lift, l)
+    rows = np.flatnonzero(~np.asarray(lifted, dtype=bool))
+    y = B[rows] @ u[:n] + R * u[n + rows] + L[rows] @ lift_rate
+    k = rows.size
+    omegadot, residual, damped, det = head_velocity_det_kernel(
+        np.ascontiguousarray(A[rows]), np.zeros((k, k)), 1.0, np.concatenate([np.zeros(k), y]), sigma_threshold,
+        lambda_max)
+    qdot = np.empty(3 + 2 * n)
+    qdot[:3] = omegadot
+    qdot[3:] = u
+    return qdot, float(residual), float(det), bool(damped)
+
+
 @njit
 def rk4_stage_state(q: np.ndarray, k: np.ndarray, c: float) -> np.ndarray:
     """The state q + c k at which an RK4 stage is evaluated (c = h/2 or h, s)."""
@@ -216,13 +243,19 @@ class KinematicBackend(Backend):
         if u is None:
             u = controller(t, q[:3], q[3:3 + n], q[3 + n:])
             info = controller.info  # the controller just built eq. (6) at this very state: reuse its A, B
-            reuse = info.A is not None and controller.geometry.half_length == self.l
+            reuse = info.A is not None and info.lift is None and controller.geometry.half_length == self.l
             A, B = (info.A, info.B) if reuse else (np.zeros((0, 3)), np.zeros((0, 0)))
         else:
             reuse, A, B = False, np.zeros((0, 3)), np.zeros((0, 0))
-        qdot, residual, det, damped = model_derivative(q, np.ascontiguousarray(u, dtype=np.float64), A, B, reuse,
-                                                       self.l, self.R, self.solve.sigma_threshold,
-                                                       self.solve.lambda_max)
+        info = controller.info  # the lifts of the call that made u (observe's, or the stage's just above)
+        if info.lift is not None:  # a lifting law: eq. (7') on the grounded rows
+            qdot, residual, det, damped = lifted_model_derivative(
+                q, np.ascontiguousarray(u, dtype=np.float64), info.lift, info.lift_rate, info.lifted, self.l,
+                self.R, self.solve.sigma_threshold, self.solve.lambda_max)
+        else:
+            qdot, residual, det, damped = model_derivative(q, np.ascontiguousarray(u, dtype=np.float64), A, B,
+                                                           reuse, self.l, self.R, self.solve.sigma_threshold,
+                                                           self.solve.lambda_max)
         record = StepRecord(u=u, omegadot=qdot[:3].copy(), residual=float(residual), det_ATA=float(det),
                             damped=bool(damped) or controller.info.damped)
         return qdot, record

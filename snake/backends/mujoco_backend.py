@@ -201,10 +201,10 @@ class MujocoBackend(Backend):
         self._axes = r.link_axes
         return r
 
-    def _contact_forces(self) -> tuple[np.ndarray, np.ndarray, float]:
+    def _contact_forces(self) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """(axial ground-contact force on each ring along its unit axis (n,) N: the axial drag the ideal model
         leaves out; normal force between neighbouring links (n,) N, joint k: links k - 1 and k; normal force
-        between links further apart, N), from the current contacts (snake.backends.mujoco_kernels.contact_forces;
+        between links further apart, N; the ground's normal force on each unit (n,) N), from the current contacts (snake.backends.mujoco_kernels.contact_forces;
         a pyramidal cone goes through mj_contactForce, which converts its pyramid forces)."""
         d = self.data
         c = d.contact
@@ -219,6 +219,14 @@ class MujocoBackend(Backend):
         adr = 3 * np.arange(d.ncon, dtype=np.int32)
         return kernels.contact_forces(d.ncon, c.geom, adr, c.frame, dims, force[:, :3].ravel(), self._geom_unit,
                                       self._geom_link, self._axes)
+
+    def _pitch(self, axes: np.ndarray) -> np.ndarray:
+        """Realised relative lift at each joint (n,) rad: the elevation asin(axis_z) of unit i's axis (n, 3),
+        world frame, in the ground frame, minus that of link i - 1 (the head's +y axis for joint 1)."""
+        head = self._map.head_axis(self.data)
+        z = np.concatenate([[head[2]], self._map.axes_to_ground(axes)[:, 2]])
+        elevation = np.arcsin(np.clip(z, -1.0, 1.0))
+        return np.diff(elevation)
 
     def state(self) -> PlanarState:
         r = self._readout
@@ -243,7 +251,7 @@ class MujocoBackend(Backend):
         motion, residual, det_ATA, power = kernels.measured_motion(
             r.psi, r.unit_velocity, r.roll_rate, self.params.roll_radius, A, B, r.head_velocity, r.psi_rate,
             d.actuator_force, d.actuator_velocity)
-        axial_force, ring_force, other_force = self._contact_forces()
+        axial_force, ring_force, other_force, normal_force = self._contact_forces()
         extra = {
             "unit_xy": r.unit_xy,
             "lateral_velocity": motion[0],
@@ -259,6 +267,8 @@ class MujocoBackend(Backend):
             "qpos": d.qpos.copy(),
             "ring_contact_force": ring_force,
             "other_self_contact_force": np.array(other_force),
+            "unit_normal_force": normal_force,
+            "pitch": self._pitch(r.link_axes),
         }
         return StepRecord(
             u=u,
@@ -274,7 +284,8 @@ class MujocoBackend(Backend):
         """Hold the command u (2n,) rad/s over [t, t + control_dt): the joint servo's motor ctrl, then the
         physics steps."""
         m, d = self.model, self.data
-        d.ctrl[self._actuators] = self.servo.step(u, d.qpos[self._qpos_adr])
+        info = controller.info  # a lifting law's lifts at t (None for a planar law): the servo realises them
+        d.ctrl[self._actuators] = self.servo.step(u, d.qpos[self._qpos_adr], info.lift, info.lift_rate)
         # one call for the control step's physics steps (nothing reads the substeps); angles are unwrapped once
         # per control step (_read): a unit turns by <= ctrl_limit * control_dt (0.05 rad by default), far below pi
         mujoco.mj_step(m, d, nstep=self.substeps)

@@ -225,7 +225,9 @@ def contact_forces(ncon: int, contact_geom: np.ndarray, efc_address: np.ndarray,
       between a roller of unit i and a geom of no unit), signed as the force on the roller (MuJoCo's contact
       force acts on the second geom, so a roller as the first geom takes minus it);
     * neighbour force (n,) N: normal force between links k - 1 and k (paper joint k; link 0 is the head);
-    * other force N: normal force between robot links further apart.
+    * other force N: normal force between robot links further apart;
+    * ground normal force (n,) N: per unit, the normal force of the contacts between its rollers and geoms of no
+      unit (the ground).
 
     contact_geom: (ncon, 2); efc_address, contact_dim: (ncon,); contact_frame: (ncon, 9); geom_unit: (ngeom,)
     unit of each roller geom, -1 otherwise; geom_link: (ngeom,) link of each geom (0 head, i + 1 unit i, -1
@@ -233,6 +235,7 @@ def contact_forces(ncon: int, contact_geom: np.ndarray, efc_address: np.ndarray,
     n = axes_world.shape[0]
     axial = np.zeros(n)
     neighbours = np.zeros(n)
+    normal = np.zeros(n)
     other = 0.0
     for c in range(ncon):
         adr = efc_address[c]
@@ -260,7 +263,8 @@ def contact_forces(ncon: int, contact_geom: np.ndarray, efc_address: np.ndarray,
                    + contact_frame[c, 3 * k + 2] * axes_world[unit, 2])
             along += efc_force[adr + k] * row
         axial[unit] += sign * along
-    return axial, neighbours, other
+        normal[unit] += efc_force[adr]  # the contact frame's first row is the normal: the force along it
+    return axial, neighbours, other, normal
 
 
 @njit

@@ -1,7 +1,8 @@
 """The trajectory log's schema, defined once: every field's name, shape, dtype, unit and meaning.
 
 A run's log (``DIR/<backend>.npz``) holds the :data:`COMMON` fields on both backends, the :data:`MUJOCO`
-fields on the MuJoCo backend too, and ``switch_times``. Sample k holds the state at t_k = k control_dt, the law's
+fields on the MuJoCo backend too, the :data:`LIFT` fields on both where the law lifts units with its pitch joints
+(controllers.python_law, "Lifting"), and ``switch_times``. Sample k holds the state at t_k = k control_dt, the law's
 command there and the command the backend applied over [t_k, t_k+1). Shapes use T (samples), n (units),
 n_motors (3n on the omni robot, n on the wheeled one) and nq (MuJoCo's qpos size). ``docs/logs.md`` is
 generated from this module (``python -m snake export-model`` writes it; a test checks it is current).
@@ -13,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LogField", "COMMON", "MUJOCO", "SWITCH_TIMES", "FIELDS", "COMMON_FIELDS", "MUJOCO_FIELDS",
-           "empty_log", "markdown_table"]
+__all__ = ["LogField", "COMMON", "MUJOCO", "LIFT", "SWITCH_TIMES", "FIELDS", "COMMON_FIELDS", "MUJOCO_FIELDS",
+           "LIFT_FIELDS", "empty_log", "empty_lift_log", "markdown_table"]
 
 
 @dataclass(frozen=True)
@@ -84,17 +85,29 @@ MUJOCO: tuple[LogField, ...] = (
              "joint k; link 0 is the head), summed over their contacts: neighbouring rings pressing on each other"),
     LogField("other_self_contact_force", (), _F, "N", "normal force of the robot-robot contacts between links "
              "further apart"),
+    LogField("unit_normal_force", ("n",), _F, "N", "the ground's normal force on each unit (its rollers or wheels), "
+             "summed over their contacts"),
+    LogField("pitch", ("n",), _F, "rad", "realised relative lift at each joint: elevation of unit i's axis minus "
+             "that of link i - 1 (link 0 the head), positive up"),
+)
+
+#: both backends, where the law lifts units (a lifting law, controllers.python_law)
+LIFT: tuple[LogField, ...] = (
+    LogField("lifted", ("n",), _B, "1", "the units the law holds off the ground (their rows of eq. (7) dropped)"),
+    LogField("lift", ("n",), _F, "rad", "the law's relative lift at each joint (eq. (1'), docs/sinus-lifting.md)"),
 )
 
 #: one array per run, not per sample
 SWITCH_TIMES = LogField("switch_times", ("switches",), _F, "s", "times the law's discrete state changed (the "
                         "motion group's switches)")
 
-FIELDS: dict[str, LogField] = {f.name: f for f in (*COMMON, *MUJOCO)}
+FIELDS: dict[str, LogField] = {f.name: f for f in (*COMMON, *MUJOCO, *LIFT)}
 #: name -> one-line description (shape, unit, meaning) of the fields of both backends
 COMMON_FIELDS: dict[str, str] = {f.name: f.describe() for f in COMMON}
 #: name -> one-line description of the MuJoCo backend's own fields
 MUJOCO_FIELDS: dict[str, str] = {f.name: f.describe() for f in MUJOCO}
+#: name -> one-line description of a lifting law's fields (both backends)
+LIFT_FIELDS: dict[str, str] = {f.name: f.describe() for f in LIFT}
 
 
 def empty_log(shape: tuple[int, ...], n: int) -> dict[str, np.ndarray]:
@@ -104,10 +117,15 @@ def empty_log(shape: tuple[int, ...], n: int) -> dict[str, np.ndarray]:
     return {f.name: np.empty(shape + tuple(sizes[d] for d in f.shape), dtype=f.dtype) for f in COMMON}
 
 
+def empty_lift_log(shape: tuple[int, ...], n: int) -> dict[str, np.ndarray]:
+    """Zeroed arrays of the :data:`LIFT` fields for ``shape`` (leading axes) and n units (nothing lifted)."""
+    return {f.name: np.zeros(shape + (n,), dtype=f.dtype) for f in LIFT}
+
+
 def markdown_table() -> str:
     """The docs table of every field (docs/logs.md)."""
     lines = ["| field | backends | shape | dtype | unit | meaning |", "| --- | --- | --- | --- | --- | --- |"]
-    for group, fields in (("both", COMMON), ("mujoco", MUJOCO)):
+    for group, fields in (("both", COMMON), ("mujoco", MUJOCO), ("both, a lifting law", LIFT)):
         for f in fields:
             lines.append(f"| `{f.name}` | {group} | {f.shape_text()} | {f.dtype} | {f.unit} | {f.meaning} |")
     f = SWITCH_TIMES

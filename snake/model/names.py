@@ -52,6 +52,7 @@ __all__ = [
     "TRACK_CAMERA",
     "TOP_CAMERA",
     "SIDE_CAMERA",
+    "LOW_CAMERA",
     "RIG_BODY",
     "rig_slide",
     "RIG_ROLL_JOINT",
@@ -203,6 +204,8 @@ TRACK_CAMERA = "track"
 #: Camera looking straight down, following the centre of mass.
 TOP_CAMERA = "top"
 SIDE_CAMERA = "side"
+#: Camera low at the robot's right, nearly level with the ground: lifted units show against the floor line.
+LOW_CAMERA = "low"
 
 def terrain_part(i: int) -> str:
     """Geom ``i`` (0-based, along +x) of a terrain built of parts: a step's box or a post's cylinder."""

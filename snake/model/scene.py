@@ -22,7 +22,9 @@ Cameras: ``side`` (``names.SIDE_CAMERA``, the videos' default), ``track`` (``nam
 (``names.TOP_CAMERA``) are world-body cameras in
 ``trackcom`` mode: they keep their offset from the centre of mass of the world body's subtree, i.e. of the
 whole snake, so they follow it wherever it goes. ``side`` looks down at 55 deg from the robot's right (its
-zig-zag reads best), ``track`` obliquely from the front-right from about 1.2 m, ``top`` straight down.
+zig-zag reads best), ``track`` obliquely from the front-right from about 1.2 m, ``top`` straight down, and
+``low`` (``names.LOW_CAMERA``) from the right at 12 deg, where a lifted unit's gap to the floor shows (the
+default video camera of a lifting law: snake.scenarios.catalog.default_camera).
 """
 
 from __future__ import annotations
@@ -156,6 +158,17 @@ def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
         name=names.SIDE_CAMERA,
         mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
         pos=_rounded(com - 1.1 * dist * look),
+        xyaxes=_rounded(np.concatenate([right, np.cross(right, look)])),
+    )
+    # low: from the robot's right, 12 deg above the ground, so a unit lifted by a few millimetres shows a gap
+    az, el = math.radians(90.0), math.radians(-12.0)
+    look = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    right = np.cross(look, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    world.add_camera(
+        name=names.LOW_CAMERA,
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+        pos=_rounded(com - 0.9 * dist * look),
         xyaxes=_rounded(np.concatenate([right, np.cross(right, look)])),
     )
     world.add_camera(

@@ -23,9 +23,10 @@ from numba import prange
 
 from controllers.base import TargetPath
 from controllers.compiled import law_advance, law_command
-from snake.backends.kinematic import KinematicBackend, model_derivative, rk4_combine, rk4_stage_state
+from snake.backends.kinematic import (KinematicBackend, lifted_model_derivative, model_derivative, rk4_combine,
+                                      rk4_stage_state)
 from snake.core.jit import njit
-from snake.io.log_schema import empty_log
+from snake.io.log_schema import empty_lift_log, empty_log
 from snake.run.pipeline import CommandPipeline, ShapedController, shape_kernel
 
 __all__ = ["ideal_rollout", "batched_ideal_rollouts", "BatchedRollouts", "rollout_steps", "target_table",
@@ -155,11 +156,16 @@ def python_rollout_steps(controller: ShapedController, backend: KinematicBackend
             except (RuntimeError, FloatingPointError) as exc:
                 return (FAILED_OBSERVE, k, q, ts, exc) if s == 0 else (FAILED_STEP, k + 1, q, ts, exc)
             info = law.info
-            reuse = reuse_l and info.A is not None
-            A, B = (info.A, info.B) if reuse else (no_A, no_B)
-            qdot, residual, det, head_damped = model_derivative(
-                qs, np.ascontiguousarray(u_applied, dtype=np.float64), A, B, reuse, backend.l, backend.R,
-                backend.solve.sigma_threshold, backend.solve.lambda_max)
+            if info.lift is not None:  # a lifting law: eq. (7') on the grounded rows
+                qdot, residual, det, head_damped = lifted_model_derivative(
+                    qs, np.ascontiguousarray(u_applied, dtype=np.float64), info.lift, info.lift_rate,
+                    info.lifted, backend.l, backend.R, backend.solve.sigma_threshold, backend.solve.lambda_max)
+            else:
+                reuse = reuse_l and info.A is not None
+                A, B = (info.A, info.B) if reuse else (no_A, no_B)
+                qdot, residual, det, head_damped = model_derivative(
+                    qs, np.ascontiguousarray(u_applied, dtype=np.float64), A, B, reuse, backend.l, backend.R,
+                    backend.solve.sigma_threshold, backend.solve.lambda_max)
             ks[s] = qdot
             if s > 0:
                 continue
@@ -182,6 +188,9 @@ def python_rollout_steps(controller: ShapedController, backend: KinematicBackend
             log["det_ATA_motion"][k] = info.det_ATA_motion
             log["task_scale"][k] = info.task_scale
             log["limit_saturated"][k] = info.limit_saturated
+            if "lifted" in log:  # a lifting law's own fields (snake.io.log_schema.LIFT_FIELDS)
+                log["lifted"][k] = False if info.lifted is None else info.lifted
+                log["lift"][k] = 0.0 if info.lift is None else info.lift
             if k == n_samples - 1:
                 return OK, k_end, q, math.nan, None
         q = rk4_combine(q, dt, ks[0], ks[1], ks[2], ks[3])
@@ -226,6 +235,8 @@ def ideal_rollout(backend: KinematicBackend, controller: ShapedController, n_sam
     """
     law = controller.law
     log = empty_log((n_samples,), backend.n)
+    if getattr(law, "lifts", False):  # a lifting law (controllers.python_law): its lifts are logged too
+        log.update(empty_lift_log((n_samples,), backend.n))
     q = backend.q.copy()
     status, filled, t_fail, failure = OK, 0, math.nan, None
     if law.compiled:

@@ -1,7 +1,8 @@
 """Run a scenario on one or more backends and write its outputs into a directory.
 
 Outputs per backend NAME: ``NAME.npz`` (the log, fields in snake.io.log_schema), ``NAME.png`` (the
-paper-style figure); and ``config.json`` (the scenario, backends and software versions). Every file is written
+paper-style figure; a lifting law's MuJoCo run adds ``NAME_lift.png``, the ground normal force per unit);
+and ``config.json`` (the scenario, backends and software versions). Every file is written
 atomically; existing outputs are only replaced with ``force=True``, checked before anything runs.
 """
 
@@ -28,6 +29,7 @@ from snake.io.atomic import write_json, write_npz
 from snake.model.params import GEOMETRIES, ModelParams
 from snake.model.query import unit_weight
 from snake.render.figures import plot_run
+from snake.render.lift_figure import plot_lift
 from snake.render.scenario_video import render_run_videos
 from snake.render.video import GLUnavailableError, VideoOptions, gl_unavailable_reason
 from snake.run.budget import Limits, RunEstimate, check_run, check_sizes, estimate_run
@@ -243,6 +245,9 @@ def run_scenario(
             title=f"{scenario.name} ({name}): {scenario.title}",
             path=out / f"{name}.png",
         )
+        if "lifted" in log and "unit_normal_force" in log:  # a lifting law on MuJoCo: where the load goes
+            plot_lift(log, path=out / f"{name}_lift.png", unit_weight=unit_weight(model),
+                      title=f"{scenario.name} ({name}): {scenario.title}")
         results[name] = log
     if set(BACKENDS) <= set(backends):
         results["comparison"] = compare_dir(

@@ -130,6 +130,10 @@ def step_loop(scenario: Scenario, backend: Backend, controller: ShapedController
             "task_scale": controller.info.task_scale, "limit_saturated": controller.info.limit_saturated,
             **record.extra,
         }
+        if getattr(controller.law, "lifts", False):  # a lifting law's own fields (snake.io.log_schema.LIFT)
+            info = controller.info
+            row["lifted"] = np.zeros(state.phi.size, bool) if info.lifted is None else info.lifted
+            row["lift"] = np.zeros(state.phi.size) if info.lift is None else info.lift
         if not buffers:
             buffers = {key: np.empty((n_samples, *np.shape(value)), dtype=np.asarray(value).dtype)
                        for key, value in row.items()}

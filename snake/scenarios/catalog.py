@@ -2,7 +2,9 @@
 
 Each scenario is named after the figure it reproduces. Parameters from section 4: omega_d = [0.1 t, 0, pi],
 K = diag(1, 1, 1), l = 0.05 m, R = 0.1 m, a = 1/l^2, b = 0.1/l^6, phi_0 = [pi/10 .. pi/15] (seven links:
-head + 6 units), omega_0 = [0, 0, 2pi/3]; section 5 uses ten links (head + 9 units), phi_0 = [pi/10 .. pi/18].
+head + 6 units), omega_0 = [0, 0, 2pi/3]; section 5 uses ten links (head + 9 units), phi_0 = [pi/10 .. pi/18]. ``sinus_lifting`` is section 5's closing
+conjecture on fig12's snake, groups and path: its configuration groups lifted by the pitch joints
+(controllers.sinus_lifting, docs/sinus-lifting.md).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from controllers import LAWS, is_law_reference, make_controller
 from controllers.base import Geometry, TargetPath
 from snake.core.targets import LineTarget, target_to_dict
 
-__all__ = ["ControllerSpec", "Scenario", "SCENARIOS", "get_scenario", "paper_initial_angles"]
+__all__ = ["ControllerSpec", "Scenario", "SCENARIOS", "get_scenario", "paper_initial_angles", "default_camera"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -167,6 +169,13 @@ SCENARIOS: dict[str, Scenario] = {
                 law="grouped", options=(("groups", ((1, 4, 7), (2, 5, 8), (3, 6, 9))), ("threshold", 1e-3))
             ),
         ),
+        Scenario(
+            name="sinus_lifting",
+            title="Section 5 in 3D: the configuration groups lifted by the pitch joints (sinus-lifting)",
+            geometry=_TEN,
+            phi0=paper_initial_angles(9),
+            controller=ControllerSpec(law="sinus_lifting", options=(("groups", ((1, 4, 7), (2, 5, 8), (3, 6, 9))),)),
+        ),
     )
 }
 
@@ -177,3 +186,11 @@ def get_scenario(name: str) -> Scenario:
         return SCENARIOS[name]
     except KeyError:
         raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
+
+
+def default_camera(scenario: Scenario) -> str:
+    """The video camera a run of ``scenario`` uses unless told otherwise: ``low`` where its law lifts units with
+    the pitch joints (a ``lift`` method, controllers.python_law), so the lift is visible; ``side`` otherwise
+    (snake.model.scene's cameras)."""
+    law = scenario.make_controller()
+    return "low" if getattr(law, "lifts", False) else "side"
