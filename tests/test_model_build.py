@@ -78,7 +78,7 @@ def test_compiles_with_expected_counts_and_every_element_named(n_units, n_roller
     assert (model.nu, model.ntendon) == (3 * n, 3 * n)
     assert model.nbody == 2 + n + n * N  # world, head, units, rollers
     assert model.ngeom == 1 + 7 + n + n * N  # floor; head link + 3 legs + 3 supports; unit bodies; rollers
-    assert (model.nsite, model.ncam, model.nlight) == (2 + n, 3, 2)  # cameras side, track, top
+    assert (model.nsite, model.ncam, model.nlight) == (2 + n, 4, 2)  # cameras side, track, top, low
     for kind in _OBJ:
         all_names = _all_names(model, kind)
         if kind == "body":

@@ -177,7 +177,7 @@ def reference_contact_forces(snake, axes):
     """The same sums through mj_contactForce, contact by contact."""
     m, d = snake.model, snake.data
     n = snake.params.n_units
-    axial, neighbours, other = np.zeros(n), np.zeros(n), 0.0
+    axial, neighbours, other, normal = np.zeros(n), np.zeros(n), 0.0, np.zeros(n)
     f = np.zeros(6)
     for c in range(d.ncon):
         mujoco.mj_contactForce(m, d, c, f)
@@ -193,7 +193,8 @@ def reference_contact_forces(snake, axes):
         if unit >= 0:
             world = d.contact.frame[c].reshape(3, 3).T @ f[:3]
             axial[unit] += sign * world @ axes[unit]
-    return axial, neighbours, other
+            normal[unit] += f[0]  # the contact frame's normal component: the ground pressing on the unit
+    return axial, neighbours, other, normal
 
 
 def test_contact_forces_equal_mj_contact_force():
@@ -211,6 +212,7 @@ def test_contact_forces_equal_mj_contact_force():
     want = reference_contact_forces(snake, axes)
     assert np.any(want[1] > 0), "the premise: neighbouring rings press on each other"
     assert np.any(np.abs(want[0]) > 0), "the premise: ground contacts with axial force"
+    assert np.all(want[3] >= 0) and np.any(want[3] > 0), "the premise: the ground carries units"
     for a, b in zip(got, want, strict=True):
         np.testing.assert_allclose(a, b, atol=FORCE_TOL)
 
