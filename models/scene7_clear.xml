@@ -21,6 +21,7 @@
     <geom name="floor" size="0 0 0.05" type="plane" priority="1" solref="0.005" material="groundplane"/>
     <camera name="track" quat="-0.334703 -0.185529 0.447905 0.808043" pos="-0.719593 1.07889 0.680903" mode="trackcom"/>
     <camera name="side" quat="0.953717 0.300706 0 0" pos="0 -0.397819 1.12628" mode="trackcom"/>
+    <camera name="low" quat="0.777146 0.62932 0 0" pos="0 -0.697097 0.269545" mode="trackcom"/>
     <camera name="top" pos="0 0.359302 1.545" mode="trackcom"/>
     <light name="top_light" pos="0 0 3" diffuse="0.6 0.6 0.6" type="directional"/>
     <light name="fill_light" castshadow="false" pos="1 -1 2" dir="-0.408248 0.408248 -0.816497" diffuse="0.3 0.3 0.3"/>

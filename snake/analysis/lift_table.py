@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from snake.analysis.run_dirs import add_dirs_argument, checked_dirs
 from snake.io.tables import markdown_table
 
 __all__ = ["lift_measures", "lift_table"]
@@ -99,13 +100,10 @@ def lift_table(dirs: list[Path]) -> str:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``python -m snake lift-table``."""
-    parser.add_argument("dirs", nargs="+", type=Path, help="output directories of `python -m snake run`")
+    add_dirs_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     """``python -m snake lift-table``: the table of the module docstring."""
-    missing = [d for d in args.dirs if not (d / "config.json").exists()]
-    if missing:
-        raise ValueError(f"{missing[0]}/config.json not found: is it the output directory of `python -m snake run`?")
-    print(lift_table(args.dirs))
+    print(lift_table(checked_dirs(args.dirs)))
     return 0

@@ -150,27 +150,9 @@ def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
     )
     # side: from the robot's right (the paper's runs go along +x), steep enough that the units do not hide each
     # other and the zig-zag of the shape reads at a glance
-    az, el = math.radians(90.0), math.radians(-55.0)
-    look = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
-    right = np.cross(look, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    world.add_camera(
-        name=names.SIDE_CAMERA,
-        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-        pos=_rounded(com - 1.1 * dist * look),
-        xyaxes=_rounded(np.concatenate([right, np.cross(right, look)])),
-    )
+    _add_right_camera(world, names.SIDE_CAMERA, com, 1.1 * dist, elevation_deg=55.0)
     # low: from the robot's right, 12 deg above the ground, so a unit lifted by a few millimetres shows a gap
-    az, el = math.radians(90.0), math.radians(-12.0)
-    look = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
-    right = np.cross(look, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    world.add_camera(
-        name=names.LOW_CAMERA,
-        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-        pos=_rounded(com - 0.9 * dist * look),
-        xyaxes=_rounded(np.concatenate([right, np.cross(right, look)])),
-    )
+    _add_right_camera(world, names.LOW_CAMERA, com, 0.9 * dist, elevation_deg=12.0)
     world.add_camera(
         name=names.TOP_CAMERA,
         mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
@@ -178,6 +160,21 @@ def add_scene(spec: mujoco.MjSpec, params: ModelParams) -> mujoco.MjSpec:
         xyaxes=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
     )
     return spec
+
+
+def _add_right_camera(world, name: str, com: np.ndarray, distance: float, *, elevation_deg: float) -> None:
+    """A ``trackcom`` camera looking at com (3,) m from the robot's right (+y towards -y) and elevation_deg above
+    the ground, from ``distance`` m, its image rows horizontal."""
+    az, el = math.radians(90.0), math.radians(-elevation_deg)
+    look = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    right = np.cross(look, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    world.add_camera(
+        name=name,
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+        pos=_rounded(com - distance * look),
+        xyaxes=_rounded(np.concatenate([right, np.cross(right, look)])),
+    )
 
 
 def build_scene_only_spec(params: ModelParams) -> mujoco.MjSpec:
