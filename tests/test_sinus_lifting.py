@@ -215,3 +215,20 @@ def test_the_scenario_is_listed_and_its_lift_is_configurable():
     assert sc.geometry.n_units == 9 and sc.controller.law == "sinus_lifting"
     changed = sc.replace(controller=ControllerSpec(law="sinus_lifting", options=(("lift_angle", 0.1),)))
     assert changed.make_controller().law.options.lift_angle == 0.1
+
+
+def test_the_environment_refuses_a_lifting_law_with_one_line():
+    import snake.env
+
+    with pytest.raises(ValueError, match="lifts units"):
+        snake.env.load(scenario="sinus_lifting")
+
+
+def test_a_lifting_law_on_the_wheeled_robot_is_refused_before_anything_runs(tmp_path):
+    from snake.run.runner import check_inputs
+
+    scenario = get_scenario("sinus_lifting")
+    wheeled = model_params_for(scenario, robot="wheeled")
+    with pytest.raises(ValueError, match="wheeled robot has none"):
+        check_inputs(scenario, ["mujoco"], wheeled, out_dir=tmp_path / "out")
+    assert not (tmp_path / "out").exists()

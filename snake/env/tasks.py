@@ -88,6 +88,10 @@ class SnakeTask(base.Task):
             raise ValueError(f"action must be one of {ACTION_MODES}, got {action!r}")
         if not (math.isfinite(shape_spread) and shape_spread >= 0):
             raise ValueError(f"shape_spread must be finite and >= 0 rad, got {shape_spread!r}")
+        if getattr(scenario.make_controller(), "lifts", False):
+            raise ValueError(f"scenario {scenario.name!r}: its law lifts units with the pitch joints, and the "
+                             "environment's action has no lift (u = [thetadot; gammadot] of a planar law); run it "
+                             "with `python -m snake run`")
         super().__init__(random=random)
         #: the scenario (its initial state, target and control law)
         self.scenario = scenario

@@ -154,6 +154,9 @@ def check_inputs(
         raise ValueError(
             f"the kinematic backend models flat ground only; terrain {model.terrain!r} needs --backend mujoco"
         )
+    if model.robot == "wheeled" and getattr(scenario.make_controller(), "lifts", False):
+        raise ValueError(f"scenario {scenario.name!r}: its law lifts units with the pitch joints; the wheeled robot "
+                         "has none (--robot omni)")
     if "mujoco" in backends:
         check_rates(scenario.control_dt, model.timestep)
         g = scenario.geometry
