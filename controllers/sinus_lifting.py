@@ -14,21 +14,24 @@ roll, as the planar law's configuration units do).
 
 **Command** (eq. (7') on the grounded rows G, with v = omegadot_d - K (omega - omega_d) of eq. (8)):
 
-    u1 = B_M^+ (A_M v - L_M liftdot),        u2_M = 0,
+    u1 = B_M^+ (A_M v - L_M liftdot) + (I - B_M^+ B_M) z,     u2_M = 0,
     u2_s = (A_s v - B_s u1 - L_s liftdot) / R   for the grounded units s outside M,
     u2_l = 0                                  for the lifted units (their rolls move nothing on the ground).
 
 A, B and L are eq. (6')'s with projected lengths at the current lifts. Every grounded row holds exactly, so the
-ideal model's head velocity is v; the lifted units' joints take part in u1's minimum-norm solution freely, which
-is the conjecture's "the lifted parts adjust the shape".
+ideal model's head velocity is v; the lifted units' joints take part in u1 freely, which is the conjecture's "the
+lifted parts adjust the shape". They are steered, not left to the minimum norm (which straightens the body until
+no group can carry the motion): z = eps max(0, 1 - det_N / (SHAPE_TARGET threshold)) dV_N/dphi raises
+det(A_N^T A_N) of the next group N in order, eq. (11)'s V = a det(A_N^T A_N) with a = 1/l^2 and its planar
+gradient (controllers.manipulability; at the small lifts used, cos e > 0.99), fading out once N is ready.
 
-**Schedule** (decided once per control step in :meth:`SinusLifting.advance`): the tents rise by a cosine ramp of
-``ramp_time`` s to ``lift_angle`` rad (after ``lift_delay`` s at the start, so the command pipeline's start ramp
-is over), are held while det(A_M^T A_M) >= ``threshold``, land by the same ramp when it falls below, and the
-roles then pass to the next group in order whose det is at or above the threshold (section 5's rule with
-``takeover = "cycle"``, controllers.grouped; the current group is kept where none is) before the new tents rise.
-The lift at time t is a function of t and this state only (:meth:`SinusLifting.lift`), so both backends apply the
-same lifts. Why these numbers (0.12 rad, 0.5 s, 2e-3 m^2): docs/sinus-lifting.md, "The law".
+**Schedule** (decided once per control step in :meth:`SinusLifting.advance`): on the ground the planar rule holds
+(:func:`next_motion_group`); the tents of a motion group with det(A_M^T A_M) >= ``threshold`` rise by a cosine
+ramp of ``ramp_time`` s to ``lift_angle`` rad (not before ``lift_delay`` s, so the command pipeline's start ramp
+is over), are held, and land by the same ramp once det is below the threshold or is forecast to be by the end of
+a landing (linearly over 1.5 ramps); the roles then pass on, on the ground. The lift at time t is a function of t
+and this state only (:meth:`SinusLifting.lift`), so both backends apply the same lifts. Why these numbers
+(0.12 rad, 0.3 s, 1e-2 m^2, eps 0.03) and what each rule prevents: docs/sinus-lifting.md, "The law".
 """
 
 from __future__ import annotations
