@@ -15,15 +15,12 @@ drawn with their forces.
 from __future__ import annotations
 
 import math
-import multiprocessing
-import multiprocessing.connection
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from snake.io import interrupt
 from snake.io.progress import Progress
 from snake.model.bend_range import collision_free_range
 from snake.model.builder import build_model
@@ -38,12 +35,15 @@ from snake.render.video import (
     sample_indices,
     save_preview_gif,
 )
+from snake.render.workers import run_in_processes
 
 __all__ = ["planar_qpos", "render_run_video", "render_run_videos", "render_preview_gif", "limit_note", "LIMIT_NOTE_TOL"]
 
 #: A joint counts as "at its limit" within this angle of the collision-free bend limit [rad] (1 deg: the soft
 #: ring-ring contact lets the MuJoCo shape sit a fraction of a degree past the touch angle).
 LIMIT_NOTE_TOL = math.radians(1.0)
+#: llvmpipe threads per render process when the processes fill the cores (worker_env; docs/video.md)
+RENDER_THREADS_PER_PROCESS = 1
 
 
 def limit_note(phi: np.ndarray, bend_limit: float) -> str:
@@ -167,11 +167,12 @@ def render_run_videos(
     ``workers`` processes (default: one per video, at most os.cpu_count()): each process makes its own GL
     context and encoder, so two videos take the time of one on two cores (docs/video.md). A video's frames do
     not depend on which process draws it (the same inputs, the same pixels as a render in this process).
+    Each process gets :func:`worker_env` (the software rasteriser's threads: the processes fill the cores).
 
     One progress bar counts the frames of all videos. When a video fails the others are stopped and the
     error is raised here; on an interrupt (Ctrl-C, SIGTERM) every process is stopped. Either way each
-    process removes its temporary file, so no final path ever holds a partial video.
-    Returns {backend: RenderStats}."""
+    process removes its temporary file, so no final path ever holds a partial video; a process that finished
+    its video is never stopped (snake.render.workers). Returns {backend: RenderStats}."""
     backends = list(backends)
     workers = min(len(backends), workers or os.cpu_count() or 1)
     if workers <= 1:
@@ -179,42 +180,23 @@ def render_run_videos(
                                        options=options, progress=progress) for name in backends}
     wanted = {name for name in backends} | ({"kinematic"} & set(logs))
     arrays = {name: logs[name] for name in wanted}  # the comparison and other results stay here
-    totals = [_frame_count(logs[name]["t"], options) for name in backends]
-    ctx = multiprocessing.get_context("spawn")  # a fresh interpreter: no GL, thread or lock state inherited
-    done = ctx.Array("q", len(backends), lock=False)
-    jobs = []
-    for slot, name in enumerate(backends):
-        receive, send = ctx.Pipe(duplex=False)
-        proc = ctx.Process(target=_video_process, name=f"render {name}", daemon=True,
-                           args=(send, done, slot, out_dir, name, arrays, scenario_name, params, options))
-        jobs.append((name, proc, receive))
-    stats: dict[str, RenderStats] = {}
-    try:
-        for _, proc, _ in jobs:
-            proc.start()
-        waiting = {receive: name for name, _, receive in jobs}
-        with Progress(sum(totals), f"render {', '.join(f'{n}.mp4' for n in backends)}", enabled=progress,
-                      unit="frames") as bar:
-            while waiting:
-                for ready in multiprocessing.connection.wait(list(waiting), timeout=0.2):
-                    name = waiting.pop(ready)
-                    try:
-                        kind, value = ready.recv()
-                    except EOFError:
-                        kind, value = "error", RuntimeError(f"the process rendering {name}.mp4 died")
-                    if kind == "error":
-                        raise value
-                    stats[name] = value
-                bar.update(sum(done[:]))
-    finally:
-        for _, proc, _ in jobs:
-            if proc.is_alive():
-                proc.terminate()  # SIGTERM: its KeyboardInterrupt removes its temporary file
-        for _, proc, receive in jobs:
-            if proc.pid is not None:
-                proc.join()
-            receive.close()
-    return {name: stats[name] for name in backends}
+    total = sum(_frame_count(logs[name]["t"], options) for name in backends)
+    jobs = [(out_dir, name, arrays, scenario_name, params, options) for name in backends]
+    with Progress(total, f"render {', '.join(f'{n}.mp4' for n in backends)}", enabled=progress,
+                  unit="frames") as bar:
+        stats = run_in_processes(_video_job, jobs, names=[f"render {n}.mp4" for n in backends],
+                                 env=worker_env(workers), on_progress=bar.update)
+    return dict(zip(backends, stats, strict=True))
+
+
+def worker_env(workers: int) -> dict[str, str]:
+    """Environment of each of ``workers`` render processes: Mesa llvmpipe's rasteriser threads per process
+    (``LP_NUM_THREADS``, by default one per core in every process) set to RENDER_THREADS_PER_PROCESS when
+    the processes are at least as many as the cores, so they do not oversubscribe them (docs/video.md); a
+    value the user set wins. The pixels do not depend on it."""
+    if "LP_NUM_THREADS" in os.environ or workers < (os.cpu_count() or 1):
+        return {}
+    return {"LP_NUM_THREADS": str(RENDER_THREADS_PER_PROCESS)}
 
 
 def _frame_count(times: np.ndarray, options: VideoOptions) -> int:
@@ -223,26 +205,11 @@ def _frame_count(times: np.ndarray, options: VideoOptions) -> int:
     return len(frame_times(t0, t1, options.fps))
 
 
-def _video_process(send, done, slot: int, out_dir, backend: str, logs: dict, scenario_name: str,
-                   params: ModelParams, options: VideoOptions) -> None:
-    """One video in its own process (render_run_videos): frames written go to ``done[slot]``, the
-    RenderStats or the error down ``send``."""
-    interrupt.install_sigterm_handler()
-
-    def count(frames: int) -> None:
-        done[slot] = frames
-
-    try:
-        stats = render_run_video(out_dir, backend, logs, scenario_name=scenario_name, params=params,
-                                 options=options, progress=False, on_progress=count)
-        send.send(("ok", stats))
-    except BaseException as exc:  # KeyboardInterrupt too: the parent stopped us, or the user did
-        try:
-            send.send(("error", exc))
-        except Exception:  # an exception that does not pickle
-            send.send(("error", RuntimeError(f"{backend}.mp4: {type(exc).__name__}: {exc}")))
-        if not isinstance(exc, Exception):
-            raise
+def _video_job(report: Callable[[int], None], out_dir, backend: str, logs: dict, scenario_name: str,
+               params: ModelParams, options: VideoOptions) -> RenderStats:
+    """One video in its own process (render_run_videos); report(frames written) after each frame."""
+    return render_run_video(out_dir, backend, logs, scenario_name=scenario_name, params=params,
+                            options=options, progress=False, on_progress=report)
 
 
 def render_preview_gif(
