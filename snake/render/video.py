@@ -50,6 +50,7 @@ import snake
 from snake.io import interrupt
 from snake.io.atomic import atomic_path
 from snake.io.progress import Progress
+from snake.render.polyline import simplify_polyline
 
 __all__ = [
     "GLUnavailableError",
@@ -80,6 +81,10 @@ FRAME_COUNT_TOL = 1e-9
 MAX_PATH_SEGMENTS = 200
 """The desired path is drawn with at most this many line segments (points uniformly subsampled): on llvmpipe
 each scene geom costs time, and at video resolution 200 segments look smooth."""
+PATH_TOL_M = 1e-4
+"""Points of the desired path within this distance (m) of the line through its neighbours are dropped before
+drawing (snake.render.polyline): 0.1 mm is far below a pixel (about 5 mm at 640x480 from the side camera), and a
+straight path becomes one GL line instead of 200."""
 PATH_Z_M = 0.002
 """Height of the path line above z = 0 (m), enough to avoid z-fighting with the floor."""
 X264_PRESETS = (
@@ -410,9 +415,12 @@ def _window(times: np.ndarray, options: VideoOptions) -> tuple[float, float]:
 
 
 def _path_segments(path_xy: np.ndarray) -> np.ndarray:
-    """(S, 2, 3) m segment end points at height PATH_Z_M, S <= MAX_PATH_SEGMENTS; path_xy: (P, 2) m."""
+    """(S, 2, 3) m segment end points at height PATH_Z_M, S <= MAX_PATH_SEGMENTS; path_xy: (P, 2) m, its points
+    within PATH_TOL_M of the line through their neighbours dropped."""
     keep = np.concatenate([[True], np.linalg.norm(np.diff(path_xy, axis=0), axis=1) > 1e-9])
     pts = path_xy[keep]
+    if len(pts) > 2:
+        pts = pts[simplify_polyline(pts, PATH_TOL_M)]
     if len(pts) - 1 > MAX_PATH_SEGMENTS:
         pts = pts[np.unique(np.linspace(0, len(pts) - 1, MAX_PATH_SEGMENTS + 1).round().astype(int))]
     pts3 = np.column_stack([pts, np.full(len(pts), PATH_Z_M)])
