@@ -458,9 +458,10 @@ def caption_lines(text: str, frame_width_px: int, size_px: int) -> list[str]:
 
 
 class _MaskCachedFont(ImageFont.FreeTypeFont):
-    """Pillow's default font (Aileron) whose glyph masks are kept: ``getmask2`` (FreeType's rasteriser and
-    stroker, ~85 % of a caption's cost) runs once per distinct (text, sub-pixel start, stroke) and Pillow's own
-    ``ImageDraw.text`` blends the kept mask, so the pixels are those of an uncached font."""
+    """Pillow's default font (Aileron) whose glyph masks and text lengths are kept: ``getmask2`` (FreeType's
+    rasteriser and stroker, ~85 % of a caption's cost) runs once per distinct (text, sub-pixel start, stroke)
+    and Pillow's own ``ImageDraw.text`` blends the kept mask, so the pixels are those of an uncached font;
+    ``getlength`` (FreeType's layout, a quarter of what was left) once per distinct string."""
 
     MAX_MASKS = 512  # a caption's fixed fields stay; the changing ones (the time) are dropped in bulk
 
@@ -468,6 +469,7 @@ class _MaskCachedFont(ImageFont.FreeTypeFont):
         default = ImageFont.load_default(size=size_px)
         super().__init__(io.BytesIO(default.font_bytes), size_px, layout_engine=default.layout_engine)
         self._masks: dict[tuple, tuple] = {}
+        self._lengths: dict[tuple, float] = {}
 
     def getmask2(self, text, mode="", *args, **kwargs):  # noqa: D102 (Pillow's signature)
         key = (text, mode, args, tuple(sorted(kwargs.items())))
@@ -477,6 +479,15 @@ class _MaskCachedFont(ImageFont.FreeTypeFont):
                 self._masks.clear()
             mask = self._masks[key] = super().getmask2(text, mode, *args, **kwargs)
         return mask
+
+    def getlength(self, text, *args, **kwargs):  # noqa: D102 (Pillow's signature)
+        key = (text, args, tuple(sorted(kwargs.items())))
+        length = self._lengths.get(key)
+        if length is None:  # the caption's wrapping and field positions ask for the same strings every frame
+            if len(self._lengths) >= self.MAX_MASKS:
+                self._lengths.clear()
+            length = self._lengths[key] = super().getlength(text, *args, **kwargs)
+        return length
 
 
 class Caption:
