@@ -35,6 +35,9 @@ Sections (``rows[i]["section"]``):
   ``constraint_matrices`` (eq. 6, A and B) and its derivatives, per call, for n = 6 ... 50.
 * ``render``: :func:`snake.render.video.render_trajectory` of a MuJoCo fig9 log at 640x480 and 1280x720 (default
   VideoOptions): total fps, and ms/frame of rendering and of encoding (blocked time, and the encoder's CPU).
+* ``render_parallel``: the main job's two fig9 videos rendered at once, one process each
+  (:func:`snake.render.scenario_video.render_run_videos`, default VideoOptions, 640x480): frames/s in total,
+  steady (each video's own rate, summed) and with the processes' start-up.
 * ``rollout``: a batch of independent rollouts on 1 and 2 workers. Our closed loop is Python (the controller
   reads the state every control step), which ``mujoco.rollout`` (open-loop controls) cannot run, so the sweep
   runs as a process pool of closed-loop runs; a bare ``mujoco.rollout`` row (open loop, zero ctrl) is the
@@ -48,6 +51,6 @@ The package: :mod:`~snake.tools.bench.harness` (the command, the timing of each 
 the table), :mod:`~snake.tools.bench.budget` (what each mode measures), :mod:`~snake.tools.bench.rows` (rows
 and table), :mod:`~snake.tools.bench.cases` (the scenarios scaled to n units), and one module per section:
 ``bare``, ``closed_loop``, ``end_to_end`` (section ``cli``), ``env``, ``ideal``, ``ideal_batch``, ``jit``,
-``control_laws`` (section ``controller``), ``render``, ``rollout``, ``memory``, ``sweep_scaling`` (section
+``control_laws`` (section ``controller``), ``render``, ``render_parallel``, ``rollout``, ``memory``, ``sweep_scaling`` (section
 ``sweep``).
 """

@@ -27,6 +27,7 @@ from snake.tools.bench.ideal_batch import bench_ideal_batch
 from snake.tools.bench.jit import bench_jit_start
 from snake.tools.bench.memory import bench_memory
 from snake.tools.bench.render import bench_render
+from snake.tools.bench.render_parallel import bench_render_parallel
 from snake.tools.bench.rollout import bench_rollouts
 from snake.tools.bench.rows import format_table, say
 from snake.tools.bench.sweep_scaling import bench_sweep_scaling
@@ -52,6 +53,8 @@ TARGETS = {
     "ideal_realtime_factor_n6": (">=", 1000.0),  # stretch 5000
     "ideal_growth_exponent": ("<=", 2.0),
     "render_fps_640x480": (">=", 15.0),
+    # the main job's two videos at once on the machine's cores (2 here), frames/s summed over both
+    "render_fps_640x480_both_videos": (">=", 60.0),
     "rollout_scaling_2_workers": (">=", 1.8),
     "ideal_batch_scaling_2_workers": (">=", 1.8),
     # the first run on a fresh machine, kept short by compiling ahead of time (the README's install commands run
@@ -109,6 +112,8 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     rows += timed("controller", bench_controllers, budget)
     render_rows, fps640 = timed("render", bench_render, budget, logs["fig9"])
     rows += render_rows
+    parallel_rows, fps_both = timed("render_parallel", bench_render_parallel, budget)
+    rows += parallel_rows
     rollout_rows, scaling = timed("rollout", bench_rollouts, budget)
     rows += rollout_rows
     mem_rows, peak_cl = timed("memory", bench_memory, budget, fps640 is not None)
@@ -120,6 +125,7 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
         "ideal_realtime_factor_n6": rtf6,
         "ideal_growth_exponent": exponent,
         "render_fps_640x480": fps640,
+        "render_fps_640x480_both_videos": fps_both,
         "rollout_scaling_2_workers": scaling,
         "peak_rss_mb_closed_loop_60s": peak_cl,
         "peak_rss_mb_video_60s": video_peak,
