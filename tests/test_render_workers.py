@@ -101,3 +101,16 @@ def test_bad_arguments_are_value_errors():
         run_in_processes(print, [])
     with pytest.raises(ValueError, match="1 names for 2 jobs"):
         run_in_processes(print, [(), ()], names=["one"])
+
+
+def test_render_processes_get_one_rasteriser_thread_when_they_fill_the_cores(monkeypatch):
+    from snake.render import scenario_video
+
+    monkeypatch.delenv("LP_NUM_THREADS", raising=False)
+    monkeypatch.setattr(scenario_video.os, "cpu_count", lambda: 2)
+    assert scenario_video.worker_env(2) == {"LP_NUM_THREADS": "1"}
+    monkeypatch.setattr(scenario_video.os, "cpu_count", lambda: 8)
+    assert scenario_video.worker_env(2) == {}  # cores to spare: llvmpipe's own default
+    monkeypatch.setattr(scenario_video.os, "cpu_count", lambda: 2)
+    monkeypatch.setenv("LP_NUM_THREADS", "4")
+    assert scenario_video.worker_env(2) == {}  # the user's value wins (inherited by the processes)
