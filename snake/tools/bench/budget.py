@@ -21,7 +21,9 @@ class Budget:
     controller_units: tuple[int, ...] = (6, 9, 15, 30, 50)
     controller_calls: int
     render_s: float  # seconds of video per repeat (30 fps)
-    render_parallel_s: float = 4.0  # simulated s of the fig9 run whose two videos render at once (30 fps)
+    # simulated s of the fig9 run whose two videos render at once (30 fps); 0 skips the section (smoke: its run, plots
+    # and two new interpreters cost ~70 s on a loaded machine; render_run_videos itself runs in test_scenario_video)
+    render_parallel_s: float = 4.0
     rollout_tasks: int  # closed-loop runs in the process-pool batch
     rollout_task_s: float
     bare_rollout_batch: int
@@ -45,7 +47,7 @@ BUDGETS = {
     # every section once at the smallest sizes that still exercise it: what the test suite runs (tests/test_bench.py)
     "smoke": Budget(repeats=1, bare_units=(6, 9), bare_rollers=(8,), bare_steps=20, closed_loop_s=0.3,
                     ideal_units=(6, 20, 50), ideal_s=0.2, controller_units=(6, 50), controller_calls=10,
-                    render_s=0.2, render_parallel_s=0.2, rollout_tasks=2, rollout_task_s=0.2, bare_rollout_batch=2, bare_rollout_steps=50,
+                    render_s=0.2, render_parallel_s=0.0, rollout_tasks=2, rollout_task_s=0.2, bare_rollout_batch=2, bare_rollout_steps=50,
                     memory_s=0.5, memory_video_s=0.2, batch_runs=2, batch_s=0.5, jit_s=0.1, cli_s=(1.0, 11.0),
                     cli_repeats=0),
     "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=10.0, controller_calls=1000,

@@ -22,15 +22,16 @@ __all__ = ["bench_render_parallel"]
 
 def bench_render_parallel(budget: Budget) -> tuple[list[dict], float | None]:
     """Both fig9 videos (kinematic, mujoco with the ideal ghost) of a budget.render_s s run, rendered at once
-    budget.repeats times. Returns (rows, median total frames/s), or ([], None) without a GL context."""
+    budget.repeats times. Returns (rows, median steady total frames/s), or ([], None) without a GL context or
+    when budget.render_parallel_s is 0 (the smoke mode)."""
     from snake.render.scenario_video import render_run_videos
     from snake.render.video import VideoOptions, gl_available
     from snake.run.runner import BACKENDS, model_params_for, run_scenario
     from snake.scenarios import get_scenario
 
-    if not gl_available():
+    if budget.render_parallel_s <= 0 or not gl_available():
         return [], None
-    scenario = get_scenario("fig9").replace(duration=budget.render_s)
+    scenario = get_scenario("fig9").replace(duration=budget.render_parallel_s)
     params = model_params_for(scenario)
     options = VideoOptions()
     steady, started, per_video, render_ms = [], [], [], []
