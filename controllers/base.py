@@ -22,7 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from controllers.limits import LimitSettings, resolve_in_limits
+from controllers.limits import LimitSettings, limits_work, resolve_in_limits_into
 from snake.core.angles import wrap_angle_scalar
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
@@ -37,6 +37,7 @@ __all__ = [
     "Controller",
     "tracking_command",
     "tracking_kernel",
+    "tracking_into",
     "common_parameters",
     "require_positive",
     "check_gain",
@@ -52,6 +53,7 @@ __all__ = [
     "C_LIMIT_DAMPER",
     "C_LIMIT_RATE",
     "resolve_with_common",
+    "resolve_with_common_into",
 ]
 
 # Layout of the packed ``common`` float64 array every law kernel receives (see common_parameters).
@@ -91,12 +93,19 @@ def tracking_kernel(omega_d: np.ndarray, omegadot_d: np.ndarray, common: np.ndar
     """Compiled :func:`tracking_command`: v (3,) from omega_d (3,) [m, m, rad], omegadot_d (3,) [m/s, m/s, rad/s]
     and the gain diag K in ``common`` (COMMON_SIZE,); omega (3,) [m, m, rad]."""
     v = np.empty(3)
+    tracking_into(omega_d, omegadot_d, common, omega, v)
+    return v
+
+
+@njit
+def tracking_into(omega_d: np.ndarray, omegadot_d: np.ndarray, common: np.ndarray, omega: np.ndarray,
+                  v: np.ndarray) -> None:
+    """v (3,) [m/s, m/s, rad/s] <- :func:`tracking_kernel` of the same arguments (a compiled loop's buffer)."""
     for k in range(3):
         error = omega[k] - omega_d[k]
         if k == 2:
             error = wrap_angle_scalar(error)
         v[k] = omegadot_d[k] - common[C_GAIN + k] * error
-    return v
 
 
 class TargetPath(Protocol):
@@ -161,14 +170,21 @@ def resolve_with_common(u: np.ndarray, phi: np.ndarray, B: np.ndarray, common: n
     """The law's u (2n,) rad/s resolved inside the limits packed in ``common`` (controllers.limits.resolve_in_limits:
     saturation in the null space of eq. (7)'s D at the shape phi (n,) rad, B (n, n) m, then the roll-rate
     scale): (u (2n,) rad/s, task scale in [0, 1], inputs saturated). u itself, 1, 0 where ``common`` holds no
-    limits."""
+    limits. :func:`resolve_with_common_into` with a new workspace."""
+    return resolve_with_common_into(u, phi, B, common, limits_work(phi.size))
+
+
+@njit
+def resolve_with_common_into(u: np.ndarray, phi: np.ndarray, B: np.ndarray, common: np.ndarray, work):
+    """:func:`resolve_with_common` in the buffers of ``work`` (controllers.limits.limits_work (n)): no allocation;
+    the u returned is u itself or work's u buffer (controllers.limits.resolve_in_limits_into)."""
     lo = common[C_LIMIT_LO]
     hi = common[C_LIMIT_HI]
     rate = common[C_LIMIT_RATE]
     if not (math.isfinite(lo) or math.isfinite(hi) or math.isfinite(rate)):
         return u, 1.0, 0
-    return resolve_in_limits(u, phi, B, common[C_ROLL_RADIUS], lo, hi, common[C_LIMIT_BUFFER],
-                             common[C_LIMIT_DAMPER], rate)
+    return resolve_in_limits_into(u, phi, B, common[C_ROLL_RADIUS], lo, hi, common[C_LIMIT_BUFFER],
+                                  common[C_LIMIT_DAMPER], rate, work)
 
 
 @dataclass

@@ -23,11 +23,12 @@ from numba import types
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from controllers.base import C_HALF_LENGTH, resolve_with_common, tracking_kernel
+from controllers.base import C_HALF_LENGTH, resolve_with_common_into, tracking_into
 from controllers.law import LawSpec
-from snake.core.kinematics import constraint_matrices_kernel
+from controllers.limits import limits_work
+from snake.core.kinematics import constraint_matrices_into, constraint_matrices_kernel
 
-__all__ = ["law_command", "law_advance", "spec_of_tag"]
+__all__ = ["law_command", "law_command_into", "law_workspace", "law_advance", "spec_of_tag"]
 
 
 def spec_of_tag(tag_class: type) -> LawSpec:
@@ -60,15 +61,66 @@ def law_command(tag, common: np.ndarray, floats: np.ndarray, index_a: np.ndarray
 
 @overload(law_command, inline="always")
 def _law_command(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi):
-    command = _spec(tag).command
-
     def impl(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi):
-        v = tracking_kernel(omega_d, omegadot_d, common, omega)
-        A, B = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
-        u, damped, sigma_min, det_motion = command(tag, common, floats, index_a, index_b, state, omega, phi, v,
-                                                   A, B)
-        u, task_scale, saturated = resolve_with_common(u, phi, B, common)
-        return u, damped, sigma_min, det_motion, A, B, task_scale, saturated
+        return law_command_into(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi,
+                                law_workspace(tag, floats, index_a, index_b, phi.size))
+    return impl
+
+
+def law_workspace(tag, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray, n: int):
+    """The buffers :func:`law_command_into` works in for the law of ``tag`` on n units: (v (3,), cos psi (n,),
+    sin psi (n,), A (n, 3), B (n, n), the resolution's (controllers.limits.limits_work), the law's own (its
+    ``workspace``; an empty array for a law without ``command_into``)). A compiled loop makes them once per run.
+    Compiled callers only."""
+    raise NotImplementedError("law_workspace is called from compiled code only")
+
+
+@overload(law_workspace, inline="always")
+def _law_workspace(tag, floats, index_a, index_b, n):
+    workspace = _spec(tag).workspace
+    if workspace is None:
+        def impl(tag, floats, index_a, index_b, n):
+            return (np.empty(3), np.empty(n), np.empty(n), np.empty((n, 3)), np.empty((n, n)), limits_work(n),
+                    np.empty(0))
+    else:
+        def impl(tag, floats, index_a, index_b, n):
+            return (np.empty(3), np.empty(n), np.empty(n), np.empty((n, 3)), np.empty((n, n)), limits_work(n),
+                    workspace(tag, floats, index_a, index_b, n))
+    return impl
+
+
+def law_command_into(tag, common: np.ndarray, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray,
+                     state: int, omega_d: np.ndarray, omegadot_d: np.ndarray, omega: np.ndarray, phi: np.ndarray,
+                     work):
+    """:func:`law_command` in the buffers of ``work`` (:func:`law_workspace`): the same arithmetic, so the same
+    results to the bit, and no allocation per call for a law with ``command_into`` (u, A and B are work's
+    buffers, overwritten by the next call). Compiled callers only."""
+    raise NotImplementedError("law_command_into is called from compiled code only")
+
+
+@overload(law_command_into, inline="always")
+def _law_command_into(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi, work):
+    spec = _spec(tag)
+    command = spec.command
+    command_into = spec.command_into
+    if command_into is None:
+        def impl(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi, work):
+            v, c, s, A, B, resolve_work, _ = work
+            tracking_into(omega_d, omegadot_d, common, omega, v)
+            constraint_matrices_into(omega[2], phi, common[C_HALF_LENGTH], c, s, A, B)
+            u, damped, sigma_min, det_motion = command(tag, common, floats, index_a, index_b, state, omega, phi, v,
+                                                       A, B)
+            u, task_scale, saturated = resolve_with_common_into(u, phi, B, common, resolve_work)
+            return u, damped, sigma_min, det_motion, A, B, task_scale, saturated
+    else:
+        def impl(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi, work):
+            v, c, s, A, B, resolve_work, law_work = work
+            tracking_into(omega_d, omegadot_d, common, omega, v)
+            constraint_matrices_into(omega[2], phi, common[C_HALF_LENGTH], c, s, A, B)
+            u, damped, sigma_min, det_motion = command_into(tag, common, floats, index_a, index_b, state, omega,
+                                                            phi, v, A, B, law_work)
+            u, task_scale, saturated = resolve_with_common_into(u, phi, B, common, resolve_work)
+            return u, damped, sigma_min, det_motion, A, B, task_scale, saturated
     return impl
 
 

@@ -26,7 +26,7 @@ from numba.extending import overload
 
 from controllers.base import C_HALF_LENGTH, C_LAMBDA_MAX, C_ROLL_RADIUS, C_SIGMA_THRESHOLD, Geometry
 from controllers.law import LawOptions, LawSpec, Packed
-from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram
+from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram_into
 from snake.core.jit import njit
 from snake.core.kinematics import b_inverse_from_cs
 from snake.core.linalg import (
@@ -40,14 +40,15 @@ from snake.core.linalg import (
     gram_rows,
     is_jacobi_choice,
     largest_eigenvalue_psd,
-    matvec,
+    matvec_into,
     rows_pinv_from_inverse,
-    take_rows,
+    take_rows_into,
     transpose,
-    wide3_gram_inverse,
+    wide3_gram_inverse_into,
 )
 
-__all__ = ["CompositeOptions", "split_rows", "composite_u", "motion_rows_pinv", "solver_choice", "LAW"]
+__all__ = ["CompositeOptions", "split_rows", "composite_u", "composite_u_into", "composite_work", "motion_rows_pinv",
+           "solver_choice", "LAW"]
 
 _EPS, _JOINT_SHARE, _ROLL_SHARE, _A, _B = range(5)  # the packed floats; index_a: rows s, index_b: rows m
 
@@ -193,25 +194,48 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
     """Eq. (11)-(14) compiled, from v (3,) [m/s, m/s, rad/s], A (n, 3), B (n, n) at the state (omega, phi)
     (for eta); solver: :func:`solver_choice` (rows_m.size), how B_m is inverted.
     Returns (u (2n,) rad/s, damped, sigma_min of B_m [m] (a lower bound where the structured solve settled it
-    by one, see :func:`motion_rows_pinv`), nan)."""
+    by one, see :func:`motion_rows_pinv`), nan). :func:`composite_u_into` with a new workspace."""
+    return composite_u_into(omega, phi, v, A, B, common, rows_s, rows_m, eps, joint_share, roll_share, a, b,
+                            solver, composite_work(phi.size, rows_m.size))
+
+
+@njit
+def composite_work(n: int, m: int):
+    """The workspace of :func:`composite_u_into` for n units and m motion rows: (B_m (m, n), X (3, n), u (2n,),
+    A_m v (m,), y (m,), 0..n-1 (n,) int64, c (n,), s (n,), P (n, n), eta (n,), B_m eta (m,))."""
+    all_rows = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        all_rows[k] = k
+    return (np.empty((m, n)), np.empty((3, n)), np.empty(2 * n), np.empty(m), np.empty(m), all_rows, np.empty(n),
+            np.empty(n), np.empty((n, n)), np.empty(n), np.empty(m))
+
+
+@njit
+def composite_u_into(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
+                     common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float, joint_share: float,
+                     roll_share: float, a: float, b: float, solver, work):
+    """:func:`composite_u` in the buffers of ``work`` (:func:`composite_work` (n, m)): a compiled loop makes
+    them once, so the law allocates nothing per call where B_m is inverted in closed form (n = 6). The u
+    returned is work's u buffer (overwritten by the next call)."""
     l = common[C_HALF_LENGTH]
     R = common[C_ROLL_RADIUS]
     n = phi.size
     m = rows_m.size
-    Bm = take_rows(B, rows_m)
+    Bm, X3, u, Amv, y, all_rows, c_work, s_work, P_work, eta, Bm_eta = work
+    take_rows_into(B, rows_m, Bm)
     # B_m is wide ((n - 3) x n). Three rows (n = 6), well conditioned: N = B_m B_m^T inverted in closed form
     # serves the pseudo-inverse B_m^T N^-1 and eta's det N and N^-1 B_m. More rows: the same from B^-1's
     # structure (motion_rows_pinv, O(n^2)), its damped form as X^T K^-1. Otherwise one SVD serves both.
     # PT (m, n) is B_m^+ transposed (undamped: PT = X). Element loops in the order of
     # snake.core.linalg.matvec, no temporaries.
     fast = False
-    X = np.empty((0, n))
+    X = X3
     det_N = 0.0
     sigma_min = 0.0
     lam2 = 0.0
-    K_factor = np.empty((0, 0))  # K = L L^T where the structured solve damps
+    K_factor = P_work  # K = L L^T where the structured solve damps (read only then)
     if m == 3:
-        fast, X, det_N, sigma_min = wide3_gram_inverse(Bm, common[C_SIGMA_THRESHOLD])
+        fast, det_N, sigma_min = wide3_gram_inverse_into(Bm, common[C_SIGMA_THRESHOLD], X)
     else:
         fast, X, det_N, sigma_min, lam2, K_factor = structured_pinv(solver, A, l, rows_m, rows_s,
                                                                     common[C_SIGMA_THRESHOLD],
@@ -225,9 +249,7 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
                                                     common[C_LAMBDA_MAX])
         PT = transpose(P)
         det_N, X = gram_inverse_from_svd(W, J, s, eps != 0.0 and b > 0.0)
-    u = np.empty(2 * n)
-    Amv = np.empty(m)  # A_m v
-    y = np.empty(m)  # c_j A_m v, the right-hand side of eq. (11)'s range part
+    # Amv: A_m v; y: c_j A_m v, the right-hand side of eq. (11)'s range part
     for k in range(m):
         acc = 0.0
         for x in range(3):
@@ -242,11 +264,9 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
             acc += PT[k, j] * y[k]
         u[j] = acc
     if eps != 0.0:
-        all_rows = np.empty(n, dtype=np.int64)
-        for k in range(n):
-            all_rows[k] = k
-        eta = potential_gradient_gram(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X)
-        Bm_eta = matvec(Bm, eta)
+        potential_gradient_gram_into(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X, c_work, s_work, P_work,
+                                     eta)
+        matvec_into(Bm, eta, Bm_eta)
         if fast and lam2 > 0.0:
             Bm_eta = structured_damped_solve(solver, K_factor, Bm_eta)
         for j in range(n):
@@ -302,6 +322,20 @@ def composite_command(tag, common, floats, index_a, index_b, state, omega, phi, 
                        floats[_ROLL_SHARE], floats[_A], floats[_B], solver_of(tag))
 
 
+@njit
+def composite_command_into(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B, work):
+    """:func:`composite_command` in the buffers of ``work`` (:func:`composite_workspace`); the same
+    arithmetic, so the same u to the bit (u is work's buffer, overwritten by the next call)."""
+    return composite_u_into(omega, phi, v, A, B, common, index_a, index_b, floats[_EPS], floats[_JOINT_SHARE],
+                            floats[_ROLL_SHARE], floats[_A], floats[_B], solver_of(tag), work)
+
+
+@njit
+def composite_workspace(tag, floats, index_a, index_b, n):
+    """The buffers :func:`composite_command_into` works in for n units (:func:`composite_work`)."""
+    return composite_work(n, index_b.size)
+
+
 @dataclass(frozen=True, kw_only=True)
 class CompositeOptions(LawOptions):
     """Eq. (11)-(14). configuration_rows: the rows s (1-based, as in the paper: Fig. 9 uses (1, 3, 5));
@@ -347,5 +381,6 @@ def _pack(options: CompositeOptions, geometry: Geometry) -> Packed:
 
 
 LAW = LawSpec(name="composite", paper="eq. (11)-(14), Fig. 9-10", options=CompositeOptions, pack=_pack,
-              command=composite_command, tags=(CompositeTag, CompositeJacobiTag), order=2,
+              command=composite_command, command_into=composite_command_into, workspace=composite_workspace,
+              tags=(CompositeTag, CompositeJacobiTag), order=2,
               compile_scenarios=("fig9", "fig10"), compile_mujoco=True, compile_units=(12,))

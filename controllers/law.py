@@ -15,6 +15,11 @@ A law module (one file in ``controllers/``) holds everything about its law:
 
   (``common``: controllers.base.common_parameters; ``v``: eq. (8)'s head-velocity command; ``A``, ``B``:
   eq. (6) at the state);
+* optionally, ``command_into`` and ``workspace``: the same kernel working in buffers the compiled loops make
+  once per run, ``workspace(tag, floats, index_a, index_b, n) -> work`` (any tuple of arrays) and
+  ``command_into(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B, work)``, the same
+  arithmetic as ``command`` (so the same u to the bit) without allocating per call; a law without them runs
+  its ``command`` in the compiled loops too;
 * its discrete state, where it has one (section 5's motion group): an int64 ``state`` (-1 = none) that
   ``initial_state(packed, A)`` sets at the start of a run and the njit kernel
   ``advance(tag, common, floats, index_a, index_b, state, A) -> state`` updates once per control step;
@@ -74,7 +79,8 @@ class LawSpec:
 
     name: registry key; paper: the equations and figure it reproduces; options: its LawOptions subclass;
     pack(options, geometry) -> Packed and command (njit) for a compiled law; advance (njit) and
-    initial_state(packed, A) -> int for a law with a discrete state; python: a class with the user-law protocol
+    initial_state(packed, A) -> int for a law with a discrete state; command_into and workspace (njit,
+    optional) the buffered form of command (module docstring); python: a class with the user-law protocol
     (controllers.python_law) for a law without a kernel (then ``options`` is that class itself: its fields are
     the options); tags: every tag class ``pack`` may return (compiled dispatch maps them back to this spec);
     order: position in listings; compile_scenarios: catalog scenarios or example files whose ideal closed loop
@@ -88,6 +94,8 @@ class LawSpec:
     options: type
     pack: Callable[[Any, Geometry], Packed] | None = None
     command: Any = None
+    command_into: Any = None
+    workspace: Any = None
     advance: Any = None
     initial_state: Callable[[Packed, np.ndarray], int] | None = None
     python: type | None = None
@@ -103,6 +111,10 @@ class LawSpec:
             raise ValueError(f"law {self.name!r}: give exactly one of command (compiled) and python")
         if self.command is not None and (self.pack is None or not self.tags):
             raise ValueError(f"law {self.name!r}: a compiled law needs pack and its tag classes")
+        if (self.command_into is None) != (self.workspace is None):
+            raise ValueError(f"law {self.name!r}: command_into needs its workspace and the other way round")
+        if self.command_into is not None and self.command is None:
+            raise ValueError(f"law {self.name!r}: command_into is the buffered form of command: give both")
         if (self.advance is None) != (self.initial_state is None):
             raise ValueError(f"law {self.name!r}: a discrete state needs both advance and initial_state")
 

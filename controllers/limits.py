@@ -48,7 +48,8 @@ import numpy as np
 
 from snake.core.jit import njit
 
-__all__ = ["LIMIT_MODES", "LimitSettings", "joint_rate_bounds", "saturate_in_null_space", "resolve_in_limits",
+__all__ = ["LIMIT_MODES", "LimitSettings", "joint_rate_bounds", "joint_rate_bounds_into", "saturate_in_null_space",
+           "saturate_in_null_space_into", "resolve_in_limits", "resolve_in_limits_into", "limits_work",
            "DEFAULT_BUFFER", "DEFAULT_DAMPER"]
 
 LIMIT_MODES = ("avoid", "clip")
@@ -104,6 +105,15 @@ def joint_rate_bounds(phi: np.ndarray, lo: float, hi: float, buffer: float, damp
     n = phi.size
     lower = np.empty(2 * n)
     upper = np.empty(2 * n)
+    joint_rate_bounds_into(phi, lo, hi, buffer, damper, rate_limit, lower, upper)
+    return lower, upper
+
+
+@njit
+def joint_rate_bounds_into(phi: np.ndarray, lo: float, hi: float, buffer: float, damper: float, rate_limit: float,
+                           lower: np.ndarray, upper: np.ndarray) -> None:
+    """lower, upper (2n,) rad/s <- :func:`joint_rate_bounds` of the same arguments (a compiled loop's buffers)."""
+    n = phi.size
     for i in range(n):
         a = damper * (lo + buffer - phi[i]) if math.isfinite(lo) else -math.inf
         b = damper * (hi - buffer - phi[i]) if math.isfinite(hi) else math.inf
@@ -113,7 +123,6 @@ def joint_rate_bounds(phi: np.ndarray, lo: float, hi: float, buffer: float, damp
         upper[i] = max(a, b)
         lower[n + i] = -math.inf  # the rolls' rate limit scales the task (resolve_in_limits), it saturates nothing
         upper[n + i] = math.inf
-    return lower, upper
 
 
 @njit
@@ -122,9 +131,29 @@ def resolve_in_limits(u_law: np.ndarray, phi: np.ndarray, B: np.ndarray, R: floa
     """The law's u (2n,) rad/s resolved inside the limits (module docstring): the joints saturated in the null
     space of eq. (7) inside their dampers and +-rate_limit (:func:`saturate_in_null_space`; the rolls free, so
     the task is kept whole), then the whole u scaled down, direction kept, where a roll rate passes
-    rate_limit rad/s (the task scale). phi: (n,) rad; B: (n, n) m; R: m. Returns (u, task scale, saturated)."""
-    lower, upper = joint_rate_bounds(phi, lo, hi, buffer, damper, rate_limit)
-    u, scale, saturated = saturate_in_null_space(u_law, B, R, lower, upper)
+    rate_limit rad/s (the task scale). phi: (n,) rad; B: (n, n) m; R: m. Returns (u, task scale, saturated):
+    u_law itself where it is inside every limit, else a new array. :func:`resolve_in_limits_into` with a new
+    :func:`limits_work`."""
+    return resolve_in_limits_into(u_law, phi, B, R, lo, hi, buffer, damper, rate_limit, limits_work(phi.size))
+
+
+@njit
+def limits_work(n: int):
+    """The workspace of :func:`resolve_in_limits_into` for n units: (lower (2n,), upper (2n,), x (n,), free (2n,)
+    bool, u_N (2n,), u (2n,), L (n, n), y (n,))."""
+    return (np.empty(2 * n), np.empty(2 * n), np.empty(n), np.empty(2 * n, dtype=np.bool_), np.empty(2 * n),
+            np.empty(2 * n), np.empty((n, n)), np.empty(n))
+
+
+@njit
+def resolve_in_limits_into(u_law: np.ndarray, phi: np.ndarray, B: np.ndarray, R: float, lo: float, hi: float,
+                           buffer: float, damper: float, rate_limit: float, work) -> tuple[np.ndarray, float, int]:
+    """:func:`resolve_in_limits` in the buffers of ``work`` (:func:`limits_work` (n)), allocating nothing: the u
+    returned is u_law itself where it is inside every limit, else work's u buffer (overwritten by the next
+    call). The same arithmetic, so the same u to the bit."""
+    lower, upper, x, free, u_null, u_work, L, y = work
+    joint_rate_bounds_into(phi, lo, hi, buffer, damper, rate_limit, lower, upper)
+    u, scale, saturated = saturate_in_null_space_into(u_law, B, R, lower, upper, x, free, u_null, u_work, L, y)
     n = phi.size
     peak = 0.0
     for i in range(n, 2 * n):
@@ -132,7 +161,9 @@ def resolve_in_limits(u_law: np.ndarray, phi: np.ndarray, B: np.ndarray, R: floa
     if peak > rate_limit:
         shrink = rate_limit / peak
         if u is u_law:
-            u = u_law.copy()
+            for i in range(2 * n):
+                u_work[i] = u_law[i]
+            u = u_work
         for i in range(2 * n):
             u[i] *= shrink
         scale *= shrink
@@ -217,7 +248,20 @@ def saturate_in_null_space(u_law: np.ndarray, B: np.ndarray, R: float, lower: np
     joints sit at their bounds). The task scale is 1 while the free inputs span eq. (7)'s rows, which the free
     rolls guarantee (:func:`resolve_in_limits` never bounds them); should a saturation cost rank, the pass
     before is kept, clipped to the bounds, and the scale reported is the share of D u_law that clipped u still
-    delivers along D u_law (0 .. 1)."""
+    delivers along D u_law (0 .. 1). :func:`saturate_in_null_space_into` with new buffers."""
+    n = B.shape[0]
+    size = u_law.size
+    return saturate_in_null_space_into(u_law, B, R, lower, upper, np.empty(n), np.empty(size, dtype=np.bool_),
+                                       np.empty(size), np.empty(size), np.empty((n, n)), np.empty(n))
+
+
+@njit
+def saturate_in_null_space_into(u_law: np.ndarray, B: np.ndarray, R: float, lower: np.ndarray, upper: np.ndarray,
+                                x: np.ndarray, free: np.ndarray, u_null: np.ndarray, u: np.ndarray, L: np.ndarray,
+                                y: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """:func:`saturate_in_null_space` in given buffers (a compiled loop's, no allocation): x (n,), free (2n,)
+    bool, u_N (2n,), u (2n,), L (n, n), y (n,). Returns u_law itself where it is inside its bounds, else the
+    buffer u."""
     size = u_law.size
     inside = True
     for i in range(size):
@@ -225,17 +269,15 @@ def saturate_in_null_space(u_law: np.ndarray, B: np.ndarray, R: float, lower: np
     if inside:
         return u_law, 1.0, 0
     n = B.shape[0]
-    x = np.empty(n)
     for r in range(n):  # x = D u_law
         acc = R * u_law[n + r]
         for j in range(r + 1):
             acc += B[r, j] * u_law[j]
         x[r] = acc
-    free = np.ones(size, dtype=np.bool_)
-    u_null = u_law.copy()
-    u = u_law.copy()
-    L = np.empty((n, n))
-    y = np.empty(n)
+    for i in range(size):
+        free[i] = True
+        u_null[i] = u_law[i]
+        u[i] = u_law[i]
     saturated = 0
     exact = True
     for _ in range(size):  # each pass saturates at least one more input or ends

@@ -17,11 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from snake.core.jit import njit
-from snake.core.kinematics import sine_prefix_from_cs
+from snake.core.kinematics import sine_prefix_into
 from snake.core.linalg import row_svd, take_rows
 
 __all__ = ["PotentialWeights", "adjugate3", "potential", "potential_gradient", "potential_gradient_kernel",
-           "potential_gradient_svd", "potential_gradient_gram", "gram_inverse_from_svd"]
+           "potential_gradient_svd", "potential_gradient_gram", "potential_gradient_gram_into",
+           "gram_inverse_from_svd"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,18 +120,32 @@ def potential_gradient_gram(theta_h: float, phi: np.ndarray, half_length: float,
     """eta = dV/dphi (n,) [1/rad] given det N [m^(2m)] and X = N^-1 B_r (m, n) [1/m], N = B_r B_r^T, of the
     rows rows_B of B (unused where b = 0); other arguments as :func:`potential_gradient_kernel`. A must be
     eq. (6)'s A at (theta_h, phi): cos psi and sin psi are read from its first two columns.
-    See :func:`potential_gradient_svd` for the O(n^2) contractions."""
+    See :func:`potential_gradient_svd` for the O(n^2) contractions; :func:`potential_gradient_gram_into` into
+    new arrays."""
+    n = phi.size
+    eta = np.empty(n)
+    potential_gradient_gram_into(theta_h, phi, half_length, A, rows_A, rows_B, a, b, det_N, X, np.empty(n),
+                                 np.empty(n), np.empty((n, n)), eta)
+    return eta
+
+
+@njit
+def potential_gradient_gram_into(theta_h: float, phi: np.ndarray, half_length: float, A: np.ndarray,
+                                 rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float, det_N: float,
+                                 X: np.ndarray, c: np.ndarray, sn: np.ndarray, P: np.ndarray,
+                                 eta: np.ndarray) -> None:
+    """eta (n,) [1/rad] <- :func:`potential_gradient_gram` of the same arguments, with its workspace given (a
+    compiled loop's buffers, no allocation): c, sn (n,) <- cos psi, sin psi read from A; P (n, n) <- the sine
+    prefixes (snake.core.kinematics.sine_prefix_into)."""
     n = phi.size
     l = half_length
-    c = np.empty(n)  # cos psi, sin psi from A's first two columns [sin psi_i, -cos psi_i] (eq. (6))
-    sn = np.empty(n)
-    for k in range(n):
+    for k in range(n):  # cos psi, sin psi from A's first two columns [sin psi_i, -cos psi_i] (eq. (6))
         c[k] = -A[k, 1]
         sn[k] = A[k, 0]
+        eta[k] = 0.0
     ch = np.cos(theta_h)
     sh = np.sin(theta_h)
-    P = sine_prefix_from_cs(c, sn)
-    eta = np.zeros(n)
+    sine_prefix_into(c, sn, P)
     r = rows_A.size
     m00 = 0.0  # M = A_r^T A_r (symmetric: m10 = m01 etc. to the bit)
     m01 = 0.0
@@ -169,7 +184,6 @@ def potential_gradient_gram(theta_h: float, phi: np.ndarray, half_length: float,
                 eta[p] += scale * (P[ri, p] * c1 - c2)  # sums over k < p
                 c1 += X[i, p]
                 c2 += X[i, p] * P[ri, p]
-    return eta
 
 
 def potential_gradient(omega: np.ndarray, phi: np.ndarray, half_length: float, A: np.ndarray, B: np.ndarray,

@@ -28,8 +28,9 @@ from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import damped_pinv_from_svd, jacobi_rows, transpose
 
-__all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel", "model_derivative",
-           "rk4_stage_state", "rk4_combine"]
+__all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel",
+           "head_velocity_det_into", "model_derivative", "model_derivative_into", "rk4_stage_state",
+           "rk4_stage_state_into", "rk4_combine"]
 
 
 NORMAL_EQUATIONS_MIN_RATIO = 1e-4
@@ -50,10 +51,22 @@ def head_velocity_det_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarr
     product of the two larger eigenvalues is one of e2's three non-negative terms). Where that bound is at
     least sigma_threshold^2 (so the damped solve would not damp) and NORMAL_EQUATIONS_MIN_RATIO tr G,
     omegadot = adj(G) A^T D u / det G, the least-squares solution; elsewhere the damped pseudo-inverse of A.
+    :func:`head_velocity_det_into` into new arrays.
     """
+    omegadot = np.empty(3)
+    residual, damped, det = head_velocity_det_into(A, B, R, u, sigma_threshold, lambda_max, np.empty(B.shape[0]),
+                                                   omegadot)
+    return omegadot, residual, damped, det
+
+
+@njit
+def head_velocity_det_into(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray, sigma_threshold: float,
+                           lambda_max: float, Du: np.ndarray, omegadot: np.ndarray) -> tuple[float, bool, float]:
+    """:func:`head_velocity_det_kernel` into given arrays (a compiled loop's buffers): omegadot (3,) <- the head
+    velocity, Du (n,) <- D u (workspace); returns (residual m/s, damped, det). Allocates only on the damped
+    path."""
     n = B.shape[0]
-    Du = np.empty(n)  # D u = B u1 + R u2, summed as snake.core.linalg.matvec does
-    for i in range(n):
+    for i in range(n):  # D u = B u1 + R u2, summed as snake.core.linalg.matvec does
         acc = 0.0
         for j in range(n):
             acc += B[i, j] * u[j]
@@ -80,7 +93,6 @@ def head_velocity_det_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarr
     e2 = c00 + c11 + c22
     lower = det / e2  # <= lambda_min(G); nan or inf where G is singular: the SVD path
     trace = g00 + g11 + g22
-    omegadot = np.empty(3)
     if (lower >= sigma_threshold * sigma_threshold * (1.0 + _THRESHOLD_MARGIN)
             and lower >= NORMAL_EQUATIONS_MIN_RATIO * trace):
         b0 = 0.0
@@ -113,7 +125,7 @@ def head_velocity_det_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarr
     for i in range(n):
         e = A[i, 0] * omegadot[0] + A[i, 1] * omegadot[1] + A[i, 2] * omegadot[2] - Du[i]
         rr += e * e
-    return omegadot, math.sqrt(rr), damped, det
+    return math.sqrt(rr), damped, det
 
 
 @njit
@@ -147,26 +159,45 @@ def model_derivative(q: np.ndarray, u: np.ndarray, A: np.ndarray, B: np.ndarray,
     A (n, 3), B (n, n): eq. (6) at q as the law built it, used where ``reuse`` (the law's l is the backend's l),
     else built again with l [m]. R: m; sigma_threshold, lambda_max: the head solve's settings [m].
     Returns (qdot, residual |A omegadot - D u| m/s, det(A^T A) m^2, damped head solve).
+    :func:`model_derivative_into` into new arrays.
     """
+    n = u.size // 2
+    qdot = np.empty(3 + 2 * n)
+    residual, det, damped = model_derivative_into(q, u, A, B, reuse, l, R, sigma_threshold, lambda_max, np.empty(n),
+                                                  np.empty(3), qdot)
+    return qdot, residual, det, damped
+
+
+@njit(inline="always")
+def model_derivative_into(q: np.ndarray, u: np.ndarray, A: np.ndarray, B: np.ndarray, reuse: bool, l: float,
+                          R: float, sigma_threshold: float, lambda_max: float, Du: np.ndarray, omegadot: np.ndarray,
+                          qdot: np.ndarray) -> tuple[float, float, bool]:
+    """:func:`model_derivative` into given arrays (a compiled loop's buffers): qdot (3 + 2n,) <- [omegadot, u];
+    Du (n,), omegadot (3,) workspace. Returns (residual m/s, det(A^T A) m^2, damped head solve)."""
     n = u.size // 2
     if not reuse:
         A, B = constraint_matrices_kernel(q[2], q[3:3 + n], l)
-    omegadot, residual, damped, det = head_velocity_det_kernel(A, B, R, u, sigma_threshold, lambda_max)
-    qdot = np.empty(3 + 2 * n)
+    residual, damped, det = head_velocity_det_into(A, B, R, u, sigma_threshold, lambda_max, Du, omegadot)
     for i in range(3):
         qdot[i] = omegadot[i]
     for i in range(2 * n):
         qdot[3 + i] = u[i]
-    return qdot, residual, det, damped
+    return residual, det, damped
 
 
 @njit
 def rk4_stage_state(q: np.ndarray, k: np.ndarray, c: float) -> np.ndarray:
     """The state q + c k at which an RK4 stage is evaluated (c = h/2 or h, s)."""
     out = np.empty(q.size)
+    rk4_stage_state_into(q, k, c, out)
+    return out
+
+
+@njit
+def rk4_stage_state_into(q: np.ndarray, k: np.ndarray, c: float, out: np.ndarray) -> None:
+    """out <- :func:`rk4_stage_state` (q, k, c) (a compiled loop's buffer)."""
     for i in range(q.size):
         out[i] = q[i] + c * k[i]
-    return out
 
 
 @njit

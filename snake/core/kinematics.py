@@ -41,9 +41,11 @@ __all__ = [
     # compiled kernels, for compiled callers (controllers, the ideal rollout)
     "absolute_angles_kernel",
     "constraint_matrices_kernel",
+    "constraint_matrices_into",
     "constraint_matrix_derivatives_kernel",
     "sine_prefix_kernel",
     "sine_prefix_from_cs",
+    "sine_prefix_into",
     "b_inverse_from_cs",
     "drive_matrix_kernel",
     "decouple_alpha_scalar",
@@ -125,22 +127,37 @@ def unit_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
 @njit
 def constraint_matrices_kernel(theta_h: float, phi: np.ndarray, l: float) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (6) compiled: A (n, 3) [1, 1, m] and lower-triangular B (n, n) m at heading theta_h [rad] and joint
-    angles phi (n,) float64 rad. See :func:`constraint_matrices`. Each row's sum over k runs from k = i - 1
-    down to j: O(n^2). The cosines of angle differences come from the n sines and cosines of psi and those of
-    theta_h by the angle-difference identities (2n + 2 transcendental calls, not n^2 / 2 + 3n)."""
-    psi = absolute_angles_kernel(theta_h, phi)
-    n = psi.size
+    angles phi (n,) float64 rad. See :func:`constraint_matrices`; :func:`constraint_matrices_into` into new
+    arrays."""
+    n = phi.size
+    A = np.empty((n, 3))
+    B = np.empty((n, n))
+    constraint_matrices_into(theta_h, phi, l, np.empty(n), np.empty(n), A, B)
+    return A, B
+
+
+@njit
+def constraint_matrices_into(theta_h: float, phi: np.ndarray, l: float, c: np.ndarray, s: np.ndarray,
+                             A: np.ndarray, B: np.ndarray) -> None:
+    """:func:`constraint_matrices_kernel` into given arrays (a compiled loop's buffers, no allocation): A (n, 3)
+    [1, 1, m] and B (n, n) m (its upper triangle set to 0) <- eq. (6) at theta_h [rad], phi (n,) rad, l [m];
+    c, s (n,) <- cos psi, sin psi of the absolute angles psi_i = theta_h + sum_{k<=i} phi_k
+    (:func:`absolute_angles_kernel`'s arithmetic). Each row's sum over k runs from k = i - 1 down to j: O(n^2).
+    The cosines of angle differences come from the n sines and cosines of psi and those of theta_h by the
+    angle-difference identities (2n + 2 transcendental calls, not n^2 / 2 + 3n)."""
+    n = phi.size
+    acc = 0.0
+    for i in range(n):
+        acc += phi[i]
+        psi = theta_h + acc
+        c[i] = np.cos(psi)
+        s[i] = np.sin(psi)
     ch = np.cos(theta_h)
     sh = np.sin(theta_h)
-    c = np.empty(n)
-    s = np.empty(n)
-    for i in range(n):
-        c[i] = np.cos(psi[i])
-        s[i] = np.sin(psi[i])
-    A = np.empty((n, 3))
-    B = np.zeros((n, n))
     for i in range(n):
         B[i, i] = l
+        for j in range(i + 1, n):
+            B[i, j] = 0.0
         tail = 0.0
         for j in range(i - 1, -1, -1):
             tail += c[i] * c[j] + s[i] * s[j]  # cos(psi_i - psi_j)
@@ -148,7 +165,6 @@ def constraint_matrices_kernel(theta_h: float, phi: np.ndarray, l: float) -> tup
         A[i, 0] = s[i]
         A[i, 1] = -c[i]
         A[i, 2] = -(2.0 * l * (ch * c[i] + sh * s[i]) + B[i, 0])  # cos(theta_h - psi_i)
-    return A, B
 
 
 def constraint_matrices(omega: np.ndarray, phi: np.ndarray, l: float) -> tuple[np.ndarray, np.ndarray]:
@@ -210,14 +226,21 @@ def sine_prefix_kernel(psi: np.ndarray) -> np.ndarray:
 @njit
 def sine_prefix_from_cs(c: np.ndarray, s: np.ndarray) -> np.ndarray:
     """:func:`sine_prefix_kernel` from c = cos psi, s = sin psi (n,): sin(psi_i - psi_k) = s_i c_k - c_i s_k."""
+    P = np.empty((c.size, c.size))
+    sine_prefix_into(c, s, P)
+    return P
+
+
+@njit
+def sine_prefix_into(c: np.ndarray, s: np.ndarray, P: np.ndarray) -> None:
+    """P (n, n) <- :func:`sine_prefix_from_cs` (c, s) (every entry written; a compiled loop's buffer)."""
     n = c.size
-    P = np.zeros((n, n))
     for i in range(n):
+        P[i, 0] = 0.0
         for q in range(1, n):
             k = q - 1
             d = s[i] * c[k] - c[i] * s[k] if k < i else 0.0
             P[i, q] = P[i, q - 1] + d
-    return P
 
 
 @njit

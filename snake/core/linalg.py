@@ -22,7 +22,8 @@ from numba.extending import overload
 from snake.core.jit import njit
 
 __all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
-           "damped_pinv_from_svd", "matvec", "take_rows", "transpose", "all_finite", "wide3_gram_inverse",
+           "damped_pinv_from_svd", "matvec", "matvec_into", "take_rows", "take_rows_into", "transpose", "all_finite",
+           "wide3_gram_inverse", "wide3_gram_inverse_into",
            "GRAM_MIN_RATIO", "JacobiSVD", "AnySVD", "chosen_svd", "is_jacobi_choice",
            "rows_pinv_from_inverse", "ROWS_PINV_MAX_COND", "gram_rows", "largest_eigenvalue_psd", "cholesky_lower",
            "cholesky_solve"]
@@ -52,25 +53,37 @@ class DampedSolve:
 @njit
 def matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
     """M @ x for M (r, c) and x (c,): (r,), summed over the columns in order."""
+    out = np.empty(M.shape[0])
+    matvec_into(M, x, out)
+    return out
+
+
+@njit
+def matvec_into(M: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out (r,) <- :func:`matvec` (M, x) (a compiled loop's buffer)."""
     r, c = M.shape
-    out = np.empty(r)
     for i in range(r):
         acc = 0.0
         for j in range(c):
             acc += M[i, j] * x[j]
         out[i] = acc
-    return out
 
 
 @njit
 def take_rows(M: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """M[rows] for M (r, c) and int64 rows (k,): a (k, c) copy."""
+    out = np.empty((rows.size, M.shape[1]))
+    take_rows_into(M, rows, out)
+    return out
+
+
+@njit
+def take_rows_into(M: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
+    """out (k, c) <- :func:`take_rows` (M, rows) (a compiled loop's buffer)."""
     c = M.shape[1]
-    out = np.empty((rows.size, c))
     for i in range(rows.size):
         for j in range(c):
             out[i, j] = M[rows[i], j]
-    return out
 
 
 @njit
@@ -273,8 +286,15 @@ def wide3_gram_inverse(M: np.ndarray, sigma_threshold: float) -> tuple[bool, np.
     damp) and GRAM_MIN_RATIO tr N. N^-1 = adj(N) / det N; sigma_min = sqrt of N's smallest eigenvalue by the
     closed form of a symmetric 3 x 3 (Smith 1961: q + 2 p cos(acos(r) / 3 + 2 pi / 3)).
     """
+    X = np.empty((3, M.shape[1]))
+    ok, det, sigma_min = wide3_gram_inverse_into(M, sigma_threshold, X)
+    return ok, X, det, sigma_min
+
+
+@njit
+def wide3_gram_inverse_into(M: np.ndarray, sigma_threshold: float, X: np.ndarray) -> tuple[bool, float, float]:
+    """:func:`wide3_gram_inverse` with X (3, L) given (a compiled loop's buffer): (ok, det N, sigma_min)."""
     L = M.shape[1]
-    X = np.empty((3, L))
     n00 = 0.0
     n01 = 0.0
     n02 = 0.0
@@ -301,7 +321,7 @@ def wide3_gram_inverse(M: np.ndarray, sigma_threshold: float) -> tuple[bool, np.
     trace = n00 + n11 + n22
     lower = det / (c00 + c11 + c22)  # nan or inf where N is singular: declined below
     if not (lower >= sigma_threshold * sigma_threshold * (1.0 + _THRESHOLD_MARGIN) and lower >= GRAM_MIN_RATIO * trace):
-        return False, X, det, 0.0
+        return False, det, 0.0
     for x in range(L):
         a = M[0, x]
         b = M[1, x]
@@ -313,7 +333,7 @@ def wide3_gram_inverse(M: np.ndarray, sigma_threshold: float) -> tuple[bool, np.
     off = n01 * n01 + n02 * n02 + n12 * n12
     p2 = (n00 - q) ** 2 + (n11 - q) ** 2 + (n22 - q) ** 2 + 2.0 * off
     if p2 <= 0.0:  # N = q I
-        return True, X, det, math.sqrt(q)
+        return True, det, math.sqrt(q)
     p = math.sqrt(p2 / 6.0)
     b00 = (n00 - q) / p
     b11 = (n11 - q) / p
@@ -324,7 +344,7 @@ def wide3_gram_inverse(M: np.ndarray, sigma_threshold: float) -> tuple[bool, np.
     r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
     angle = math.acos(min(1.0, max(-1.0, r))) / 3.0
     smallest = q + 2.0 * p * math.cos(angle + 2.0 * math.pi / 3.0)
-    return True, X, det, math.sqrt(max(smallest, 0.0))
+    return True, det, math.sqrt(max(smallest, 0.0))
 
 
 def damped_pinv(M: np.ndarray, sigma_threshold: float, lambda_max: float) -> DampedSolve:

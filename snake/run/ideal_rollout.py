@@ -4,8 +4,9 @@
 ShapedController (per sample: the law's discrete update, the law, the pipeline, eq. (7), the log row, then RK4
 with law and pipeline at every stage), with Python touched only to start it, between chunks of
 ``CHUNK_STEPS`` steps to show progress, and to collect the log. The pieces are the kernels the Python path calls
-too (controllers.compiled.law_command, snake.run.pipeline.shape_kernel, snake.backends.kinematic.model_derivative,
-rk4_stage_state, rk4_combine), so both paths run the same arithmetic.
+too, in their buffered forms (controllers.compiled.law_command_into, snake.run.pipeline.shape_kernel_into,
+snake.backends.kinematic.model_derivative_into, rk4_stage_state_into, rk4_combine: the same arithmetic in arrays
+made once per call instead of per stage), so both paths run the same arithmetic.
 
 :func:`batched_ideal_rollouts` runs many such rollouts (different initial shapes, gains, law options, laws) in
 parallel over the cores (numba ``prange``) and returns stacked logs.
@@ -22,11 +23,18 @@ import numpy as np
 from numba import prange
 
 from controllers.base import TargetPath
-from controllers.compiled import law_advance, law_command
-from snake.backends.kinematic import KinematicBackend, model_derivative, rk4_combine, rk4_stage_state
+from controllers.compiled import law_advance, law_command_into, law_workspace
+from snake.backends.kinematic import (
+    KinematicBackend,
+    model_derivative,
+    model_derivative_into,
+    rk4_combine,
+    rk4_stage_state,
+    rk4_stage_state_into,
+)
 from snake.core.jit import njit
 from snake.io.log_schema import empty_log
-from snake.run.pipeline import CommandPipeline, ShapedController, shape_kernel
+from snake.run.pipeline import CommandPipeline, ShapedController, shape_kernel_into
 
 __all__ = ["ideal_rollout", "batched_ideal_rollouts", "BatchedRollouts", "rollout_steps", "target_table",
            "CHUNK_STEPS"]
@@ -60,7 +68,8 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
     target_pose, target_rate: :func:`target_table` of these samples (first axis: k - k_begin).
 
     Each RK4 stage s = 0..3 (stage 0 is the logged observation) runs the law of ``tag``
-    (controllers.compiled.law_command), the pipeline (shape_kernel) and eq. (7) (model_derivative) at (t_s, q_s);
+    (controllers.compiled.law_command_into), the pipeline (shape_kernel_into) and eq. (7) (model_derivative_into)
+    at (t_s, q_s), in buffers made once per call;
     the stages share one call site, so numba compiles the stage once (docs/compiled.md).
 
     Returns (status, rows filled, q, law state, n_switches, t of a failure): status OK, FAILED_OBSERVE
@@ -69,6 +78,15 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
     size = q.size
     n = (size - 3) // 2
     ks = np.empty((4, size))  # RK4 stage derivatives
+    # every stage works in these buffers, made once per call: a numba array costs ~0.1 us to make and free,
+    # and a stage made ~35 of them (docs/compiled.md)
+    law_work = law_workspace(tag, floats, index_a, index_b, n)
+    q_stage = np.empty(size)
+    shaped = np.empty(2 * n)
+    at_limit = np.empty(n, dtype=np.bool_)
+    Du = np.empty(n)
+    omegadot = np.empty(3)
+    qdot = np.empty(size)
     stage_dt = (0.0, dt / 2, dt / 2, dt)  # t_s - t and the c of q_s = q + c k_{s-1}
     stage_column = (0, 1, 1, 2)
     for k in range(k_begin, k_end):
@@ -81,12 +99,16 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
             n_switches += 1
         for s in range(4):
             ts = t + stage_dt[s]
-            qs = q if s == 0 else rk4_stage_state(q, ks[s - 1], stage_dt[s])
+            qs = q
+            if s > 0:
+                rk4_stage_state_into(q, ks[s - 1], stage_dt[s], q_stage)
+                qs = q_stage
             phi = qs[3:3 + n]
             gamma = qs[3 + n:]
             c = stage_column[s]
-            u, law_damped, _, det_motion, A, B, task_scale, saturated = law_command(
-                tag, common, floats, index_a, index_b, state, target_pose[row, c], target_rate[row, c], qs[:3], phi)
+            u, law_damped, _, det_motion, A, B, task_scale, saturated = law_command_into(
+                tag, common, floats, index_a, index_b, state, target_pose[row, c], target_rate[row, c], qs[:3], phi,
+                law_work)
             finite = True
             for x in range(2 * n):
                 finite = finite and math.isfinite(u[x])
@@ -94,10 +116,11 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
                 if s == 0:
                     return FAILED_OBSERVE, k, q, state, n_switches, t
                 return FAILED_STEP, k + 1, q, state, n_switches, ts
-            u_applied, ramp, scale, at_limit = shape_kernel(ts, phi, gamma, u, h, start_ramp, lo, hi, limit, shell,
-                                                            C)
-            qdot, residual, det, head_damped = model_derivative(qs, u_applied, A, B, reuse, l, R, sigma_threshold,
-                                                                lambda_max)
+            ramp, scale = shape_kernel_into(ts, phi, gamma, u, h, start_ramp, lo, hi, limit, shell, C, shaped,
+                                            at_limit)
+            u_applied = shaped
+            residual, det, head_damped = model_derivative_into(qs, u_applied, A, B, reuse, l, R, sigma_threshold,
+                                                               lambda_max, Du, omegadot, qdot)
             for x in range(size):
                 ks[s, x] = qdot[x]
             if s > 0:

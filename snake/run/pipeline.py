@@ -46,7 +46,7 @@ from snake.model.params import ModelParams
 from snake.scenarios.pipeline_settings import PipelineSettings
 
 __all__ = ["PipelineSettings", "ShapedCommand", "CommandPipeline", "ShapedController", "SCALE_ITERATIONS",
-           "shape_kernel", "motor_rates_kernel", "motor_rates_from", "motor_rate_bound", "start_ramp_factor"]
+           "shape_kernel", "shape_kernel_into", "motor_rates_kernel", "motor_rates_from", "motor_rate_bound", "start_ramp_factor"]
 
 SCALE_ITERATIONS = 3
 """Fixed-point steps of the motor-limit scale. The motor rates are nearly linear in the scale over one control
@@ -156,14 +156,27 @@ def shape_kernel(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h:
 
     t: s; phi, gamma: (n,) rad; u: (2n,) rad/s; h: control step s; start_ramp: s (<= 0: none); lo, hi: joint
     range rad (both infinite: none); limit: motor budget times ctrl_limit rad/s (inf: no motor limit); shell:
-    the shell layout; C: (3, 3) coupling matrix.
+    the shell layout; C: (3, 3) coupling matrix. :func:`shape_kernel_into` into new arrays.
     """
+    shaped = np.empty(u.size)
+    at_limit = np.empty(phi.size, dtype=np.bool_)
+    ramp, scale = shape_kernel_into(t, phi, gamma, u, h, start_ramp, lo, hi, limit, shell, C, shaped, at_limit)
+    return shaped, ramp, scale, at_limit
+
+
+@njit
+def shape_kernel_into(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: float, start_ramp: float,
+                      lo: float, hi: float, limit: float, shell: bool, C: np.ndarray, shaped: np.ndarray,
+                      at_limit: np.ndarray) -> tuple[float, float]:
+    """:func:`shape_kernel` into given arrays (a compiled loop's buffers): shaped (2n,) rad/s <- u_applied,
+    at_limit (n,) bool <- the joints cut at the range; returns (ramp, scale). Allocates only where the motor
+    limit's fixed point runs."""
     n = phi.size
     ramp = start_ramp_factor(t, start_ramp)
-    shaped = np.empty(u.size)
     for i in range(u.size):
         shaped[i] = ramp * u[i]
-    at_limit = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        at_limit[i] = False
     if math.isfinite(lo) or math.isfinite(hi):
         for i in range(n):
             rate_lo = (min(lo, phi[i]) - phi[i]) / h
@@ -189,7 +202,7 @@ def shape_kernel(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h:
             scale *= limit / peak
         for i in range(u.size):
             shaped[i] = scale * shaped[i]
-    return shaped, ramp, scale, at_limit
+    return ramp, scale
 
 
 @dataclass(frozen=True)
