@@ -72,14 +72,21 @@ def track_angles(xmat: np.ndarray, head: int, roll_bodies: np.ndarray, ground_R:
     its own axis from the ground normal (atan2 of the normal components of the body x and z axes).
 
     xmat: (nbody, 9) MjData.xmat; roll_bodies: (n,) body ids. Returns (heading, rolls (n,) new array)."""
+    out = np.empty(rolls.shape[0])
+    return track_angles_into(xmat, head, roll_bodies, ground_R, flat, heading, rolls, out), out
+
+
+@njit
+def track_angles_into(xmat: np.ndarray, head: int, roll_bodies: np.ndarray, ground_R: np.ndarray, flat: bool,
+                      heading: float, rolls: np.ndarray, out: np.ndarray) -> float:
+    """:func:`track_angles` with the rolls written into out (n,) (may not be ``rolls`` itself): the heading."""
     measured = math.atan2(_ground(xmat, head, 1, 1, ground_R, flat), _ground(xmat, head, 0, 1, ground_R, flat))
     heading = heading + wrap_angle_scalar(measured - heading)
-    out = np.empty(rolls.shape[0])
     for i in range(rolls.shape[0]):
         b = roll_bodies[i]
         roll = math.atan2(-_ground(xmat, b, 2, 0, ground_R, flat), _ground(xmat, b, 2, 2, ground_R, flat))
         out[i] = rolls[i] + wrap_angle_scalar(roll - rolls[i])
-    return heading, out
+    return heading
 
 
 @njit
@@ -114,17 +121,31 @@ def planar_readout(xmat: np.ndarray, xpos: np.ndarray, cvel: np.ndarray, subtree
     Returns (heading [rad], omega (3,) [m, m, rad], phi (n,) rad, gamma (n,) rad, psi (n,) rad, tilt (n,) rad
     (link axis out of the ground plane), unit_xy (n, 2) m, unit_velocity (n, 2) m/s, head_velocity (3,)
     [m/s, m/s, rad/s], psi_rate (n,) rad/s, roll_rate (n,) rad/s about each unit's own axis, axes_world (n, 3)
-    the link axes in world coordinates)."""
+    the link axes in world coordinates). :func:`planar_readout_into` into new arrays."""
     n = link_bodies.shape[0]
-    heading, gamma = track_angles(xmat, head, roll_bodies, ground_R, flat, heading, rolls)
-    phi = np.empty(n)
-    psi = np.empty(n)
-    tilt = np.empty(n)
-    unit_xy = np.empty((n, 2))
-    unit_velocity = np.empty((n, 2))
-    psi_rate = np.empty(n)
-    roll_rate = np.empty(n)
-    axes_world = np.empty((n, 3))
+    omega, phi, gamma, psi, tilt = np.empty(3), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    unit_xy, unit_velocity, head_velocity = np.empty((n, 2)), np.empty((n, 2)), np.empty(3)
+    psi_rate, roll_rate, axes_world = np.empty(n), np.empty(n), np.empty((n, 3))
+    heading = planar_readout_into(xmat, xpos, cvel, subtree_com, site_xpos, body_rootid, head, link_bodies,
+                                  roll_bodies, centre_sites, site_bodies, ground_R, ground_o, flat, heading, rolls,
+                                  omega, phi, gamma, psi, tilt, unit_xy, unit_velocity, head_velocity, psi_rate,
+                                  roll_rate, axes_world)
+    return (heading, omega, phi, gamma, psi, tilt, unit_xy, unit_velocity, head_velocity, psi_rate, roll_rate,
+            axes_world)
+
+
+@njit
+def planar_readout_into(xmat: np.ndarray, xpos: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray,
+                        site_xpos: np.ndarray, body_rootid: np.ndarray, head: int, link_bodies: np.ndarray,
+                        roll_bodies: np.ndarray, centre_sites: np.ndarray, site_bodies: np.ndarray,
+                        ground_R: np.ndarray, ground_o: np.ndarray, flat: bool, heading: float, rolls: np.ndarray,
+                        omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray, psi: np.ndarray, tilt: np.ndarray,
+                        unit_xy: np.ndarray, unit_velocity: np.ndarray, head_velocity: np.ndarray,
+                        psi_rate: np.ndarray, roll_rate: np.ndarray, axes_world: np.ndarray) -> float:
+    """:func:`planar_readout` into the caller's arrays omega ... axes_world (shapes as returned there; a Python
+    caller's new arrays cost less than numba's boxing of returned ones): the heading [rad]."""
+    n = link_bodies.shape[0]
+    heading = track_angles_into(xmat, head, roll_bodies, ground_R, flat, heading, rolls, gamma)
     tmp = np.empty(3)
     prev = math.atan2(_ground(xmat, head, 1, 1, ground_R, flat), _ground(xmat, head, 0, 1, ground_R, flat))
     angle = heading
@@ -151,18 +172,15 @@ def planar_readout(xmat: np.ndarray, xpos: np.ndarray, cvel: np.ndarray, subtree
         psi_rate[i] = tmp[2]
         r = roll_bodies[i]
         roll_rate[i] = cvel[r, 0] * xmat[r, 1] + cvel[r, 1] * xmat[r, 4] + cvel[r, 2] * xmat[r, 7]
-    omega = np.empty(3)
     _rotate_to_ground(xpos[head, 0] - ground_o[0], xpos[head, 1] - ground_o[1], xpos[head, 2] - ground_o[2],
                       ground_R, flat, tmp)
     omega[0], omega[1], omega[2] = tmp[0], tmp[1], heading
-    head_velocity = np.empty(3)
     _point_velocity(cvel, subtree_com, body_rootid, head, xpos[head, 0], xpos[head, 1], xpos[head, 2],
                     ground_R, flat, tmp)
     head_velocity[0], head_velocity[1] = tmp[0], tmp[1]
     _rotate_to_ground(cvel[head, 0], cvel[head, 1], cvel[head, 2], ground_R, flat, tmp)
     head_velocity[2] = tmp[2]
-    return (heading, omega, phi, gamma, psi, tilt, unit_xy, unit_velocity, head_velocity, psi_rate, roll_rate,
-            axes_world)
+    return heading
 
 
 @njit

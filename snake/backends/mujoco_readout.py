@@ -78,6 +78,8 @@ class MujocoReadout:
         self.ground_R, self.ground_o = ground_frame(self.terrain)
         #: the ground frame is the world's: MjData is read as it is (bit for bit the flat readout)
         self.flat = bool(np.array_equal(self.ground_R, np.eye(3)) and not self.ground_o.any())
+        self._data: mujoco.MjData | None = None  # the MjData whose array views _views holds (read)
+        self._views: tuple = ()
 
     def track(self, data: mujoco.MjData, heading: float, rolls: np.ndarray) -> tuple[float, np.ndarray]:
         """Advance the unwrapped heading [rad] and world rolls (n,) rad by their wrapped change since they were
@@ -89,12 +91,18 @@ class MujocoReadout:
         """The planar state and its rates in the ground frame (snake.backends.mujoco_kernels.planar_readout),
         the heading and rolls unwrapped from ``heading`` [rad] and ``rolls`` (n,) rad (default 0: wrapped to
         [-pi, pi)). Needs positions and velocities up to date (mj_forward or a step)."""
-        rolls = np.zeros(self.n_units) if rolls is None else rolls
-        (_, omega, phi, gamma, psi, tilt, unit_xy, unit_velocity, head_velocity, psi_rate, roll_rate,
-         axes) = kernels.planar_readout(
-            data.xmat, data.xpos, data.cvel, data.subtree_com, data.site_xpos, self.body_rootid, self.head_body,
-            self.link_bodies, self.roll_bodies, self.centre_sites, self.site_bodies, self.ground_R,
-            self.ground_o, self.flat, heading, rolls)
+        n = self.n_units
+        rolls = np.zeros(n) if rolls is None else rolls
+        if self._data is not data:  # MjData's arrays: views of its buffers, which never move (one lookup each)
+            self._data = data
+            self._views = (data.xmat, data.xpos, data.cvel, data.subtree_com, data.site_xpos)
+        omega, phi, gamma, psi, tilt = np.empty(3), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        unit_xy, unit_velocity, head_velocity = np.empty((n, 2)), np.empty((n, 2)), np.empty(3)
+        psi_rate, roll_rate, axes = np.empty(n), np.empty(n), np.empty((n, 3))
+        kernels.planar_readout_into(
+            *self._views, self.body_rootid, self.head_body, self.link_bodies, self.roll_bodies, self.centre_sites,
+            self.site_bodies, self.ground_R, self.ground_o, self.flat, float(heading), rolls, omega, phi, gamma,
+            psi, tilt, unit_xy, unit_velocity, head_velocity, psi_rate, roll_rate, axes)
         return PlanarReadout(omega=omega, phi=phi, gamma=gamma, psi=psi, tilt=tilt, unit_xy=unit_xy,
                              unit_velocity=unit_velocity, head_velocity=head_velocity, psi_rate=psi_rate,
                              roll_rate=roll_rate, link_axes=axes)

@@ -36,17 +36,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.base import Controller
+from controllers.base import ControlInfo, Controller
+from controllers.compiled import law_command
 from controllers.limits import LimitSettings
 from snake.core.jit import njit
 from snake.core.kinematics import joint_angles_kernel
+from snake.core.linalg import all_finite
 from snake.model.bend_range import collision_free_range
 from snake.model.coupling import actuator_targets_kernel, coupling_matrix
 from snake.model.params import ModelParams
 from snake.scenarios.pipeline_settings import PipelineSettings
 
 __all__ = ["PipelineSettings", "ShapedCommand", "CommandPipeline", "ShapedController", "SCALE_ITERATIONS",
-           "shape_kernel", "shape_kernel_into", "motor_rates_kernel", "motor_rates_from", "motor_rate_bound", "start_ramp_factor"]
+           "shape_kernel", "shape_kernel_into", "shaped_command_kernel", "motor_rates_kernel", "motor_rates_from", "motor_rate_bound", "start_ramp_factor"]
 
 SCALE_ITERATIONS = 3
 """Fixed-point steps of the motor-limit scale. The motor rates are nearly linear in the scale over one control
@@ -290,11 +292,46 @@ class CommandPipeline:
         return ShapedCommand(u=u, u_applied=shaped, ramp=float(ramp), scale=float(scale), at_limit=at_limit)
 
 
+@njit
+def shaped_command_kernel(tag, common: np.ndarray, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray,
+                          state: int, omega_d: np.ndarray, omegadot_d: np.ndarray, omega: np.ndarray,
+                          phi: np.ndarray, gamma: np.ndarray, t: float, h: float, start_ramp: float, lo: float,
+                          hi: float, limit: float, shell: bool, C: np.ndarray, u: np.ndarray, A: np.ndarray,
+                          B: np.ndarray, shaped: np.ndarray, at_limit: np.ndarray):
+    """The law of ``tag`` (controllers.compiled.law_command: v of eq. (8), A and B of eq. (6), the law, the
+    limit-aware resolution) and then :func:`shape_kernel_into`, in one compiled call: what
+    :class:`ShapedController` does for a compiled law from Python (once per control step on MuJoCo).
+    Arguments: those of law_command (omega_d, omegadot_d: the target at t s) and of shape_kernel; the results go
+    into the caller's new arrays u (2n,) rad/s, A (n, 3), B (n, n), shaped (2n,) rad/s (u_applied) and
+    at_limit (n,) bool (a returned array costs ~1-2 us of boxing in the Python caller, a passed one ~0.2 us).
+
+    Returns (damped, sigma_min [m], det_ATA_motion [m^2], task scale, inputs saturated, finite, ramp, scale);
+    where u is not finite (finite False) the pipeline does not run (shaped and at_limit unset, ramp and scale
+    nan)."""
+    u_law, damped, sigma_min, det_motion, A_law, B_law, task_scale, saturated = law_command(
+        tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi)
+    n = phi.size
+    for i in range(2 * n):
+        u[i] = u_law[i]
+    for i in range(n):
+        for j in range(3):
+            A[i, j] = A_law[i, j]
+        for j in range(n):
+            B[i, j] = B_law[i, j]
+    if not all_finite(u):
+        return damped, sigma_min, det_motion, task_scale, saturated, False, math.nan, math.nan
+    ramp, scale = shape_kernel_into(t, phi, gamma, u, h, start_ramp, lo, hi, limit, shell, C, shaped, at_limit)
+    return damped, sigma_min, det_motion, task_scale, saturated, True, ramp, scale
+
+
 class ShapedController:
     """A control law followed by the command pipeline, with the law's interface: calling it returns u_applied.
 
     The backends call it like any controller (the ideal one at every RK4 stage, MuJoCo once per control step);
-    ``last`` holds the :class:`ShapedCommand` of the latest call, which the simulation loop logs.
+    ``last`` holds the :class:`ShapedCommand` of the latest call, which the simulation loop logs. A compiled law
+    (controllers.base.Controller) and the pipeline run in one compiled call (:func:`shaped_command_kernel`, the
+    same kernels, so the same bits as the law's own call followed by :meth:`CommandPipeline.shape`), with the
+    target read from a table of the control-step times where t is one of them (:class:`_TargetSteps`).
     """
 
     def __init__(self, law: Controller, pipeline: CommandPipeline) -> None:
@@ -303,6 +340,11 @@ class ShapedController:
         self.last: ShapedCommand | None = None
         if hasattr(law, "limits"):  # a compiled law resolves its redundancy inside the pipeline's limits
             law.limits = pipeline.law_limits()
+        # the one-call path: a compiled law whose call and compute are Controller's own (not overridden)
+        kind = type(law)
+        self._compiled = (isinstance(law, Controller) and kind.__call__ is Controller.__call__
+                          and kind.compute is Controller.compute)
+        self._targets = _TargetSteps(law.target, pipeline.control_dt) if self._compiled else None
 
     @property
     def geometry(self):  # noqa: ANN201  (controllers.base.Geometry)
@@ -321,5 +363,64 @@ class ShapedController:
 
     def __call__(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> np.ndarray:
         """u_applied (2n,) rad/s at time t s and state omega (3,) [m, m, rad], phi (n,) rad, gamma (n,) rad."""
-        self.last = self.pipeline.shape(t, phi, gamma, self.law(t, omega, phi, gamma))
-        return self.last.u_applied
+        if not self._compiled:
+            self.last = self.pipeline.shape(t, phi, gamma, self.law(t, omega, phi, gamma))
+            return self.last.u_applied
+        law = self.law
+        phi = np.ascontiguousarray(phi, dtype=np.float64)
+        if phi.shape != (law.n_units,):
+            raise ValueError(f"phi must have shape ({law.n_units},), got {phi.shape}")
+        info = law.info = ControlInfo()
+        omega_d, omegadot_d = self._targets.at(t)
+        p = law.packed
+        n = phi.size
+        u, shaped = np.empty(2 * n), np.empty(2 * n)
+        at_limit = np.empty(n, dtype=np.bool_)
+        info.A, info.B = np.empty((n, 3)), np.empty((n, n))
+        damped, sigma_min, det_motion, task_scale, saturated, finite, ramp, scale = shaped_command_kernel(
+            p.tag, law.common(), p.floats, p.index_a, p.index_b, law.state, omega_d, omegadot_d,
+            np.ascontiguousarray(omega, dtype=np.float64), phi, np.ascontiguousarray(gamma, dtype=np.float64),
+            float(t), *self.pipeline.compiled(), u, info.A, info.B, shaped, at_limit)
+        law.record_solve(bool(damped), float(sigma_min))  # what Controller.compute records
+        info.motion_group = law.state
+        info.det_ATA_motion = float(det_motion)
+        info.task_scale = float(task_scale)
+        info.limit_saturated = int(saturated)
+        if not finite:
+            raise FloatingPointError(f"law {law.name!r} produced a non-finite u at t = {t:.6g} s")
+        self.last = ShapedCommand(u=u, u_applied=shaped, ramp=float(ramp), scale=float(scale), at_limit=at_limit)
+        return shaped
+
+
+class _TargetSteps:
+    """A target's (omega_d, omegadot_d) at times t: read from a table of the control-step times k dt, made
+    CHUNK steps at a time (snake.run.ideal_rollout.target_table's evaluation: the same values as target.at), where
+    t is one of them; target.at(t) elsewhere (an RK4 stage between steps)."""
+
+    CHUNK = 1000
+
+    def __init__(self, target, dt: float) -> None:
+        self.target = target
+        self.dt = float(dt)
+        self.begin = 0
+        self.times = np.zeros(0)
+        self.pose = self.rate = np.zeros((0, 3))
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        k = int(round(t / self.dt)) if math.isfinite(t) else -1
+        row = k - self.begin
+        if not 0 <= row < self.times.size:
+            if k < 0 or k * self.dt != t:
+                return _contiguous_pair(self.target.at(float(t)))
+            self.begin, row = k, 0
+            self.times = (np.arange(k, k + self.CHUNK) * self.dt).astype(np.float64)
+            pose, rate = self.target.evaluate(self.times)
+            self.pose = np.ascontiguousarray(pose, dtype=np.float64)
+            self.rate = np.ascontiguousarray(rate, dtype=np.float64)
+        if self.times[row] != t:
+            return _contiguous_pair(self.target.at(float(t)))
+        return self.pose[row], self.rate[row]
+
+
+def _contiguous_pair(pair) -> tuple[np.ndarray, np.ndarray]:
+    return np.ascontiguousarray(pair[0], dtype=np.float64), np.ascontiguousarray(pair[1], dtype=np.float64)

@@ -106,6 +106,9 @@ def step_loop(scenario: Scenario, backend: Backend, controller: ShapedController
     state, the controller after its reset; on_progress(samples done) after each sample. Returns (log, failure):
     the rows filled and the error that stopped the run (None where it finished)."""
     dt = backend.control_dt
+    # the target of every sample at once: the values scenario.target.pose(k dt) gives one at a time (evaluate's
+    # arithmetic is elementwise), without a Python evaluation per sample
+    omega_d = np.asarray(scenario.target.pose(np.arange(n_samples) * dt), dtype=np.float64)
     # Preallocated from the first row's shapes, so memory grows by the log's own size and nothing else.
     buffers: dict[str, np.ndarray] = {}
     filled = 0
@@ -121,7 +124,7 @@ def step_loop(scenario: Scenario, backend: Backend, controller: ShapedController
             failure = exc
             break
         row = {
-            "t": t, "omega": state.omega, "omega_d": scenario.target.pose(t), "phi": state.phi,
+            "t": t, "omega": state.omega, "omega_d": omega_d[k], "phi": state.phi,
             "gamma": state.gamma, "u": shaped.u, "u_applied": record.u, "command_ramp": shaped.ramp,
             "command_scale": shaped.scale, "phi_at_limit": shaped.at_limit, "omegadot": record.omegadot,
             "det_ATA": record.det_ATA,
@@ -133,8 +136,8 @@ def step_loop(scenario: Scenario, backend: Backend, controller: ShapedController
         if not buffers:
             buffers = {key: np.empty((n_samples, *np.shape(value)), dtype=np.asarray(value).dtype)
                        for key, value in row.items()}
-        for key, value in row.items():
-            buffers[key][k] = value
+        for buffer, value in zip(buffers.values(), row.values()):  # the same keys in the same order every row
+            buffer[k] = value
         filled = k + 1
         if k < n_samples - 1:
             try:

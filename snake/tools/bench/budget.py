@@ -32,7 +32,7 @@ class Budget:
     jit_s: float  # simulated s of the fig9 run timed for cold and warm start
     jit_after_compile: bool = False  # also time the first run after `python -m snake compile` (~45 s more)
     cli_s: tuple[float, float]  # simulated s of the short and long `run fig9` timed end to end through the CLI
-    cli_repeats: int  # 0: the section is skipped (quick: its 1 s difference was noise, and it cost ~15 s)
+    cli_repeats: int  # 0: the section is skipped (smoke); quick: 2 pairs of new processes, ~60 s
 
 
 BUDGETS = {
@@ -40,7 +40,7 @@ BUDGETS = {
                     controller_calls=100, render_s=0.5, rollout_tasks=4, rollout_task_s=0.5,
                     bare_rollout_batch=4,
                     bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5, batch_runs=8, batch_s=5.0,
-                    jit_s=1.0, cli_s=(1.0, 11.0), cli_repeats=0),
+                    jit_s=1.0, cli_s=(2.0, 12.0), cli_repeats=2),
     # every section once at the smallest sizes that still exercise it: what the test suite runs (tests/test_bench.py)
     "smoke": Budget(repeats=1, bare_units=(6, 9), bare_rollers=(8,), bare_steps=20, closed_loop_s=0.3,
                     ideal_units=(6, 20, 50), ideal_s=0.2, controller_units=(6, 50), controller_calls=10,

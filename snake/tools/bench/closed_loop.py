@@ -15,21 +15,24 @@ from snake.scenarios import Scenario, get_scenario
 from snake.tools.bench.budget import Budget
 from snake.tools.bench.rows import make_row
 
-__all__ = ["CLOSED_LOOP_SCENARIOS", "bench_closed_loop"]
+__all__ = ["CLOSED_LOOP_SCENARIOS", "ControlRecorder", "bench_closed_loop"]
 
 CLOSED_LOOP_SCENARIOS = ("fig9", "fig12")
 
 
-class _ControlRecorder:
-    """Wraps a MuJoCo backend for one untimed run: records the state after reset (settle included) and the
-    ctrl applied over every control step, so bare stepping can replay the same trajectory."""
+class ControlRecorder:
+    """Wraps a MuJoCo backend for one untimed run: records the state after reset (settle included), the ctrl
+    applied over every control step and, where ``keep_after`` is given, the state after that many control steps
+    (``kept``), so bare stepping can replay the same trajectory or a segment of it."""
 
-    def __init__(self, backend: Any) -> None:
+    def __init__(self, backend: Any, keep_after: int | None = None) -> None:
         self.inner = backend
         self.name = backend.name
         self.control_dt = backend.control_dt
         self.ctrls: list[np.ndarray] = []
         self.post_settle: np.ndarray | None = None
+        self.kept: np.ndarray | None = None
+        self.keep_after = keep_after
         self.spec = mujoco.mjtState.mjSTATE_INTEGRATION
 
     def reset(self, state: Any) -> None:
@@ -47,9 +50,13 @@ class _ControlRecorder:
     def step(self, controller: Any, t: float, u: np.ndarray) -> None:
         self.inner.step(controller, t, u)
         self.ctrls.append(self.inner.data.ctrl.copy())
+        if len(self.ctrls) == self.keep_after:
+            m, d = self.inner.model, self.inner.data
+            self.kept = np.empty(mujoco.mj_stateSize(m, self.spec))
+            mujoco.mj_getState(m, d, self.kept, self.spec)
 
 
-def _bare_replay(backend: Any, scenario: Scenario, rec: _ControlRecorder) -> tuple[float, np.ndarray, int]:
+def _bare_replay(backend: Any, scenario: Scenario, rec: ControlRecorder) -> tuple[float, np.ndarray, int]:
     """Bare mj_step of the closed loop's physics steps: the settle steps from the posed initial state
     (ctrl 0), then the recorded ctrl sequence from the recorded post-settle state.
 
@@ -81,7 +88,7 @@ def bench_closed_loop(budget: Budget) -> tuple[list[dict], dict[str, dict]]:
     for name in CLOSED_LOOP_SCENARIOS:
         sc = get_scenario(name).replace(duration=budget.closed_loop_s)
         backend = make_backend("mujoco", sc)
-        rec = _ControlRecorder(backend)
+        rec = ControlRecorder(backend)
         simulate(sc, rec, progress=False)  # untimed: warm-up and the ctrl sequence to replay
         setups[name] = (sc, backend, rec)
     cl = {n: [] for n in setups}

@@ -1,4 +1,5 @@
-"""Section ``cli``: the closed loop end to end through ``python -m snake run`` in new processes."""
+"""Section ``cli``: the closed loop end to end through ``python -m snake run`` in new processes, against a bare
+replay of the very physics steps (states and ctrl) the timed runs took."""
 
 from __future__ import annotations
 
@@ -10,63 +11,91 @@ import time
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
+from snake.run.pipeline import CommandPipeline, PipelineSettings
+from snake.run.runner import make_backend, model_params_for
+from snake.run.simulate import simulate
 from snake.scenarios import get_scenario
 from snake.tools.bench.budget import Budget
+from snake.tools.bench.closed_loop import ControlRecorder
 from snake.tools.bench.rows import make_row
 
-__all__ = ["SCENE7", "bench_cli_end_to_end"]
+__all__ = ["CLI_SCENARIO", "bench_cli_end_to_end", "replay_segment"]
 
-#: models/scene7.xml of the clone (absent in a non-editable install: the end-to-end section is skipped)
-SCENE7 = Path(__file__).resolve().parents[3] / "models" / "scene7.xml"
+CLI_SCENARIO = "fig9"
 
 
-def _cli_run_wall(duration: float) -> float:
-    """Wall s of `python -m snake run fig9 --backend mujoco --no-video --duration DURATION` in a new process."""
+def _cli_run(duration: float) -> tuple[float, np.ndarray]:
+    """(wall s, the log's last qpos) of `python -m snake run fig9 --backend mujoco --no-video --duration DURATION`
+    in a new process."""
     with tempfile.TemporaryDirectory() as out:
-        cmd = [sys.executable, "-m", "snake", "run", "fig9", "--backend", "mujoco", "--no-video", "--duration",
-               f"{duration:g}", "--out", out, "--quiet", "--force"]
+        cmd = [sys.executable, "-m", "snake", "run", CLI_SCENARIO, "--backend", "mujoco", "--no-video",
+               "--duration", f"{duration:g}", "--out", out, "--quiet", "--force"]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True, timeout=900)
-        return time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        with np.load(Path(out) / "mujoco.npz") as log:
+            return wall, log["qpos"][-1].copy()
 
 
-def bench_cli_end_to_end(budget: Budget, physics_per_control_step_us: float | None) -> tuple[list[dict], dict]:
-    """The closed loop end to end through the CLI: the wall time of the extra simulated seconds of a long
-    `run fig9 --backend mujoco` over a short one (start-up, settle and output writing cancel), against bare
-    mj_step of models/scene7.xml (the same robot and scene) over the same simulated time, the snake at rest
-    from the file's pose with ctrl 0; and against the closed-loop section's replay of the same fig9 physics
-    (physics_per_control_step_us), since a resting snake costs the solver less than a moving one.
+def replay_segment(short: float, long: float, repeats: int) -> tuple[list[float], np.ndarray, int]:
+    """Bare mj_step of control steps short / dt .. long / dt of the CLI's run (fig9 on MuJoCo with the run's
+    model, settings and pipeline, as snake.run.runner.run_scenario builds them; a run is deterministic, so this
+    process's run visits the CLI's states bit for bit, which the caller checks on the final qpos): the state
+    after short / dt control steps, then the recorded ctrl of each later step held over its physics steps, as
+    the backend steps them. Returns (wall s per repeat, final qpos, control steps replayed)."""
+    sc = get_scenario(CLI_SCENARIO).replace(duration=long)
+    model = model_params_for(sc)
+    k_short = int(round(short / sc.control_dt))
+    rec = ControlRecorder(make_backend("mujoco", sc, model), keep_after=k_short)
+    simulate(sc, rec, pipeline=CommandPipeline(PipelineSettings(), model, sc.control_dt), progress=False)
+    m = rec.inner.model
+    d = mujoco.MjData(m)
+    substeps = rec.inner.substeps
+    ctrls = rec.ctrls[k_short:]
+    walls = []
+    for _ in range(repeats):
+        mujoco.mj_setState(m, d, rec.kept, rec.spec)
+        t0 = time.perf_counter()
+        for ctrl in ctrls:
+            d.ctrl[:] = ctrl
+            mujoco.mj_step(m, d, nstep=substeps)
+        walls.append(time.perf_counter() - t0)
+    return walls, d.qpos.copy(), len(ctrls)
 
-    Returns (rows, {"vs_scene7_at_rest": x, "vs_replayed_physics": x})."""
-    if not SCENE7.exists() or budget.cli_repeats == 0:  # quick mode: two new processes of noise on 1 s, skipped
-        return [], {}
+
+def bench_cli_end_to_end(budget: Budget) -> tuple[list[dict], float | None]:
+    """The closed loop end to end through the CLI by the difference method: the wall time of the extra simulated
+    seconds of a long `run fig9 --backend mujoco --no-video` over a short one (start-up, settle, compile-cache
+    loads and the fixed part of the output cancel; what is left is the loop's per-step cost, its log rows and the
+    longer figure), against a bare replay of the same physics steps of that run (:func:`replay_segment`: the
+    states and ctrl the long run visited between the two durations, checked to the bit on the final qpos of
+    the CLI's own log).
+
+    Returns (rows, end to end / replayed physics), the ratio None where the section is skipped."""
+    if budget.cli_repeats == 0:
+        return [], None
     short, long = budget.cli_s
-    _cli_run_wall(0.1)  # untimed: the JIT cache and the OS file cache warm, as for every later run
+    _cli_run(0.1)  # untimed: the JIT cache and the OS file cache warm, as for every later run
     walls: dict[float, list[float]] = {short: [], long: []}
+    final = None
     for _ in range(budget.cli_repeats):  # interleaved
         for d in (short, long):
-            walls[d].append(_cli_run_wall(d))
-    model = mujoco.MjModel.from_xml_path(str(SCENE7))
-    data = mujoco.MjData(model)
-    n_steps = int(round((long - short) / model.opt.timestep))
-    bare = []
-    for _ in range(budget.cli_repeats):
-        mujoco.mj_resetData(model, data)
-        mujoco.mj_forward(model, data)
-        t0 = time.perf_counter()
-        mujoco.mj_step(model, data, nstep=n_steps)
-        bare.append(time.perf_counter() - t0)
+            wall, qpos = _cli_run(d)
+            walls[d].append(wall)
+            if d == long:
+                final = qpos
+    bare, qpos, steps = replay_segment(short, long, budget.cli_repeats)
     # medians first: a start-up that happens to be slow in one process must not make a pair's difference < 0
-    extra = [statistics.median(walls[long]) - statistics.median(walls[short])]
-    case = f"fig9 mujoco, {long:g} s - {short:g} s through `python -m snake run`"
-    rows = [make_row("cli", case, "extra simulated time, wall", "s", extra),
-            make_row("cli", case, "bare mj_step of models/scene7.xml at rest, same simulated time", "s", bare),
-            make_row("cli", case, "end to end / bare scene7 at rest", "x",
-                     [e / statistics.median(bare) for e in extra])]
-    ratios = {"vs_scene7_at_rest": statistics.median(extra) / statistics.median(bare)}
-    if physics_per_control_step_us:
-        replayed = physics_per_control_step_us * 1e-6 * (long - short) / get_scenario("fig9").control_dt
-        rows.append(make_row("cli", case, "end to end / replayed fig9 physics", "x", [e / replayed for e in extra]))
-        ratios["vs_replayed_physics"] = statistics.median(extra) / replayed
-    return rows, ratios
+    extra = statistics.median(walls[long]) - statistics.median(walls[short])
+    replayed = statistics.median(bare)
+    case = f"{CLI_SCENARIO} mujoco, {long:g} s - {short:g} s through `python -m snake run --no-video`"
+    common = {"control_steps": steps, "replay_exact": bool(final is not None and np.array_equal(qpos, final))}
+    rows = [make_row("cli", case, "short run, wall", "s", walls[short], **common),
+            make_row("cli", case, "long run, wall", "s", walls[long], **common),
+            make_row("cli", case, "extra simulated time, wall", "s", [extra], **common),
+            make_row("cli", case, "bare replay of the same steps (states and ctrl)", "s", bare, **common),
+            make_row("cli", case, "end to end / replayed physics", "x", [extra / b for b in bare], **common),
+            make_row("cli", case, "ours per control step", "us", [1e6 * (extra - replayed) / steps], **common)]
+    return rows, extra / replayed

@@ -49,6 +49,8 @@ REQUIRED_KEYS = (
 #: key -> (comparison, threshold) of the benchmark
 TARGETS = {
     "closed_loop_over_bare": ("<=", 1.25),
+    # end to end through `python -m snake run` (a long run minus a short one) over a replay of the same steps
+    "closed_loop_over_bare_cli": ("<=", 1.25),
     "ideal_realtime_factor_n6": (">=", 1000.0),  # stretch 5000
     "ideal_growth_exponent": ("<=", 2.0),
     "render_fps_640x480": (">=", 15.0),
@@ -95,9 +97,7 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     rows += cl_rows
     closed_loop_over_bare = {r["scenario"]: r["median"] for r in cl_rows
                              if r["metric"].startswith("closed loop /")}
-    physics_us = next((r["median"] for r in cl_rows if r["scenario"] == "fig9"
-                       and r["metric"] == "bare physics per control step"), None)
-    cli_rows, cli_ratios = timed("cli", bench_cli_end_to_end, budget, physics_us)
+    cli_rows, cli_ratio = timed("cli", bench_cli_end_to_end, budget)
     rows += cli_rows
     rows += timed("env", bench_env, budget)
     ideal_rows, exponent, rtf6 = timed("ideal", bench_ideal, budget)
@@ -116,7 +116,7 @@ def run_benchmark(mode: str = "quick", *, verbose: bool = True) -> dict:
     video_peak = next((r["median"] for r in mem_rows if r["metric"] == "peak RSS (Python)"), None)
     summary = {
         "closed_loop_over_bare": closed_loop_over_bare,
-        "closed_loop_over_bare_cli": cli_ratios,
+        "closed_loop_over_bare_cli": cli_ratio,
         "ideal_realtime_factor_n6": rtf6,
         "ideal_growth_exponent": exponent,
         "render_fps_640x480": fps640,
