@@ -137,7 +137,8 @@ def test_law_tags_cover_every_compiled_law():
 @pytest.mark.slow
 def test_a_closed_loop_compiles_only_its_own_law(tmp_path):
     """With an empty JIT cache, a fig9 (composite) ideal run compiles the composite law and none of the others:
-    the law is resolved when the loop is compiled (controllers.compiled), not dispatched at run time."""
+    the law is resolved when the loop is compiled (controllers.compiled), not dispatched at run time (the
+    loop runs the composite law's buffered kernel, composite_u_into)."""
     import subprocess
     import sys
 
@@ -148,7 +149,7 @@ def test_a_closed_loop_compiles_only_its_own_law(tmp_path):
         "from controllers import composite, grouped, null_space, resolved_rate, roll_only\n"
         "sc = get_scenario('fig9').replace(duration=0.05)\n"
         "simulate(sc, make_backend('kinematic', sc), progress=False)\n"
-        "print([len(k.signatures) for k in (composite.composite_u, resolved_rate.resolved_rate_u,\n"
+        "print([len(k.signatures) for k in (composite.composite_u_into, resolved_rate.resolved_rate_u,\n"
         "       roll_only.roll_only_u, null_space.null_space_u, grouped.grouped_u)])\n"
     )
     env = {**os.environ, "NUMBA_CACHE_DIR_BASE": str(tmp_path)}
