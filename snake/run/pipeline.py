@@ -48,7 +48,8 @@ from snake.model.params import ModelParams
 from snake.scenarios.pipeline_settings import PipelineSettings
 
 __all__ = ["PipelineSettings", "ShapedCommand", "CommandPipeline", "ShapedController", "SCALE_ITERATIONS",
-           "shape_kernel", "shape_kernel_into", "shaped_command_kernel", "motor_rates_kernel", "motor_rates_from", "motor_rate_bound", "start_ramp_factor"]
+           "shape_kernel", "shape_kernel_into", "shaped_command_kernel", "motor_rates_kernel", "motor_rates_from",
+           "motor_rate_bound", "start_ramp_factor"]
 
 SCALE_ITERATIONS = 3
 """Fixed-point steps of the motor-limit scale. The motor rates are nearly linear in the scale over one control
