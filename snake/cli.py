@@ -236,7 +236,7 @@ TOOL_COMMANDS = {
     "paper-check": ("snake.tools.paper_check_doc", "every claim the paper makes of its figures, measured (exit 0: all hold)"),
     "results": ("snake.analysis.results", "the README's MuJoCo-vs-ideal table from finished runs"),
     "limits-table": ("snake.analysis.limits_table", "how the joints met their range in finished runs (docs/limits.md)"),
-    "lift-table": ("snake.analysis.lift_table", "sinus-lifting against the planar law in finished MuJoCo runs"),
+    "lift-table": ("snake.tools.lift_table", "sinus-lifting against the planar law in finished MuJoCo runs"),
     "endurance": ("snake.tools.endurance", "one long MuJoCo run: drift, memory, NaNs"),
     "measure": ("snake.tools.measure", "the model measurements quoted in docs/model.md"),
     "overlap": ("snake.tools.overlap", "deepest overlap of neighbouring rings in a run, posed on models/scene7.xml"),

@@ -21,6 +21,7 @@ GEOMETRY = {"fig9": "clear", "fig10": "clear", "fig11": "clear"}
 DEFAULT_GEOMETRY = "paper"
 # Link axes in the ground plane (the decoupling of eq. (1)-(3) keeps them there): every unit's tilt below 2 deg.
 TILT_TOL = np.radians(2.0)
+LIFTED_TILT_TOL = 0.12  # rad: a lifted unit against its own commanded elevation (test below)
 # Closed-loop contraction: both backends run v = omegadot_d - K (omega - omega_d) on the same target, so the
 # deviation between the two heads obeys Delta' = -K Delta + d, where d is the head velocity that contact and
 # servo add or lose. Hence |Delta(t)| <= |Delta(t0)| exp(-K (t - t0)) + d_max / K for t >= t0. We allow a
@@ -99,7 +100,14 @@ def test_mujoco_completes_with_units_upright(runs, name):
     scenario, logs = runs[name]
     mj = logs["mujoco"]
     assert mj["t"][-1] == pytest.approx(scenario.duration)
-    assert np.abs(mj["tilt"]).max() < TILT_TOL
+    if "lift" not in mj:
+        assert np.abs(mj["tilt"]).max() < TILT_TOL
+        return
+    # a law that lifts units holds their axes at +-e on purpose: upright is then the axis near the law's own
+    # elevation. Servo sag under the tail cantilever and the body rocking on three grounded rows put it up to
+    # 6 deg off over a 60 s run (docs/sinus-lifting.md); 0.12 rad (7 deg) is tipping, not that
+    elevation = np.abs(np.cumsum(mj["lift"], axis=1))
+    assert np.abs(np.abs(mj["tilt"]) - elevation).max() < LIFTED_TILT_TOL
 
 
 @pytest.mark.parametrize("name", ["fig8", "fig9", "fig12"])

@@ -284,8 +284,10 @@ class MujocoBackend(Backend):
         """Hold the command u (2n,) rad/s over [t, t + control_dt): the joint servo's motor ctrl, then the
         physics steps."""
         m, d = self.model, self.data
-        info = controller.info  # a lifting law's lifts at t (None for a planar law): the servo realises them
-        d.ctrl[self._actuators] = self.servo.step(u, d.qpos[self._qpos_adr], info.lift, info.lift_rate)
+        # a lifting law's lifts at t (None for a planar law, or without a controller): the servo realises them
+        info = getattr(controller, "info", None)
+        lift, lift_rate = (info.lift, info.lift_rate) if info is not None else (None, None)
+        d.ctrl[self._actuators] = self.servo.step(u, d.qpos[self._qpos_adr], lift, lift_rate)
         # one call for the control step's physics steps (nothing reads the substeps); angles are unwrapped once
         # per control step (_read): a unit turns by <= ctrl_limit * control_dt (0.05 rad by default), far below pi
         mujoco.mj_step(m, d, nstep=self.substeps)
