@@ -220,14 +220,6 @@ class MujocoBackend(Backend):
         return kernels.contact_forces(d.ncon, c.geom, adr, c.frame, dims, force[:, :3].ravel(), self._geom_unit,
                                       self._geom_link, self._axes)
 
-    def _pitch(self, axes: np.ndarray) -> np.ndarray:
-        """Realised relative lift at each joint (n,) rad: the elevation asin(axis_z) of unit i's axis (n, 3),
-        world frame, in the ground frame, minus that of link i - 1 (the head's +y axis for joint 1)."""
-        head = self._map.head_axis(self.data)
-        z = np.concatenate([[head[2]], self._map.axes_to_ground(axes)[:, 2]])
-        elevation = np.arcsin(np.clip(z, -1.0, 1.0))
-        return np.diff(elevation)
-
     def state(self) -> PlanarState:
         r = self._readout
         return PlanarState.trusted(r.omega.copy(), r.phi.copy(), r.gamma.copy())
@@ -268,7 +260,7 @@ class MujocoBackend(Backend):
             "ring_contact_force": ring_force,
             "other_self_contact_force": np.array(other_force),
             "unit_normal_force": normal_force,
-            "pitch": self._pitch(r.link_axes),
+            "pitch": kernels.joint_pitch(self.data.xmat, self._map.head_body, r.link_axes, self._map.ground_R),
         }
         return StepRecord(
             u=u,

@@ -28,6 +28,7 @@ __all__ = [
     "unit_motion",
     "measured_motion",
     "contact_forces",
+    "joint_pitch",
     "check_state",
     "CHECK_OK",
     "CHECK_NONFINITE_QPOS",
@@ -283,6 +284,24 @@ def contact_forces(ncon: int, contact_geom: np.ndarray, efc_address: np.ndarray,
         axial[unit] += sign * along
         normal[unit] += efc_force[adr]  # the contact frame's first row is the normal: the force along it
     return axial, neighbours, other, normal
+
+
+@njit
+def joint_pitch(xmat: np.ndarray, head_body: int, axes_world: np.ndarray, ground_R: np.ndarray) -> np.ndarray:
+    """Realised relative lift at each joint (n,) rad: asin of the ground-frame z of unit i's axis (axes_world
+    (n, 3), world frame) minus that of link i - 1, the head's +y axis (column 1 of xmat[head_body], (nbody, 9))
+    for joint 1. ground_R: (3, 3), the ground plane's frame (its column 2 is the plane's normal)."""
+    n = axes_world.shape[0]
+    out = np.empty(n)
+    h = xmat[head_body]
+    z = h[1] * ground_R[0, 2] + h[4] * ground_R[1, 2] + h[7] * ground_R[2, 2]
+    previous = math.asin(min(max(z, -1.0), 1.0))
+    for i in range(n):
+        z = axes_world[i, 0] * ground_R[0, 2] + axes_world[i, 1] * ground_R[1, 2] + axes_world[i, 2] * ground_R[2, 2]
+        elevation = math.asin(min(max(z, -1.0), 1.0))
+        out[i] = elevation - previous
+        previous = elevation
+    return out
 
 
 @njit

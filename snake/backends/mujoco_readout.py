@@ -113,14 +113,6 @@ class MujocoReadout:
         velocity along (sin psi, -cos psi), axial velocity, R times the roll rate, slip. roll_radius: R m."""
         return kernels.unit_motion(readout.psi, readout.unit_velocity, readout.roll_rate, roll_radius)
 
-    def head_axis(self, data: mujoco.MjData) -> np.ndarray:
-        """The head's axis (+y of the head body) in ground-frame components, (3,) (a new array)."""
-        return self.to_ground(data.xmat[self.head_body].reshape(3, 3)[:, 1])
-
-    def axes_to_ground(self, axes: np.ndarray) -> np.ndarray:
-        """World directions (k, 3), one per row, in ground-frame components R^T v_k: (k, 3)."""
-        return np.array(axes, dtype=float) if self.flat else np.asarray(axes, dtype=float) @ self.ground_R
-
     def to_ground(self, vector: np.ndarray) -> np.ndarray:
         """A world vector (3,) (a velocity or a direction) in ground-frame components R^T v: (3,), a new array."""
         v = np.array(vector, dtype=float)
