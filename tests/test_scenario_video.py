@@ -130,3 +130,38 @@ def test_videos_rendered_at_once_equal_videos_rendered_one_after_the_other(run_d
         parallel = iio.imread(run_dir / f"{name}.mp4", index=None)
         assert stats.frames == parallel.shape[0] == math.ceil(DURATION * FPS)
         assert np.array_equal(iio.imread(stats.path, index=None), parallel), name
+        # the segments do not depend on the processes, so neither do the files' bytes
+        assert stats.path.read_bytes() == (run_dir / f"{name}.mp4").read_bytes(), name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kinematic.mp4", "mujoco.mp4"]  # no segment left
+
+
+def test_a_video_cut_into_segments_is_the_same_file_whatever_draws_the_segments(run_dir, tmp_path, monkeypatch):
+    """Segments of 7 frames (30 frames: 5 segments, the last one short), drawn by 2 processes and by this one:
+    the same bytes; decoded, the frames of the whole-video render within H.264 noise (the segments are encoded
+    apart, so their bits differ from one encode's)."""
+    from snake.render import scenario_video
+    from snake.run.runner import load_config
+
+    scenario, params, _, config = load_config(run_dir)
+    logs = {name: dict(np.load(run_dir / f"{name}.npz")) for name in ("kinematic", "mujoco")}
+    options = VideoOptions(**{k: tuple(v) if isinstance(v, list) else v for k, v in config["video"].items()})
+    monkeypatch.setattr(scenario_video, "SEGMENT_FRAMES", 7)
+    files = {}
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        out.mkdir()
+        stats = scenario_video.render_run_videos(out, ["mujoco"], logs, scenario_name=scenario.name, params=params,
+                                                 options=options, progress=False, workers=workers)
+        assert stats["mujoco"].frames == math.ceil(DURATION * FPS)
+        files[workers] = stats["mujoco"].path.read_bytes()
+        assert sorted(p.name for p in out.iterdir()) == ["mujoco.mp4"]
+    assert files[1] == files[2]
+    cut = iio.imread(tmp_path / "w2" / "mujoco.mp4", index=None).astype(float)
+    whole = iio.imread(run_dir / "mujoco.mp4", index=None).astype(float)
+    assert cut.shape == whole.shape
+    assert np.abs(cut - whole).mean() < MAX_CODEC_NOISE  # the same pictures, coded apart
+
+
+# Mean |difference| (8-bit levels) between two H.264 codings (crf 23) of the same frames: ~1; a frame of another
+# instant or a missing ghost differs by far more (tests/test_video.py measures objects at > 25 levels per patch).
+MAX_CODEC_NOISE = 3.0

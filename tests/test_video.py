@@ -162,6 +162,8 @@ def test_sample_indices_pick_the_sample_at_or_before_each_frame() -> None:
         ("path_width_px", 0.0),
         ("caption_px", 2),
         ("t_start", float("inf")),
+        ("x264_params", "me=dia; rm -rf x"),
+        ("x264_params", "me"),
     ],
 )
 def test_options_reject_bad_values_naming_field_and_value(field: str, value: object) -> None:
@@ -555,3 +557,41 @@ def benchmark(duration_s: float = 10.0, n_render_only: int = 60) -> None:
 
 if __name__ == "__main__":
     benchmark()
+
+
+def test_a_segments_frames_are_those_frames_of_the_whole_window(gl, model) -> None:
+    """iter_frames(frames=range(a, b)) yields frames a .. b-1 of the window, numbered as in the window, pixel for
+    pixel (before any encoding): a video cut into segments shows what the whole render shows."""
+    times, qpos = trajectory(model, 1.0, x_m=-0.2, vx_m_s=0.4)
+    options = video.VideoOptions(width=160, height=120, fps=10.0, camera="track")
+    caption = lambda k, t: f"frame {k}  t = {t:5.2f} s"  # noqa: E731 (the caption shows the frame number)
+    whole = list(video.iter_frames(model, times, qpos, options, caption=caption))
+    part = list(video.iter_frames(model, times, qpos, options, caption=caption, frames=range(3, 7)))
+    assert [k for k, _, _ in part] == [3, 4, 5, 6]
+    for (k, t, frame), (k2, t2, frame2) in zip(part, whole[3:7], strict=True):
+        assert (k, t) == (k2, t2) and np.array_equal(frame, frame2)
+    with pytest.raises(ValueError, match=r"frames=range\(8, 11\): need a non-empty range"):
+        next(video.iter_frames(model, times, qpos, options, frames=range(8, 11)))
+
+
+def test_joined_segments_decode_to_the_segments_frames(gl, model, tmp_path) -> None:
+    """concat_videos joins MP4 segments without re-encoding: the joined file has every frame of the segments in
+    order, decodes to exactly their pixels, lasts frames / fps, and leaves no temporary file."""
+    times, qpos = trajectory(model, 1.0, x_m=-0.2, vx_m_s=0.4)
+    options = video.VideoOptions(width=160, height=120, fps=10.0, camera="track")
+    parts = []
+    for a, b in [(0, 4), (4, 9), (9, 10)]:
+        parts.append(tmp_path / f"part{a}.mp4")
+        stats = video.render_trajectory(model, times, qpos, parts[-1], options, progress=False, frames=range(a, b))
+        assert stats.frames == b - a
+    size = video.concat_videos(parts, tmp_path / "joined.mp4")
+    joined = read_mp4(tmp_path / "joined.mp4")
+    assert size == (tmp_path / "joined.mp4").stat().st_size
+    assert np.array_equal(joined, np.concatenate([read_mp4(p) for p in parts]))
+    meta = iio.immeta(tmp_path / "joined.mp4")
+    assert meta["duration"] == pytest.approx(1.0, abs=1e-3) and meta["fps"] == pytest.approx(10.0, abs=1e-3)
+    assert leftovers(tmp_path) == []
+    with pytest.raises(RuntimeError, match="joining 1 video segments into bad.mp4 failed"):
+        (tmp_path / "junk.mp4").write_bytes(b"not a video")
+        video.concat_videos([tmp_path / "junk.mp4"], tmp_path / "bad.mp4")
+    assert not (tmp_path / "bad.mp4").exists() and leftovers(tmp_path) == []

@@ -33,11 +33,12 @@ import functools
 import io
 import math
 import os
+import re
 import resource
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,6 +64,8 @@ __all__ = [
     "sample_indices",
     "iter_frames",
     "render_trajectory",
+    "encoder_params",
+    "concat_videos",
     "save_preview_gif",
     "caption_lines",
     "Caption",
@@ -99,6 +102,7 @@ X264_PRESETS = (
     "veryslow",
 )
 MAX_SIDE_PX = 4096
+_X264_PARAMS = re.compile(r"(|[a-z0-9_-]+=[A-Za-z0-9_.,+-]+(:[a-z0-9_-]+=[A-Za-z0-9_.,+-]+)*)")
 GHOST_STYLES = ("line", "solid", "none")
 _ZERO3 = np.zeros(3)
 _EYE9 = np.eye(3).ravel()
@@ -192,6 +196,9 @@ class VideoOptions:
     preset: libx264 preset, one of X264_PRESETS. Default veryfast: on the fig9 video at crf 23 it took half
         medium's encoder CPU per frame (15 against 32 ms on a loaded 2-core machine) for a file 6 % smaller
         (docs/video.md); the encoder shares the cores with the renderers.
+    x264_params: extra libx264 options, ``key=value`` pairs joined by ``:`` (ffmpeg's ``-x264-params``), or ''
+        for the preset's own. Default ``me=dia:subme=1`` (the simplest motion search and sub-pixel refinement):
+        on the fig9 video 25-30 % less encoder CPU than the preset's for a 5 % larger file (docs/video.md).
     shadows, reflection: off by default; each costs llvmpipe much of its frame rate (docs/video.md).
     msaa_samples: offscreen multisampling, 0, 1, 2, 4 or 8. Default 0: on llvmpipe 2 or more samples cost 2x
         the CPU per frame, and after H.264 the jagged edges hardly show; use 4 for stills and GIFs.
@@ -226,6 +233,7 @@ class VideoOptions:
     t_end: float | None = None
     crf: int = 23
     preset: str = "veryfast"
+    x264_params: str = "me=dia:subme=1"
     shadows: bool = False
     reflection: bool = False
     msaa_samples: int = 0
@@ -263,6 +271,9 @@ class VideoOptions:
             raise ValueError(f"VideoOptions.crf={self.crf!r}: need an integer in [0, 51]")
         if self.preset not in X264_PRESETS:
             raise ValueError(f"VideoOptions.preset={self.preset!r}: need one of {', '.join(X264_PRESETS)}")
+        if not isinstance(self.x264_params, str) or not _X264_PARAMS.fullmatch(self.x264_params):
+            raise ValueError(f"VideoOptions.x264_params={self.x264_params!r}: need '' or key=value pairs joined by "
+                             "':' (letters, digits, '_', '-', '.', ',' and '+' only), e.g. 'me=dia:subme=1'")
         if self.msaa_samples not in (0, 1, 2, 4, 8):
             raise ValueError(f"VideoOptions.msaa_samples={self.msaa_samples!r}: need one of 0, 1, 2, 4, 8")
         if self.numslices is not None and (
@@ -414,6 +425,16 @@ def _window(times: np.ndarray, options: VideoOptions) -> tuple[float, float]:
     return t0, t1
 
 
+def _check_frames(frames: range | None, n_frames: int) -> range:
+    """``frames`` (None: all) as a non-empty range of step 1 inside [0, n_frames); ValueError otherwise."""
+    if frames is None:
+        return range(n_frames)
+    if not isinstance(frames, range) or frames.step != 1 or not 0 <= frames.start < frames.stop <= n_frames:
+        raise ValueError(f"frames={frames!r}: need a non-empty range(start, stop) inside [0, {n_frames}) "
+                         "(the window's frame numbers)")
+    return frames
+
+
 def _path_segments(path_xy: np.ndarray) -> np.ndarray:
     """(S, 2, 3) m segment end points at height PATH_Z_M, S <= MAX_PATH_SEGMENTS; path_xy: (P, 2) m, its points
     within PATH_TOL_M of the line through their neighbours dropped."""
@@ -537,8 +558,10 @@ def iter_frames(
     ghost_xy: np.ndarray | None = None,
     path_xy: np.ndarray | None = None,
     caption: Callable[[int, float], str] | None = None,
+    frames: range | None = None,
 ) -> Iterator[tuple[int, float, np.ndarray]]:
-    """Yield ``(k, t_k, frame)`` for each frame of the window (module docstring: the timing rule).
+    """Yield ``(k, t_k, frame)`` for each frame of the window (module docstring: the timing rule), or for the
+    window's frames ``frames`` only (a range of frame numbers k, step 1, inside [0, F); k stays the window's).
 
     model: the model the trajectory was logged with (not modified: rendering works on a copy).
     times: (T,) s; qpos: (T, nq); ghost_qpos: (T, nq) or None, drawn translucent in options.ghost_rgba;
@@ -557,6 +580,8 @@ def iter_frames(
     _check_trajectory(model, times, qpos, ghost_qpos, path_xy, ghost_xy)
     t0, t1 = _window(times, options)
     t_frames = frame_times(t0, t1, options.fps)
+    frames = _check_frames(frames, t_frames.size)
+    t_frames = t_frames[frames.start:frames.stop]
     idx = sample_indices(times, t_frames)
     camera = _resolve_camera(model, options.camera)
 
@@ -589,7 +614,7 @@ def iter_frames(
         # mjv_updateScene and mjv_addGeoms write the scene's geoms from index 0 up to ngeom and leave those above
         # alone, so when the path would start at the same index as in the last frame its geoms are still there.
         path_at = -1
-        for k, (t, i) in enumerate(zip(t_frames, idx, strict=True)):
+        for k, t, i in zip(frames, t_frames, idx, strict=True):
             data.qpos[:] = qpos[i]
             data.time = times[i]
             mujoco.mj_forward(render_model, data)
@@ -645,6 +670,46 @@ def _show_self_contacts(render_model: mujoco.MjModel, scene_option: mujoco.MjvOp
     render_model.vis.scale.forcewidth = 0.15  # x stat.meansize (0.05 m for the snake): 8 mm wide arrows
 
 
+SEGMENT_X264_PARAMS = "bframes=0"
+"""Added to the x264 options of a segment (``render_trajectory(..., frames=...)``): without B-frames a segment's
+decode order is its display order, so segments join with timestamps that run on frame by frame; with B-frames
+the joined MP4's track came out frames longer than its frames (its average rate 18.75 instead of 20 frames/s on
+five segments of 7 frames). It costs the file ~35 % and saves the encoder ~10 % (docs/video.md)."""
+
+
+def encoder_params(options: VideoOptions, *, segment: bool = False) -> list[str]:
+    """ffmpeg output options of libx264 for ``options`` (rate factor, preset, x264 options, playable before
+    fully downloaded); ``segment``: for a segment of a video, SEGMENT_X264_PARAMS added (they win)."""
+    x264 = ":".join(p for p in (options.x264_params, SEGMENT_X264_PARAMS if segment else "") if p)
+    extra = ["-x264-params", x264] if x264 else []
+    return ["-crf", str(options.crf), "-preset", options.preset, *extra, "-movflags", "+faststart"]
+
+
+def concat_videos(parts: Sequence[str | os.PathLike], out_path: str | os.PathLike) -> int:
+    """Join MP4 segments of one video (``render_trajectory(..., frames=...)`` with the same options, in frame
+    order; coded without B-frames, SEGMENT_X264_PARAMS) into one MP4 at ``out_path`` without re-encoding:
+    ffmpeg's concat demuxer with stream copy, so the frames decode exactly as they do from the segments. Written atomically (a temporary file renamed onto
+    out_path when complete). Returns the file's size in bytes; RuntimeError with ffmpeg's message if it fails."""
+    parts = [Path(p).resolve() for p in parts]
+    if not parts:
+        raise ValueError("concat_videos: need at least one segment")
+    out_path = Path(out_path)
+    with atomic_path(out_path) as tmp:
+        listing = Path(f"{tmp}.txt")
+        try:
+            listing.write_text("".join("file '" + str(p).replace("'", "'\\''") + "'\n" for p in parts))
+            done = subprocess.run(
+                [imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-v", "error", "-y", "-f", "concat", "-safe", "0",
+                 "-i", str(listing), "-c", "copy", "-movflags", "+faststart", str(tmp)],
+                capture_output=True, text=True)
+        finally:
+            listing.unlink(missing_ok=True)
+        if done.returncode != 0:
+            message = (done.stderr.strip().splitlines() or ["no message"])[-1]
+            raise RuntimeError(f"joining {len(parts)} video segments into {out_path.name} failed: {message}")
+    return out_path.stat().st_size
+
+
 def _children_cpu_s() -> float:
     ru = resource.getrusage(resource.RUSAGE_CHILDREN)
     return ru.ru_utime + ru.ru_stime
@@ -663,6 +728,7 @@ def render_trajectory(
     caption: Callable[[int, float], str] | None = None,
     progress: bool = True,
     on_progress: Callable[[int], None] | None = None,
+    frames: range | None = None,
 ) -> RenderStats:
     """Render a logged trajectory to an H.264 MP4 (yuv420p, exactly options.width x options.height).
 
@@ -676,7 +742,8 @@ def render_trajectory(
     Frames go to ffmpeg as they are made (memory stays flat). The file is written under a temporary name
     beside out_path and renamed onto out_path only when complete; on any exception, KeyboardInterrupt
     included, the temporary file is removed and out_path is left as it was (absent if it was absent).
-    A progress bar goes to stderr unless progress=False; on_progress(frames written), where given, after each frame.
+    A progress bar goes to stderr unless progress=False; on_progress(frames written), where given, after each
+    frame.
     Raises ValueError for bad input or an unknown camera (before anything is written) and GLUnavailableError
     when no GL context can be made.
     """
@@ -684,14 +751,17 @@ def render_trajectory(
     wall0 = time.perf_counter()
     render_s = encode_s = 0.0
     frames_iter = iter_frames(
-        model, times, qpos, options, ghost_qpos=ghost_qpos, ghost_xy=ghost_xy, path_xy=path_xy, caption=caption
+        model, times, qpos, options, ghost_qpos=ghost_qpos, ghost_xy=ghost_xy, path_xy=path_xy, caption=caption,
+        frames=frames,
     )
     with contextlib.closing(frames_iter), atomic_path(out_path) as tmp:
         # Pull the first frame before starting ffmpeg: input errors and GL errors surface without a child.
         t = time.perf_counter()
         first = next(frames_iter)
         render_s += time.perf_counter() - t
-        n_frames = len(frame_times(*_window(np.asarray(times, dtype=float), options), options.fps))
+        window = _check_frames(frames, len(frame_times(*_window(np.asarray(times, dtype=float), options),
+                                                       options.fps)))
+        n_frames = len(window)
         cpu0 = _children_cpu_s()
         writer = imageio_ffmpeg.write_frames(
             str(tmp),
@@ -702,7 +772,7 @@ def render_trajectory(
             pix_fmt_out="yuv420p",
             quality=None,
             macro_block_size=2,
-            output_params=["-crf", str(options.crf), "-preset", options.preset, "-movflags", "+faststart"],
+            output_params=encoder_params(options, segment=frames is not None),
         )
         writer.send(None)
         ok = False
@@ -714,9 +784,9 @@ def render_trajectory(
                     t = time.perf_counter()
                     writer.send(np.ascontiguousarray(frame))
                     encode_s += time.perf_counter() - t
-                    bar.update(k + 1)
+                    bar.update(k + 1 - window.start)
                     if on_progress is not None:
-                        on_progress(k + 1)
+                        on_progress(k + 1 - window.start)
                     t = time.perf_counter()
                     item = next(frames_iter, None)
                     render_s += time.perf_counter() - t

@@ -8,6 +8,7 @@ atomically; existing outputs are only replaced with ``force=True``, checked befo
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -30,7 +31,7 @@ from snake.model.params import GEOMETRIES, ModelParams
 from snake.model.query import unit_weight
 from snake.render.figures import plot_run
 from snake.render.lift_figure import plot_lift
-from snake.render.scenario_video import render_run_videos
+from snake.render.scenario_video import RunVideos
 from snake.render.video import GLUnavailableError, VideoOptions, gl_unavailable_reason
 from snake.run.budget import Limits, RunEstimate, check_run, check_sizes, estimate_run
 from snake.run.pipeline import CommandPipeline, PipelineSettings
@@ -228,40 +229,45 @@ def run_scenario(
         },
     )
     results: dict[str, dict] = {}
-    for name in backends:
-        try:
-            log = simulate(
-                scenario,
-                make_backend(name, scenario, model, settings),
-                pipeline=CommandPipeline(shaping, model, scenario.control_dt),
-                progress=progress,
-                label=f"{scenario.name} {name}",
+    with contextlib.ExitStack() as stack:
+        # the videos render in other processes while the next backend simulates (snake.render.scenario_video)
+        videos = None if video is None else stack.enter_context(RunVideos(
+            out, backends, scenario_name=scenario.name, params=model, options=video, progress=progress))
+        for name in backends:
+            try:
+                log = simulate(
+                    scenario,
+                    make_backend(name, scenario, model, settings),
+                    pipeline=CommandPipeline(shaping, model, scenario.control_dt),
+                    progress=progress,
+                    label=f"{scenario.name} {name}",
+                )
+            except RunAborted as exc:
+                partial = write_npz(out / f"{name}.incomplete.npz", exc.log)
+                t_last = f"t = {exc.log['t'][-1]:.3f} s" if exc.log["t"].size else "the start (no samples)"
+                raise RunAborted(f"{exc}; the log up to {t_last} is in {partial}", exc.log, exc.cause) from None
+            results[name] = log
+            if videos is not None:
+                videos.submit_ready(results)
+            write_npz(out / f"{name}.npz", log)
+            plot_run(
+                log,
+                half_length=scenario.geometry.half_length,
+                title=f"{scenario.name} ({name}): {scenario.title}",
+                path=out / f"{name}.png",
             )
-        except RunAborted as exc:
-            partial = write_npz(out / f"{name}.incomplete.npz", exc.log)
-            t_last = f"t = {exc.log['t'][-1]:.3f} s" if exc.log["t"].size else "the start (no samples)"
-            raise RunAborted(f"{exc}; the log up to {t_last} is in {partial}", exc.log, exc.cause) from None
-        write_npz(out / f"{name}.npz", log)
-        plot_run(
-            log,
-            half_length=scenario.geometry.half_length,
-            title=f"{scenario.name} ({name}): {scenario.title}",
-            path=out / f"{name}.png",
-        )
-        if "lifted" in log and "unit_normal_force" in log:  # a lifting law on MuJoCo: where the load goes
-            plot_lift(log, path=out / f"{name}_lift.png", unit_weight=unit_weight(model),
-                      title=f"{scenario.name} ({name}): {scenario.title}")
-        results[name] = log
-    if set(BACKENDS) <= set(backends):
-        results["comparison"] = compare_dir(
-            out,
-            half_length=scenario.geometry.half_length,
-            unit_weight=unit_weight(model),
-            title=f"{scenario.name}: kinematic vs MuJoCo",
-        )
-    if video is not None:  # the videos at once, one process each (snake.render.scenario_video)
-        results["video"] = render_run_videos(out, backends, results, scenario_name=scenario.name, params=model,
-                                             options=video, progress=progress)
+            if "lifted" in log and "unit_normal_force" in log:  # a lifting law on MuJoCo: where the load goes
+                plot_lift(log, path=out / f"{name}_lift.png", unit_weight=unit_weight(model),
+                          title=f"{scenario.name} ({name}): {scenario.title}")
+        if set(BACKENDS) <= set(backends):
+            results["comparison"] = compare_dir(
+                out,
+                half_length=scenario.geometry.half_length,
+                unit_weight=unit_weight(model),
+                title=f"{scenario.name}: kinematic vs MuJoCo",
+            )
+        if videos is not None:
+            results["video"] = videos.finish()
     return results
 
 

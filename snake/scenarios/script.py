@@ -31,12 +31,18 @@ def report_run(scenario, backends: Sequence[str], results: dict, out: Path) -> N
         print(f"{scenario.name} {name}: " + json.dumps(summarize(results[name], scenario.geometry.n_units)))
     if "comparison" in results:
         print(f"{scenario.name} comparison: " + json.dumps(headline(results["comparison"])))
-    for stats in results.get("video", {}).values():
+    videos = list(results.get("video", {}).values())
+    for stats in videos:
         print(
             f"{scenario.name} video {stats.path}: {stats.frames} frames {stats.width}x{stats.height}, "
-            f"{stats.fps:.1f} frames/s (render {stats.render_ms_per_frame:.1f} ms, encode "
-            f"{stats.encode_ms_per_frame:.1f} ms per frame), {stats.file_bytes / 1e3:.0f} kB"
+            f"{stats.file_bytes / 1e3:.0f} kB (render {stats.render_ms_per_frame:.1f} ms, encode "
+            f"{stats.encode_ms_per_frame:.1f} ms per frame in its process)"
         )
+    if videos:  # the videos render at once, while the run goes on: one rate for all of them
+        wall = max(stats.wall_s for stats in videos)
+        frames = sum(stats.frames for stats in videos)
+        print(f"{scenario.name} videos: {frames} frames in {wall:.1f} s after the first was handed in "
+              f"({frames / wall:.1f} frames/s in total)")
     print(f"wrote {out}/")
 
 
