@@ -183,7 +183,7 @@ def test_limit_variables(variable, value, monkeypatch):
 # ------------------------------------------------------------------------------------------ optional dependencies
 def test_extras_match_pyproject():
     extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
-    import_name = {"pytest-xdist": "xdist"}  # the one distribution whose import name differs
+    import_name = {"pytest-xdist": "xdist", "dm-control": "dm_control", "dm-env": "dm_env"}  # import names differ
     declared = {extra: tuple(import_name.get(n, n) for n in (re.split(r"[<>=!~ \[]", r)[0] for r in reqs))
                 for extra, reqs in extras.items()}
     assert declared == EXTRAS
@@ -198,6 +198,15 @@ def test_sweep_without_ray_says_what_to_install(tmp_path):
     assert one_error_line(result) == ('error: python -m snake sweep needs ray, which is not installed: '
                                       'pip install "omnisnake[sweep]"')
     assert result.returncode == 2 and not (tmp_path / "sw").exists()
+
+
+def test_env_view_without_dm_control_says_what_to_install():
+    code = ("import sys; sys.modules['dm_control'] = None; from snake.cli import main; "
+            "sys.exit(main(sys.argv[1:]))")  # as if the env extra were not installed (the main job's lock)
+    result = cli("env-view", "fig9", "--headless", code=code)
+    assert one_error_line(result) == ('error: python -m snake env-view needs dm_control, which is not installed: '
+                                      'pip install "omnisnake[env]"')
+    assert result.returncode == 2
 
 
 def test_argparse_errors_are_one_line():

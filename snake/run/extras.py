@@ -16,6 +16,7 @@ __all__ = ["EXTRAS", "MissingExtra", "require", "extra_of", "missing_extra"]
 EXTRAS: dict[str, tuple[str, ...]] = {
     "test": ("pytest", "hypothesis", "xdist"),
     "sweep": ("ray",),
+    "env": ("dm_control", "dm_env"),
 }
 
 

@@ -98,6 +98,9 @@ def check_episodes(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``python -m snake env-view``."""
+    from snake.run.extras import require
+
+    require("dm_control", "python -m snake env-view")  # the env extra: one line saying what to install, exit 2
     from snake import env as snake_env
 
     if args.tables:
