@@ -595,3 +595,52 @@ def test_joined_segments_decode_to_the_segments_frames(gl, model, tmp_path) -> N
         (tmp_path / "junk.mp4").write_bytes(b"not a video")
         video.concat_videos([tmp_path / "junk.mp4"], tmp_path / "bad.mp4")
     assert not (tmp_path / "bad.mp4").exists() and leftovers(tmp_path) == []
+
+
+SKY_XML = """
+<mujoco model="sky_test">
+  <visual><global offwidth="160" offheight="120"/></visual>
+  <asset>
+    <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="64" height="384"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.35 0.4 0.45" rgb2="0.25 0.3 0.35" width="64" height="64"/>
+    <material name="grid" texture="grid" texrepeat="8 8"/>
+  </asset>
+  <worldbody>
+    <light pos="0 0 4" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="grid"/>
+    <camera name="down" pos="0 -1 1.2" xyaxes="1 0 0 0 0.8 0.6"/>
+    <camera name="level" pos="0 -1 0.3" xyaxes="1 0 0 0 0 1"/>
+    <body pos="0 0 0.1"><freejoint/><geom type="box" size="0.1 0.1 0.1" rgba="0.9 0.2 0.2 1"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_the_sky_is_skipped_only_where_no_pixel_can_show_it(gl, monkeypatch) -> None:
+    """Over an infinite flat floor a camera pitched down far enough never shows the sky: its frames are drawn
+    without skybox and haze and are the same pixel for pixel as with them; a camera looking level shows the sky
+    and keeps them; a finite floor (the scene of the other tests) always keeps them."""
+    model = mujoco.MjModel.from_xml_string(SKY_XML)
+    times, qpos = np.array([0.0, 0.5]), np.tile([0, 0, 0.1, 1, 0, 0, 0], (2, 1)).astype(float)
+    seen = []
+    real = video.sky_visible
+
+    def spy(*args):
+        seen.append(real(*args))
+        return seen[-1]
+
+    for camera, expected in (("down", False), ("level", True)):
+        options = video.VideoOptions(width=160, height=120, fps=4.0, camera=camera)
+        seen.clear()
+        monkeypatch.setattr(video, "sky_visible", spy)
+        auto = [f for _, _, f in video.iter_frames(model, times, qpos, options)]
+        assert seen == [expected] * len(auto), camera
+        monkeypatch.setattr(video, "sky_visible", lambda *args: True)
+        drawn = [f for _, _, f in video.iter_frames(model, times, qpos, options)]
+        assert all(np.array_equal(a, b) for a, b in zip(auto, drawn, strict=True)), camera
+    monkeypatch.setattr(video, "sky_visible", spy)
+    seen.clear()
+    finite = mujoco.MjModel.from_xml_string(SCENE_XML)  # a 5 m x 5 m floor, seen from straight above
+    t, q = trajectory(finite, 0.5)
+    list(video.iter_frames(finite, t, q, video.VideoOptions(width=160, height=120, fps=4.0, camera="top")))
+    assert seen and all(seen)

@@ -66,6 +66,7 @@ __all__ = [
     "render_trajectory",
     "encoder_params",
     "concat_videos",
+    "sky_visible",
     "save_preview_gif",
     "caption_lines",
     "Caption",
@@ -607,6 +608,7 @@ def iter_frames(
     n_ghost_lines = 0 if ghost_xy is None else ghost_xy.shape[1] - 1
     max_geom = 2 * model.ngeom + len(segments) + n_ghost_lines + 200  # main + ghost + path + decor margin
 
+    flat_ground = _has_flat_ground(render_model)
     with offscreen_renderer(render_model, options.width, options.height, max_geom) as renderer:
         scene = renderer.scene
         scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = options.shadows
@@ -633,10 +635,58 @@ def iter_frames(
             if ghost_xy is not None:
                 line = np.column_stack([ghost_xy[i], np.full(ghost_xy.shape[1], 2 * PATH_Z_M)])
                 _add_lines(scene, np.stack([line[:-1], line[1:]], axis=1), ghost_line_rgba, options.ghost_width_px)
+            sky = sky_visible(scene.camera[0], options.width / options.height, flat_ground)
+            scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = sky
+            scene.flags[mujoco.mjtRndFlag.mjRND_HAZE] = sky
             frame = renderer.render()
             if text is not None:
                 frame = text.draw(frame, caption(k, float(t)))
             yield k, float(t), frame
+
+
+def _has_flat_ground(model: mujoco.MjModel) -> bool:
+    """Whether the world has an infinite ground plane z = 0 facing up (a plane geom of the world body at the
+    origin, unrotated, of size 0 in x and y). Other world geoms (terrain) lie on it and only hide more."""
+    for g in np.flatnonzero((model.geom_bodyid == 0) & (model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)):
+        if (np.all(model.geom_size[g, :2] == 0) and np.all(model.geom_pos[g] == 0)
+                and np.allclose(model.geom_quat[g], (1, 0, 0, 0), rtol=0, atol=1e-12)):
+            return True
+    return False
+
+
+SKY_MARGIN = 0.05
+"""The frustum of :func:`sky_visible` is widened by this fraction on every side (rounding of MuJoCo's own
+frustum and aspect-ratio rule)."""
+
+
+def sky_visible(camera: mujoco.MjvGLCamera, aspect: float, flat_ground: bool) -> bool:
+    """Whether any pixel of a frame from ``camera`` (a scene's GL camera after mjv_updateScene; aspect = width /
+    height) can show the sky: False only over an infinite flat ground z = 0 (``flat_ground``) with every ray of
+    the view frustum meeting the ground nearer than the far clipping plane. Then the skybox and the haze at the
+    horizon cannot show, and drawing them only costs llvmpipe time (~5 % of a frame of the side camera,
+    docs/video.md): the frame is the same pixel for pixel without them (tests/test_video.py).
+
+    A ray through the near-plane point (x, y) has the direction d = forward + (x right + y up) / near per unit
+    of depth and meets z = 0 at depth -pos_z / d_z; d_z is linear in (x, y), so checking the frustum's four
+    corners checks every pixel."""
+    if not flat_ground or camera.orthographic:
+        return True
+    pos = np.asarray(camera.pos, dtype=float)
+    forward = np.asarray(camera.forward, dtype=float)
+    up = np.asarray(camera.up, dtype=float)
+    right = np.cross(forward, up)
+    near, far = float(camera.frustum_near), float(camera.frustum_far)
+    if not (pos[2] > 0 and near > 0 and far > near):
+        return True
+    half_h = 0.5 * (camera.frustum_top - camera.frustum_bottom) * (1 + SKY_MARGIN)
+    mid_h = 0.5 * (camera.frustum_top + camera.frustum_bottom)
+    half_w = max(float(camera.frustum_width), half_h * aspect) * (1 + SKY_MARGIN)
+    for x in (camera.frustum_center - half_w, camera.frustum_center + half_w):
+        for y in (mid_h - half_h, mid_h + half_h):
+            dz = forward[2] + (x * right[2] + y * up[2]) / near
+            if not dz < -pos[2] / far:  # looks up, or meets the ground beyond the far plane
+                return True
+    return False
 
 
 def _add_lines(scene: mujoco.MjvScene, segments: np.ndarray, rgba: np.ndarray, width_px: float) -> None:
