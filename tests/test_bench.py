@@ -69,3 +69,17 @@ def test_bench_quick_prints_the_table(quick_run):
     assert stdout.startswith("| section | case | metric | median | unit | min .. max | spread | n |")
     assert stdout.count("\n| ") >= len(result["rows"])
     assert "load average" in stdout
+
+
+def test_the_main_job_section_times_the_readmes_own_line():
+    """`bench --main-job --fresh-clone` runs the README's main-job line verbatim: the line it finds installs the
+    main job's lock and runs fig9 on both backends; --fresh-clone without --main-job is a one-line error."""
+    import subprocess
+    import sys
+
+    from snake.tools.bench.main_job import readme_main_job_line
+
+    line = readme_main_job_line()
+    assert "requirements/run.lock" in line and "snake run fig9 --backend both" in line
+    bad = subprocess.run([sys.executable, "-m", "snake", "bench", "--fresh-clone"], capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.strip() == "error: --fresh-clone goes with --main-job"

@@ -25,6 +25,7 @@ from snake.tools.bench.env import bench_env
 from snake.tools.bench.ideal import bench_ideal
 from snake.tools.bench.ideal_batch import bench_ideal_batch
 from snake.tools.bench.jit import bench_jit_start
+from snake.tools.bench.main_job import bench_main_job
 from snake.tools.bench.memory import bench_memory
 from snake.tools.bench.render import bench_render
 from snake.tools.bench.render_parallel import bench_render_parallel
@@ -36,6 +37,7 @@ __all__ = ["run_benchmark", "TARGETS", "REQUIRED_KEYS", "add_arguments", "run"]
 
 DEFAULT_OUT = Path("renders/bench.json")
 SWEEP_OUT = Path("renders/bench_sweep.json")
+MAIN_JOB_OUT = Path("renders/bench_main_job.json")
 REQUIRED_KEYS = (
     "closed_loop_over_bare",
     "ideal_realtime_factor_n6",
@@ -163,12 +165,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="every section once at the smallest sizes (the test suite's run; numbers not meaningful)")
     group.add_argument("--sweep-scaling", action="store_const", dest="mode", const="sweep",
                        help="only the sweep on Ray on 1 and 2 local workers (writes renders/bench_sweep.json)")
+    group.add_argument("--main-job", action="store_const", dest="mode", const="main_job",
+                       help="only the README's main job, timed whole in a new process (~2 min a repeat; writes "
+                            "renders/bench_main_job.json)")
+    parser.add_argument("--fresh-clone", action="store_true",
+                        help="with --main-job: also the README's main-job line in a fresh clone of HEAD (~4 min)")
+    parser.add_argument("--repeats", type=int, default=1, help="with --main-job: repeats of each run (default 1)")
     parser.add_argument("--out", help="JSON output (default renders/bench.json, renders/bench_sweep.json)")
 
 
 def run(args: argparse.Namespace) -> int:
     """``python -m snake bench``: run the benchmark, print the table and the targets, write the JSON."""
     mode = args.mode or "quick"
+    if args.fresh_clone and mode != "main_job":
+        raise ValueError("--fresh-clone goes with --main-job")
+    if not 1 <= args.repeats <= 20:
+        raise ValueError(f"--repeats must be in [1, 20], got {args.repeats}")
+    if mode == "main_job":
+        out = args.out or str(MAIN_JOB_OUT)
+        result = bench_main_job(args.repeats, fresh_clone=args.fresh_clone)
+        result["command"] = (f"python -m snake bench --main-job{' --fresh-clone' if args.fresh_clone else ''} "
+                             f"--repeats {args.repeats} --out {out}")
+        result["date"] = time.strftime("%Y-%m-%d %H:%M:%S")
+        print(format_table(result["rows"]))
+        for key, t in result["targets"].items():
+            print(f"target {key} {t['target']}: {t['value']:.1f} -> {'met' if t['met'] else 'MISSED'}")
+        la = result["load_average"]
+        print(f"load average (1 min) {la['start'][0]:.2f} at start, {la['end'][0]:.2f} at end; "
+              f"{os.cpu_count()} cores")
+        write_json(out, result)
+        print(f"wrote {out}")
+        return 0
     if mode == "sweep":
         out = args.out or str(SWEEP_OUT)
         result = bench_sweep_scaling()
