@@ -41,3 +41,36 @@ def _run_noise_without_warning(model: mujoco.MjModel) -> None:
 def noise_test():
     """The menagerie noise check as a function of a compiled model (shared by the model tests)."""
     return _run_noise_without_warning
+
+
+@pytest.fixture
+def cli_in_process(capfd, monkeypatch):
+    """``python -m snake ARGS`` run in this process (``snake.cli.main``, which the module entry point calls and
+    whose status it exits with): ``run(*args, env=None, cwd=None)`` returns the subprocess.CompletedProcess a new
+    interpreter would give (exit status, stdout and stderr captured at the file descriptors, argparse's
+    SystemExit included), without the ~5 s of a new interpreter importing MuJoCo and loading the JIT cache. For
+    checks of what a command does; each command and each exit status keeps a test in a real process. The SIGTERM
+    handler main installs is put back afterwards."""
+    import signal
+    import subprocess
+
+    from snake.cli import main
+
+    previous = signal.getsignal(signal.SIGTERM)
+
+    def run(*args: str, env: dict | None = None, cwd=None) -> subprocess.CompletedProcess:
+        capfd.readouterr()
+        with monkeypatch.context() as patch:
+            for key, value in (env or {}).items():
+                patch.setenv(key, value)
+            if cwd is not None:
+                patch.chdir(cwd)
+            try:
+                status = main([str(a) for a in args])
+            except SystemExit as exc:  # argparse's usage errors
+                status = exc.code if isinstance(exc.code, int) else 1
+        out, err = capfd.readouterr()
+        return subprocess.CompletedProcess(["python", "-m", "snake", *map(str, args)], status, out, err)
+
+    yield run
+    signal.signal(signal.SIGTERM, previous)

@@ -23,11 +23,12 @@ from snake.scenarios import get_scenario
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def cli(*args: str, env: dict | None = None, code: str | None = None) -> subprocess.CompletedProcess:
+def cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    """``python -m snake ARGS`` in a new interpreter (the tests of the exit status seen from outside; the others
+    use the ``cli_in_process`` fixture, the same main in this process)."""
     import os
 
-    command = [sys.executable, "-c", code, *args] if code else [sys.executable, "-m", "snake", *args]
-    return subprocess.run(command, capture_output=True, text=True, timeout=300,
+    return subprocess.run([sys.executable, "-m", "snake", *args], capture_output=True, text=True, timeout=300,
                           env={**os.environ, **(env or {})})
 
 
@@ -76,10 +77,10 @@ def test_units_beyond_the_range_are_refused_before_writing(backend, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-def test_four_hundred_units_from_a_scenario_file_is_one_line(tmp_path):
+def test_four_hundred_units_from_a_scenario_file_is_one_line(tmp_path, cli_in_process):
     path = tmp_path / "long.toml"
     path.write_text('base = "fig9"\n[model]\nn_units = 400\n')
-    line = one_error_line(cli("run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-video"))
+    line = one_error_line(cli_in_process("run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-video"))
     assert line == "error: n_units = 400 is outside the range the kinematic backend supports: 3..100 units"
     assert not (tmp_path / "out").exists()
 
@@ -106,26 +107,26 @@ def test_an_error_inside_the_compiled_loop_is_one_line_with_the_partial_log(tmp_
 
 
 # ------------------------------------------------------------------------------------------ resource bounds
-def test_tiny_timestep_is_refused_at_once_with_estimate_and_limit(tmp_path):
+def test_tiny_timestep_is_refused_at_once_with_estimate_and_limit(tmp_path, cli_in_process):
     """The case that ran for more than 10 minutes: 1e14 physics steps."""
     out = tmp_path / "out"
-    line = one_error_line(cli("run", "fig9", "--backend", "mujoco", "--timestep", "1e-14", "--duration", "1",
+    line = one_error_line(cli_in_process("run", "fig9", "--backend", "mujoco", "--timestep", "1e-14", "--duration", "1",
                               "--out", str(out), "--quiet", "--no-video"))
     assert line == ("error: fig9 on mujoco needs 1e+14 physics steps (duration 1 s / timestep 1e-14 s), more than "
                     "the limit 1e+08; set OMNISNAKE_MAX_STEPS to raise it")
     assert not out.exists()
 
 
-def test_huge_duration_in_a_file_is_refused_before_writing(tmp_path):
+def test_huge_duration_in_a_file_is_refused_before_writing(tmp_path, cli_in_process):
     """The case that gave a numpy ArrayMemoryError traceback after writing config.json."""
     path = tmp_path / "long.toml"
     path.write_text('base = "fig9"\nduration = 1e9\n')
     out = tmp_path / "out"
-    line = one_error_line(cli("run", str(path), "--out", str(out), "--quiet", "--no-video"))
+    line = one_error_line(cli_in_process("run", str(path), "--out", str(out), "--quiet", "--no-video"))
     assert "needs 1e+11 control steps (duration 1e+09 s / control_dt 0.01 s), more than the limit 1e+08" in line
     # raising the step limit reaches the memory bound, whose limit is raised the same way
-    line = one_error_line(cli("run", str(path), "--out", str(out), "--quiet", "--no-video",
-                              env={"OMNISNAKE_MAX_STEPS": "1e12"}))
+    line = one_error_line(cli_in_process("run", str(path), "--out", str(out), "--quiet", "--no-video",
+                                         env={"OMNISNAKE_MAX_STEPS": "1e12"}))
     assert re.fullmatch(r"error: long needs [\d.e+]+ GB of memory for its logs \(1e\+11 samples on kinematic\), "
                         r"more than the limit [\d.]+ [GM]B; set OMNISNAKE_MAX_LOG_BYTES to raise it \(bytes\)", line)
     assert not out.exists()
@@ -159,9 +160,9 @@ def test_video_frames_bound_and_window(tmp_path):
         check_run(scenario, ["kinematic"], model, VideoOptions(t_start=5.0), limits=Limits())
 
 
-def test_a_bad_limit_variable_is_one_line(tmp_path):
-    line = one_error_line(cli("run", "fig8", "--duration", "0.1", "--out", str(tmp_path / "o"), "--quiet",
-                              "--no-video", env={"OMNISNAKE_MAX_STEPS": "abc"}))
+def test_a_bad_limit_variable_is_one_line(tmp_path, cli_in_process):
+    line = one_error_line(cli_in_process("run", "fig8", "--duration", "0.1", "--out", str(tmp_path / "o"),
+                                         "--quiet", "--no-video", env={"OMNISNAKE_MAX_STEPS": "abc"}))
     assert line == "error: OMNISNAKE_MAX_STEPS = 'abc': need a number > 0 (for example 1e9)"
     assert not (tmp_path / "o").exists()
 
@@ -189,18 +190,18 @@ def test_extras_match_pyproject():
     assert declared == EXTRAS
 
 
-def test_sweep_without_ray_says_what_to_install(tmp_path):
+def test_sweep_without_ray_says_what_to_install(tmp_path, cli_in_process, monkeypatch):
     spec = tmp_path / "spec.toml"
     spec.write_text('base = "fig9"\nbackend = "kinematic"\nduration = 0.1\n[grid]\ncontroller.eps = [0.05]\n')
-    code = ("import sys; sys.modules['ray'] = None; from snake.cli import main; "
-            "sys.exit(main(sys.argv[1:]))")  # as if Ray were not installed
-    result = cli("sweep", str(spec), "--out", str(tmp_path / "sw"), code=code)
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if Ray were not installed
+    result = cli_in_process("sweep", str(spec), "--out", str(tmp_path / "sw"))
     assert one_error_line(result) == ('error: python -m snake sweep needs ray, which is not installed: '
                                       'pip install "omnisnake[sweep]"')
     assert result.returncode == 2 and not (tmp_path / "sw").exists()
 
 
 def test_argparse_errors_are_one_line():
+    """From a new interpreter: argparse exits through SystemExit, not main's return value."""
     line = one_error_line(cli("run", "fig9", "--duration", "abc"))
     assert line == ("error: python -m snake run: argument --duration: invalid float value: 'abc' "
                     "(see python -m snake run --help)")
@@ -247,12 +248,14 @@ LAW_MESSAGES = {
 
 @pytest.mark.parametrize(("law", "backend"), [("Raises", "kinematic"), ("ReturnsNan", "kinematic"),
                                              ("Raises", "mujoco"), ("WrongShape", "mujoco"), ("ReturnsNan", "both")])
-def test_a_failing_user_law_is_one_line_and_keeps_the_partial_log(law, backend, tmp_path):
+def test_a_failing_user_law_is_one_line_and_keeps_the_partial_log(law, backend, tmp_path, cli_in_process):
     (tmp_path / "bad_laws.py").write_text(BAD_LAWS)
     path = tmp_path / "bad.toml"
     path.write_text(f'base = "fig8"\nduration = 0.2\n[controller]\nlaw = "bad_laws.py:{law}"\n')
     out = tmp_path / "out"
-    result = cli("run", str(path), "--backend", backend, "--out", str(out), "--quiet", "--no-video")
+    # one case from a new interpreter (the exit status 3 of a stopped run seen from outside), the rest in this one
+    run = cli if (law, backend) == ("ReturnsNan", "both") else cli_in_process
+    result = run("run", str(path), "--backend", backend, "--out", str(out), "--quiet", "--no-video")
     line = one_error_line(result)
     stopped = "kinematic" if backend == "both" else backend  # both: the ideal backend runs first
     assert result.returncode == 3
@@ -263,11 +266,11 @@ def test_a_failing_user_law_is_one_line_and_keeps_the_partial_log(law, backend, 
     assert sorted(p.name for p in out.iterdir()) == ["config.json", f"{stopped}.incomplete.npz"]
 
 
-def test_a_user_law_whose_constructor_raises_is_one_line(tmp_path):
+def test_a_user_law_whose_constructor_raises_is_one_line(tmp_path, cli_in_process):
     (tmp_path / "bad_laws.py").write_text(BAD_LAWS)
     path = tmp_path / "bad.toml"
     path.write_text('base = "fig8"\n[controller]\nlaw = "bad_laws.py:FailsToStart"\n')
-    result = cli("run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-video")
+    result = cli_in_process("run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--no-video")
     assert re.fullmatch(r"error: .*bad\.toml: controller: law .*bad_laws\.py:FailsToStart failed to start: "
                         r"ZeroDivisionError: division by zero", one_error_line(result))
     assert result.returncode == 2 and not (tmp_path / "out").exists()

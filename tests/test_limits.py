@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -156,15 +154,15 @@ def test_clip_is_the_law_unchanged():
     assert log["phi_at_limit"].any()  # clipping binds on this geometry: the case is not vacuous
 
 
-def test_an_infeasible_target_scales_the_task_and_logs_it(tmp_path):
+def test_an_infeasible_target_scales_the_task_and_logs_it(tmp_path, cli_in_process):
     """A head target at 3 m/s sideways needs roll rates of ~30 rad/s, beyond the motor budget (0.8 x 5 rad/s):
     the run finishes, logs task_scale < 1, and no input passes the budget."""
     file = tmp_path / "fast.toml"
     file.write_text('base = "fig8"\nduration = 1.0\n[target]\nkind = "line"\nstart = [0.0, 0.0, 3.141592653589793]\n'
                     'velocity = [0.0, 3.0, 0.0]\n')
     out = tmp_path / "out"
-    result = subprocess.run([sys.executable, "-m", "snake", "run", str(file), "--backend", "kinematic",
-                             "--no-video", "--quiet", "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
+    result = cli_in_process("run", str(file), "--backend", "kinematic", "--no-video", "--quiet", "--out", str(out),
+                            cwd=ROOT)
     assert result.returncode == 0, result.stderr
     log = np.load(out / "kinematic.npz")
     assert log["task_scale"].min() < 1.0
@@ -174,22 +172,22 @@ def test_an_infeasible_target_scales_the_task_and_logs_it(tmp_path):
     assert config["pipeline"]["limits"] == "avoid"
 
 
-def test_limits_from_the_command_line_and_the_scenario_file(tmp_path):
+def test_limits_from_the_command_line_and_the_scenario_file(tmp_path, cli_in_process):
     """--limits clip on the command line wins over a file's [pipeline] limits; the file's value is used without
-    it; config.json records what ran; compare refuses a mode the logs were not run with."""
+    it; config.json records what ran; compare refuses a mode the logs were not run with. ``python -m snake run``
+    in this process (snake.cli.main)."""
     file = tmp_path / "s.toml"
     file.write_text('base = "fig9"\nduration = 0.2\n[pipeline]\nlimits = "clip"\nstart_ramp = 0.1\n')
     for flags, expected in (([], "clip"), (["--limits", "avoid"], "avoid")):
         out = tmp_path / expected
-        result = subprocess.run([sys.executable, "-m", "snake", "run", str(file), "--backend", "kinematic",
-                                 "--no-video", "--quiet", "--out", str(out), *flags], capture_output=True, text=True,
-                                cwd=ROOT)
+        result = cli_in_process("run", str(file), "--backend", "kinematic", "--no-video", "--quiet", "--out",
+                                str(out), *flags, cwd=ROOT)
         assert result.returncode == 0, result.stderr
         pipeline = json.loads((out / "config.json").read_text())["pipeline"]
         assert pipeline["limits"] == expected and pipeline["start_ramp"] == 0.1
     bad = tmp_path / "bad.toml"
     bad.write_text('base = "fig9"\n[pipeline]\nlimits = "soft"\n')
-    result = subprocess.run([sys.executable, "-m", "snake", "run", str(bad), "--backend", "kinematic", "--no-video",
-                             "--out", str(tmp_path / "x")], capture_output=True, text=True, cwd=ROOT)
+    result = cli_in_process("run", str(bad), "--backend", "kinematic", "--no-video", "--out", str(tmp_path / "x"),
+                            cwd=ROOT)
     assert result.returncode == 2 and "pipeline.limits" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1

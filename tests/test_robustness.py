@@ -127,28 +127,33 @@ def run_cli(args, env=None, timeout=120):
 
 
 @pytest.mark.parametrize("case", sorted(CLI_CASES))
-def test_bad_cli_input_exits_nonzero_before_writing(case, tmp_path):
+def test_bad_cli_input_exits_nonzero_before_writing(case, tmp_path, cli_in_process):
+    """In this process (snake.cli.main); test_unwritable_output_directory runs a refused command in a new
+    interpreter."""
     args, pattern = CLI_CASES[case]
     out = tmp_path / "out"
-    result = run_cli([*args, "--out", str(out), "--quiet"])
+    result = cli_in_process("run", *args, "--out", str(out), "--quiet")
     lines = result.stderr.strip().splitlines()
     assert result.returncode != 0 and len(lines) == 1 and re.search(pattern, lines[0]), result.stderr
     assert not out.exists()
 
 
 def test_unwritable_output_directory(tmp_path):
+    """A real ``python -m snake run`` (exit status 2 of a refused run from a new interpreter)."""
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
     result = run_cli(["fig9", "--out", str(blocker / "sub"), "--quiet"])
     assert result.returncode == 2 and "cannot be created" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
 
 
-def test_existing_output_needs_force(tmp_path):
+def test_existing_output_needs_force(tmp_path, cli_in_process):
+    """In this process; tests/test_closed_loop.py::test_cli_both_backends_smoke is refused in a new one."""
     out = tmp_path / "out"
-    first = run_cli(["fig8", "--duration", "0.1", "--no-video", "--out", str(out), "--quiet"])
+    first = cli_in_process("run", "fig8", "--duration", "0.1", "--no-video", "--out", str(out), "--quiet")
     assert first.returncode == 0, first.stderr
     before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
-    again = run_cli(["fig8", "--duration", "0.1", "--no-video", "--out", str(out), "--quiet"])
+    again = cli_in_process("run", "fig8", "--duration", "0.1", "--no-video", "--out", str(out), "--quiet")
     assert again.returncode == 2 and "--force" in again.stderr and "kinematic.npz" in again.stderr
     assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before  # nothing touched
 
