@@ -67,7 +67,7 @@ def test_tracking_wraps_the_heading_error():
     assert pos == pytest.approx(2e-4) and heading == pytest.approx(1e-4, rel=1e-6)
 
 
-def test_the_check_on_the_papers_model_reports_every_claim_and_exits_by_them():
+def test_the_check_on_the_papers_model_reports_every_claim_and_exits_by_them(tmp_path, cli_in_process):
     rows = check(Runs())
     assert [r["claim"] for r in rows] == [c.id for c in CLAIMS]
     held = {r["claim"]: r["holds"] for r in rows}
@@ -76,25 +76,24 @@ def test_the_check_on_the_papers_model_reports_every_claim_and_exits_by_them():
                   "fig10-tracks", "fig11-rolls-carry", "fig12-tracks", "case3-last-link", "angle-limits",
                   "fig12-spacing", "fig12-order", "fig12-alternates"):
         assert held[claim], claim
+    # the command in a new interpreter, run in an empty directory: it writes nothing unless asked
     done = subprocess.run([sys.executable, "-m", "snake", "paper-check", "--json", "--quiet", "--claim",
                            "fig8-rigid", "--claim", "fig12-alternates"], capture_output=True, text=True,
-                          timeout=600, cwd=ROOT, env={**os.environ, "MUJOCO_GL": "egl"})
+                          timeout=600, cwd=tmp_path,
+                          env={**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(ROOT)})
     assert done.returncode == 0, done.stderr
     assert [r["claim"] for r in json.loads(done.stdout)] == ["fig8-rigid", "fig12-alternates"]
-    failing = subprocess.run([sys.executable, "-m", "snake", "paper-check", "--quiet", "--claim",
-                              "angle-limits"], capture_output=True, text=True, timeout=600, cwd=ROOT,
-                             env={**os.environ, "MUJOCO_GL": "egl"})
-    assert failing.returncode == (0 if held["angle-limits"] else 1)
+    assert list(tmp_path.iterdir()) == []
+    failing = cli_in_process("paper-check", "--quiet", "--claim", "angle-limits", cwd=ROOT)
+    assert failing.returncode == (0 if held["angle-limits"] else 1), failing.stderr
 
 
-def test_paper_check_writes_nothing_unless_asked_and_refuses_unknown_claims(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "snake", "paper-check", "--quiet", "--claim", "nope"],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path,
-                          env={**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(ROOT)})
+def test_paper_check_writes_nothing_unless_asked_and_refuses_unknown_claims(tmp_path, cli_in_process):
+    """In this process (snake.cli.main), in an empty directory; the command in a new interpreter writing nothing
+    is test_the_check_on_the_papers_model_reports_every_claim_and_exits_by_them's."""
+    done = cli_in_process("paper-check", "--quiet", "--claim", "nope", cwd=tmp_path)
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "nope" in done.stderr
-    ran = subprocess.run([sys.executable, "-m", "snake", "paper-check", "--quiet", "--claim", "fig8-rigid"],
-                         capture_output=True, text=True, timeout=300, cwd=tmp_path,
-                         env={**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(ROOT)})
+    ran = cli_in_process("paper-check", "--quiet", "--claim", "fig8-rigid", cwd=tmp_path)
     assert ran.returncode == 0, ran.stderr
     assert list(tmp_path.iterdir()) == []
 
