@@ -159,12 +159,13 @@ def _law_file(tmp_path: Path, body: str, *, toml: str = "") -> Path:
              return [math.nan if s.t >= 0.5 else 0.0] * (2 * s.n)
      """, r"returned a non-finite value \(u\[0\] = nan\) at t = 0\.5 s"),
 ])
-def test_a_failing_user_law_stops_the_run_in_one_line_and_keeps_the_log(tmp_path, body, message):
+def test_a_failing_user_law_stops_the_run_in_one_line_and_keeps_the_log(tmp_path, body, message, cli_in_process):
+    """``python -m snake run`` in this process (snake.cli.main); a stopped run's exit status from a new
+    interpreter is tests/test_budget.py's (test_a_failing_user_law_is_one_line_and_keeps_the_partial_log)."""
     scenario = _law_file(tmp_path, body)
     out = tmp_path / "out"
-    done = subprocess.run([sys.executable, "-m", "snake", "run", str(scenario), "--backend", "kinematic",
-                           "--no-video", "--quiet", "--out", str(out)], capture_output=True, text=True, timeout=600,
-                          cwd=ROOT, env={**os.environ, "MUJOCO_GL": "egl"})
+    done = cli_in_process("run", str(scenario), "--backend", "kinematic", "--no-video", "--quiet", "--out", str(out),
+                          cwd=ROOT)
     assert done.returncode != 0
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
@@ -297,9 +298,17 @@ print("RESULT", same, float(np.abs(logs[1]["u"][-1, 6:]).max()))
 
 def test_a_new_compiled_law_runs_in_the_compiled_loop_without_any_other_edit(tmp_path):
     """Dispatch is on the tag type: a law declared in a module of its own (here outside the package, in a
-    fresh JIT cache so nothing of it stays behind) runs compiled, equal to the Python reference loop."""
+    JIT cache of its own so nothing of it stays behind) runs compiled, equal to the Python reference loop. That
+    cache starts as a copy of this clone's (what `python -m snake compile` filled: the kernels the new law shares
+    with the built-in ones load instead of compiling again); the loop and the law's dispatch, whose types
+    include the new law's tag, compile in it."""
+    import shutil
+
+    from snake.core import jit
+
     (tmp_path / "half_rolls.py").write_text(NEW_LAW)
     (tmp_path / "check.py").write_text(NEW_LAW_CHECK)
+    shutil.copytree(jit.CACHE_DIR, tmp_path / "cache" / Path(jit.CACHE_DIR).name)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(ROOT)]),
            "NUMBA_CACHE_DIR_BASE": str(tmp_path / "cache")}
     done = subprocess.run([sys.executable, str(tmp_path / "check.py")], capture_output=True, text=True,
@@ -332,11 +341,10 @@ def test_the_docs_table_of_the_log_is_generated_from_the_schema():
     assert generated_block((ROOT / "docs" / "logs.md").read_text()).strip() == log_schema.markdown_table()
 
 
-def test_config_json_records_the_user_law_reference(tmp_path):
+def test_config_json_records_the_user_law_reference(tmp_path, cli_in_process):
     out = tmp_path / "out"
-    done = subprocess.run([sys.executable, "-m", "snake", "run", str(USER_LAW), "--backend", "kinematic",
-                           "--no-video", "--duration", "0.2", "--out", str(out)], capture_output=True, text=True,
-                          timeout=600, cwd=ROOT, env={**os.environ, "MUJOCO_GL": "egl"})
+    done = cli_in_process("run", str(USER_LAW), "--backend", "kinematic", "--no-video", "--duration", "0.2",
+                          "--out", str(out), cwd=ROOT)
     assert done.returncode == 0, done.stderr
     config = json.loads((out / "config.json").read_text())
     assert json.dumps(config).count("rolls_in_python.py:RollsOnly") >= 1
