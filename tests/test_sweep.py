@@ -248,10 +248,10 @@ def test_sigterm_keeps_finished_rows_and_the_rerun_resumes(local_ray, tmp_path: 
     assert all(r["status"] == "ok" for r in rows)
 
 
-def test_quiet_sweep_prints_nothing_on_stderr_and_progress_goes_to_stderr(tmp_path: Path) -> None:
-    """``--quiet``: no progress line and none of Ray's INFO lines (a local instance is started for it); without
-    it the progress lines are on stderr, the summary and the table on stdout (the rerun skips the point, so it
-    starts no Ray)."""
+def test_quiet_sweep_prints_nothing_on_stderr_and_progress_goes_to_stderr(tmp_path: Path, cli_in_process) -> None:
+    """``--quiet``: no progress line and none of Ray's INFO lines (a local instance is started for it, in a new
+    interpreter); without it the progress lines are on stderr, the summary and the table on stdout (the rerun
+    skips the point, so it starts no Ray: run in this process, snake.cli.main)."""
     pytest.importorskip("ray")
     spec_file = tmp_path / "spec.toml"
     spec_file.write_text('base = "fig9"\nbackend = "kinematic"\nduration = 0.3\n[grid]\ncontroller.eps = [0.05]\n')
@@ -262,7 +262,7 @@ def test_quiet_sweep_prints_nothing_on_stderr_and_progress_goes_to_stderr(tmp_pa
     quiet = subprocess.run([*command, "--quiet"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert quiet.returncode == 0 and quiet.stderr == "", quiet.stderr
     assert quiet.stdout.startswith("ran 1 points (1 ok, 0 failed, 0 diverged)"), quiet.stdout
-    again = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    again = cli_in_process(*command[3:], cwd=ROOT)
     assert again.returncode == 0, again.stderr
     assert re.fullmatch(r"sweep fig9 \(kinematic\): 1 points, 1 already in .*results\.csv \(skipped\), 0 to run: "
                         r"about 0 steps, [\d.]+ MB of disk\n", again.stderr), again.stderr
