@@ -52,15 +52,18 @@ def test_compiled_rollout_is_bit_identical_to_the_python_loop(name, bare):
 
 
 def test_batched_rollouts_equal_single_rollouts_on_two_workers():
-    """Three runs that differ in initial shape, gain and law option, batched on 2 threads, each equal to the
-    bit to its own simulate()."""
+    """Three runs that differ in initial shape, gain and law option, and one of another law (fig12's grouped
+    alternation on fig9's six units: a second compiled loop in the same call), batched on 2 threads, each equal
+    to the bit to its own simulate(). The other law is the one test_batched_grouped_rollouts_keep_their_switch_times
+    batches too: one compiled batch loop (numba compiles it per law) serves both tests."""
     base = get_scenario("fig9").replace(duration=1.0)
     variants = [
         base,
         base.replace(phi0=tuple(0.9 * p for p in base.phi0), gain=(2.0, 1.0, 0.5)),
         base.replace(controller=base.controller.__class__(
             law="composite", options=(("configuration_rows", (2, 4, 5)), ("eps", 0.1), ("xi", 1.0)))),
-        get_scenario("fig11").replace(duration=1.0),
+        base.replace(controller=base.controller.__class__(
+            law="grouped", options=(("groups", ((1, 3, 5), (2, 4, 6))), ("threshold", 0.001)))),
     ]
     singles = [simulate(s, make_backend("kinematic", s), progress=False) for s in variants]
     laws, states = [], []
