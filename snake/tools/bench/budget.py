@@ -34,6 +34,10 @@ class Budget:
     batch_s: float  # simulated s of each batched rollout
     jit_s: float  # simulated s of the fig9 run timed for cold and warm start
     jit_after_compile: bool = False  # also time the first run after `python -m snake compile` (~45 s more)
+    # the cold start's JIT cache: "empty" (a cold start: the fig9 path compiles, ~60 s on a loaded 2-core machine)
+    # or "copy" (smoke: a copy of this clone's cache, so the section's two processes and its rows run without the
+    # compile; its jit_cold_start_s is then no cold start)
+    jit_cold_cache: str = "empty"
     cli_s: tuple[float, float]  # simulated s of the short and long `run fig9` timed end to end through the CLI
     cli_repeats: int  # 0: the section is skipped (smoke); quick: 2 pairs of new processes, ~60 s
 
@@ -48,8 +52,8 @@ BUDGETS = {
     "smoke": Budget(repeats=1, bare_units=(6, 9), bare_rollers=(8,), bare_steps=20, closed_loop_s=0.3,
                     ideal_units=(6, 20, 50), ideal_s=0.2, controller_units=(6, 50), controller_calls=10,
                     render_s=0.2, render_parallel_s=0.0, rollout_tasks=2, rollout_task_s=0.2, bare_rollout_batch=2, bare_rollout_steps=50,
-                    memory_s=0.5, memory_video_s=0.2, batch_runs=2, batch_s=0.5, jit_s=0.1, cli_s=(1.0, 11.0),
-                    cli_repeats=0),
+                    memory_s=0.5, memory_video_s=0.2, batch_runs=2, batch_s=0.5, jit_s=0.1, jit_cold_cache="copy",
+                    cli_s=(1.0, 11.0), cli_repeats=0),
     "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=10.0, controller_calls=1000,
                    render_s=4.0, render_parallel_s=20.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
                    bare_rollout_steps=1000, memory_s=60.0, memory_video_s=60.0, batch_runs=8, batch_s=20.0,

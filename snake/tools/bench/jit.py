@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -29,10 +30,11 @@ print(json.dumps({{"import_s": t1 - t0, "first_run_s": t2 - t1, "first_run_cpu_s
 
 
 def bench_jit_start(budget: Budget) -> tuple[list[dict], float, float, float | None]:
-    """Cold (empty JIT cache) and warm (cache written by the cold one) start, each in a new process: the import
-    and the first fig9 run of budget.jit_s simulated s. With budget.jit_after_compile, also the README install's
-    way: ``python -m snake compile`` into another empty cache, then the first run in a new process. Returns
-    rows, cold, warm and after-compile first-run s (None where not measured)."""
+    """Cold (empty JIT cache; budget.jit_cold_cache "copy": a copy of this clone's) and warm (cache written by the
+    cold one) start, each in a new process: the import and the first fig9 run of budget.jit_s simulated s. With
+    budget.jit_after_compile, also the README install's way: ``python -m snake compile`` into another empty cache,
+    then the first run in a new process. Returns rows, cold, warm and after-compile first-run s (None where not
+    measured)."""
     code = _JIT_CHILD.format(duration=budget.jit_s)
 
     def child(env: dict) -> dict:
@@ -44,6 +46,12 @@ def bench_jit_start(budget: Budget) -> tuple[list[dict], float, float, float | N
     results = {}
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR_BASE": cache}
+        if budget.jit_cold_cache == "copy":
+            # (the module, not its name imported: the cache digest's scan, snake.core.jit.kernel_modules, would
+            # count this module as one that defines kernels)
+            from snake.core import jit as kernels
+
+            shutil.copytree(kernels.CACHE_DIR, os.path.join(cache, os.path.basename(kernels.CACHE_DIR)))
         for kind in ("cold", "warm"):
             results[kind] = child(env)
     if budget.jit_after_compile:
@@ -56,7 +64,8 @@ def bench_jit_start(budget: Budget) -> tuple[list[dict], float, float, float | N
             results["after_compile"] = child(env)
     rows = []
     case = f"new process, fig9 ideal run of {budget.jit_s:g} s"
-    labels = {"cold": "empty JIT cache", "warm": "JIT cache filled by the cold run",
+    cold = "empty JIT cache" if budget.jit_cold_cache == "empty" else "JIT cache copied from this clone's"
+    labels = {"cold": cold, "warm": "JIT cache filled by the cold run",
               "after_compile": "after `python -m snake compile` (README install)"}
     for kind, r in results.items():
         label = labels[kind]
