@@ -82,6 +82,9 @@ def test_mujoco_log_fields_and_shapes():
 
 
 def test_cli_both_backends_smoke(tmp_path):
+    """The run's logs, figures and comparison from a new interpreter, and the refusal to overwrite them. No videos:
+    the same command with videos, and their frames, is tests/test_scenario_video.py's run_dir (the default
+    640 x 480 size: tests/test_video.py)."""
     out = tmp_path / "fig9"
     cmd = [
         sys.executable,
@@ -92,10 +95,11 @@ def test_cli_both_backends_smoke(tmp_path):
         "--backend",
         "both",
         "--duration",
-        "2",
+        "1",
         "--out",
         str(out),
         "--quiet",
+        "--no-video",
     ]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     for name in (
@@ -109,7 +113,7 @@ def test_cli_both_backends_smoke(tmp_path):
     ):
         assert (out / name).stat().st_size > 0, name
     metrics = json.loads((out / "comparison.json").read_text())
-    assert metrics["samples"] == 201
+    assert metrics["samples"] == 101  # 1 s / 0.01 s + 1
     again = subprocess.run(cmd, capture_output=True, text=True)  # would overwrite: refused without --force
     assert again.returncode == 2 and "--force" in again.stderr
 
