@@ -2,8 +2,6 @@
 with D = B (Fig. 7's law) and the serpenoid gait (controllers.serpenoid)."""
 
 import math
-import subprocess
-import sys
 from dataclasses import replace
 
 import mujoco
@@ -303,11 +301,11 @@ def test_serpenoid_makes_progress_on_mujoco_with_little_lateral_slip():
     np.testing.assert_array_equal(log["u_applied"][:, N:], 0.0)
 
 
-def test_cli_runs_fig7_wheeled_on_both_backends(tmp_path):
+def test_cli_runs_fig7_wheeled_on_both_backends(tmp_path, cli_in_process):
+    """``python -m snake run --robot wheeled`` in this process (snake.cli.main)."""
     out = tmp_path / "run"
-    proc = subprocess.run(
-        [sys.executable, "-m", "snake", "run", "fig7", "--robot", "wheeled", "--backend", "both", "--duration",
-         "2", "--no-video", "--out", str(out), "--quiet"], capture_output=True, text=True)
+    proc = cli_in_process("run", "fig7", "--robot", "wheeled", "--backend", "both", "--duration", "2", "--no-video",
+                          "--out", str(out), "--quiet")
     assert proc.returncode == 0, proc.stderr
     from snake.run.runner import load_config
 
@@ -316,10 +314,9 @@ def test_cli_runs_fig7_wheeled_on_both_backends(tmp_path):
     assert (out / "comparison.json").exists()
 
 
-def test_cli_bad_robot_is_one_line_and_exit_2(tmp_path):
-    proc = subprocess.run(
-        [sys.executable, "-m", "snake", "run", "fig7", "--robot", "x", "--duration", "0.1", "--no-video", "--out",
-         str(tmp_path / "bad")], capture_output=True, text=True)
+def test_cli_bad_robot_is_one_line_and_exit_2(tmp_path, cli_in_process):
+    proc = cli_in_process("run", "fig7", "--robot", "x", "--duration", "0.1", "--no-video", "--out",
+                          str(tmp_path / "bad"))
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "robot" in lines[0] and "'wheeled'" in lines[0], proc.stderr
