@@ -5,8 +5,6 @@ same physics on a flat floor with gravity turned, and the command line's terrain
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import mujoco
 import numpy as np
@@ -299,27 +297,24 @@ def test_flat_terrain_builds_the_same_model_xml():
 
 
 # ------------------------------------------------------------------------------------------ command line
-def _snake(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "snake", *args], capture_output=True, text=True, timeout=600,
-                          cwd=cwd)
-
-
-def test_kinematic_backend_with_terrain_is_one_line_and_exit_2(tmp_path):
-    done = _snake("run", "fig9", "--backend", "both", "--terrain", "slope:5", "--out", str(tmp_path / "o"),
+def test_kinematic_backend_with_terrain_is_one_line_and_exit_2(tmp_path, cli_in_process):
+    """In this process (snake.cli.main): a refused run's exit status from a new interpreter is
+    tests/test_robustness.py::test_unwritable_output_directory's."""
+    done = cli_in_process("run", "fig9", "--backend", "both", "--terrain", "slope:5", "--out", str(tmp_path / "o"),
                   "--no-video")
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
         "error: the kinematic backend models flat ground only; terrain 'slope:5' needs --backend mujoco"
     ]
     assert not (tmp_path / "o").exists()
-    bad = _snake("run", "fig9", "--backend", "mujoco", "--terrain", "slope:abc", "--out", str(tmp_path / "o"))
+    bad = cli_in_process("run", "fig9", "--backend", "mujoco", "--terrain", "slope:abc", "--out", str(tmp_path / "o"))
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "DEG" in bad.stderr
 
 
-def test_mujoco_run_with_terrain_and_a_scenario_file_with_terrain(tmp_path):
+def test_mujoco_run_with_terrain_and_a_scenario_file_with_terrain(tmp_path, cli_in_process):
     import json
 
-    done = _snake("run", "fig9", "--backend", "mujoco", "--terrain", "rough:0.01", "--duration", "0.1",
+    done = cli_in_process("run", "fig9", "--backend", "mujoco", "--terrain", "rough:0.01", "--duration", "0.1",
                   "--no-video", "--quiet", "--out", str(tmp_path / "a"))
     assert done.returncode == 0, done.stderr
     config = json.loads((tmp_path / "a" / "config.json").read_text())
@@ -329,7 +324,8 @@ def test_mujoco_run_with_terrain_and_a_scenario_file_with_terrain(tmp_path):
     assert load_config(tmp_path / "a")[1].terrain == "rough:0.01:0.2:0"
     scenario = tmp_path / "steps.toml"
     scenario.write_text('base = "fig9"\nduration = 0.1\n[model]\nterrain = "steps:0.01"\n')
-    done = _snake("run", str(scenario), "--backend", "mujoco", "--no-video", "--quiet", "--out", str(tmp_path / "b"))
+    done = cli_in_process("run", str(scenario), "--backend", "mujoco", "--no-video", "--quiet", "--out",
+                          str(tmp_path / "b"))
     assert done.returncode == 0, done.stderr
     assert json.loads((tmp_path / "b" / "config.json").read_text())["model"]["terrain"] == "steps:0.01"
 
