@@ -210,9 +210,13 @@ def test_cli_refuses_to_overwrite_without_force(tiny_study, capsys):
 
 
 def test_cli_overwrites_with_force(tiny_study):
+    """One of TINY's runs (the overwrite does not depend on how many): study.json is rewritten, with that run."""
     before = (tiny_study / "study.json").stat().st_mtime_ns
-    assert main([*TINY, "--out", str(tiny_study), "--force"]) == 0
+    one = ["terrain-study", "--duration", "1", "--terrains", "flat", "--cases", "omni-composite", "--quiet"]
+    assert main([*one, "--out", str(tiny_study), "--force"]) == 0
     assert (tiny_study / "study.json").stat().st_mtime_ns > before
+    runs = json.loads((tiny_study / "study.json").read_text())["runs"]
+    assert [(r["case"], r["terrain"]) for r in runs] == [("omni-composite", "flat")]
 
 
 @pytest.mark.parametrize("argument, value, message", [
