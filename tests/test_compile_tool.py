@@ -30,13 +30,14 @@ def test_every_law_is_compiled_from_its_own_declaration():
 
 
 def test_bad_jobs_is_one_line_and_exit_2():
+    """In a new interpreter: the command's exit status seen from outside."""
     done = subprocess.run([sys.executable, "-m", "snake", "compile", "--jobs", "0"], capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 2
     assert len(done.stderr.strip().splitlines()) == 1 and "--jobs" in done.stderr
 
 
-def test_scenario_option_picks_the_loops_a_run_of_that_scenario_takes():
+def test_scenario_option_picks_the_loops_a_run_of_that_scenario_takes(cli_in_process):
     """`--scenario fig9` (the README's main job) compiles fig9's ideal and MuJoCo loops at its own size, not the
     larger snake or the batched loop of the same law; an unknown name is a one-line error."""
     chosen = compile_tool.paths_of(("fig9",))
@@ -44,7 +45,6 @@ def test_scenario_option_picks_the_loops_a_run_of_that_scenario_takes():
                                      compile_tool.CompiledPath("mujoco", "fig9")])
     assert set(chosen) < set(compile_tool.compile_paths())
     assert compile_tool.paths_of(None) == compile_tool.compile_paths()
-    done = subprocess.run([sys.executable, "-m", "snake", "compile", "--scenario", "fig99"], capture_output=True,
-                          text=True, timeout=300)
+    done = cli_in_process("compile", "--scenario", "fig99")  # in this process (snake.cli.main)
     assert done.returncode == 2
     assert len(done.stderr.strip().splitlines()) == 1 and "fig99" in done.stderr

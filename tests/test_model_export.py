@@ -17,7 +17,6 @@ from snake.model.builder import build_model
 from snake.tools.export import (
     EXPORTED_MODELS,
     PAPER_MODELS,
-    docs_tables,
     export_models,
     generated_block,
     robot_filename,
@@ -64,9 +63,17 @@ def test_scene_file_includes_robot_and_compiles_to_the_builders_model(params):
     assert from_file.camera(names.TRACK_CAMERA).id >= 0
 
 
-def test_export_is_deterministic_and_writes_the_documented_files(tmp_path):
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """One export_models into a new folder (its docs/model.md created with just the generated block): (folder,
+    written paths). Shared: the docs tables cost ~15 s each (the bend range by search)."""
+    root = tmp_path_factory.mktemp("export")
+    return root, export_models(root / "models", docs_path=root / "docs" / "model.md")
+
+
+def test_export_is_deterministic_and_writes_the_documented_files(exported):
+    tmp_path, first = exported
     docs = tmp_path / "docs" / "model.md"
-    first = export_models(tmp_path / "models", docs_path=docs)
     content = {p: p.read_bytes() for p in first}
     second = export_models(tmp_path / "models", docs_path=docs)
     assert first == second
@@ -81,8 +88,11 @@ def test_export_is_deterministic_and_writes_the_documented_files(tmp_path):
         ).read_text()
 
 
-def test_docs_tables_are_generated_from_the_compiled_model():
-    assert generated_block(DOCS.read_text()) == docs_tables(PAPER_MODELS[0])
+def test_docs_tables_are_generated_from_the_compiled_model(exported):
+    """The committed block is the generator's (snake.tools.export.docs_tables of the paper's model, which
+    export_models wrote between the markers of a new docs file)."""
+    tmp_path, _ = exported
+    assert generated_block(DOCS.read_text()) == generated_block((tmp_path / "docs" / "model.md").read_text())
 
 
 def test_docs_joint_table_lists_every_non_roller_joint_with_its_range():
