@@ -24,9 +24,19 @@ def snake_cli(*args, check=True):
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
+    """The run, by ``python -m snake run`` in this process (snake.cli.main; the SIGTERM handler it installs put
+    back): the tools below are the commands run in new interpreters."""
+    import signal
+
+    from snake.cli import main
+
     out = tmp_path_factory.mktemp("cli") / "fig9"
-    snake_cli("run", "fig9", "--backend", "both", "--duration", str(DURATION_S), "--timestep", str(TIMESTEP_S),
-              "--out", str(out), "--no-video", "--quiet")
+    previous = signal.getsignal(signal.SIGTERM)
+    try:
+        assert main(["run", "fig9", "--backend", "both", "--duration", str(DURATION_S), "--timestep",
+                     str(TIMESTEP_S), "--out", str(out), "--no-video", "--quiet"]) == 0
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return out
 
 
@@ -58,10 +68,11 @@ def test_compare_rebuilds_the_comparison_from_the_logs(run_dir):
     assert printed["head_deviation_max_m"] == pytest.approx(deviation.max(), rel=1e-12)
 
 
-def test_compare_of_a_directory_without_logs_fails_with_one_line(tmp_path):
-    proc = snake_cli("compare", str(tmp_path), check=False)
+def test_compare_of_a_directory_without_logs_fails_with_one_line(tmp_path, cli_in_process):
+    proc = cli_in_process("compare", str(tmp_path))  # in this process: compare's own test runs in a new one
     assert proc.returncode != 0
     assert "config.json not found" in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
 
 
 def test_convergence_reruns_mujoco_at_half_the_timestep(run_dir):
