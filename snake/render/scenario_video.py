@@ -92,9 +92,10 @@ def planar_qpos(model, params: ModelParams, log: dict[str, np.ndarray], indices:
 
 #: Frames per segment of a run's video: each segment is rendered and encoded by itself (in whichever process is
 #: free) and the segments are joined without re-encoding (snake.render.video.concat_videos). Fixed, so a video's
-#: bytes do not depend on how many processes drew it; 150 frames (5 s at 30 fps) keep both cores busy to the end
-#: of the main job's two 1800-frame videos at a ~2 % larger file than one encode (docs/video.md).
-SEGMENT_FRAMES = 150
+#: bytes do not depend on how many processes drew it. 450 frames (15 s at 30 fps): a segment costs ~0.6 s of
+#: start-up (GL context, renderer, encoder), and the main job's two 1800-frame videos make 8 segments, 4 rounds
+#: of 2 on 2 cores (docs/video.md).
+SEGMENT_FRAMES = 450
 
 _VIDEO_FIELDS = {"mujoco": ("t", "qpos", "phi", "limit_saturated"),
                  "kinematic": ("t", "omega", "phi", "gamma", "limit_saturated")}

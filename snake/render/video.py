@@ -588,8 +588,10 @@ def iter_frames(
 
     # Rendering works on a copy: the offscreen buffer must hold the frame size and MSAA is set per context.
     render_model = copy.deepcopy(model)
-    render_model.vis.global_.offwidth = max(render_model.vis.global_.offwidth, options.width)
-    render_model.vis.global_.offheight = max(render_model.vis.global_.offheight, options.height)
+    # the offscreen buffer exactly the frame's size: a larger one (the snake's models ask for 1280x720) is cleared
+    # whole every frame, 3x the pixels, for nothing (the frame is the viewport's width x height either way)
+    render_model.vis.global_.offwidth = options.width
+    render_model.vis.global_.offheight = options.height
     render_model.vis.quality.offsamples = options.msaa_samples
     if options.numslices is not None:
         render_model.vis.quality.numslices = options.numslices

@@ -56,7 +56,9 @@ class WorkerPool:
         if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
             raise ValueError(f"WorkerPool: workers={workers!r}: need an integer >= 1")
         ctx = multiprocessing.get_context("spawn")
-        self._queue = ctx.SimpleQueue()
+        # a Queue, not a SimpleQueue: put() hands the job to a feeder thread and returns at once, so submitting
+        # never waits for a process to take a job (a SimpleQueue's put blocks once the pipe's 64 kB are full)
+        self._queue = ctx.Queue()
         self._done = ctx.Array("q", workers, lock=False)  # items done by each process, over all its jobs
         self._names: list[str] = []
         self._results: dict[int, Any] = {}
@@ -132,6 +134,7 @@ class WorkerPool:
             for _ in started:
                 self._queue.put(None)
         else:
+            self._queue.cancel_join_thread()  # jobs no process will take are dropped, not waited for
             for proc in started:
                 if proc.is_alive():
                     proc.terminate()  # SIGTERM: its KeyboardInterrupt removes its temporary files
@@ -143,6 +146,7 @@ class WorkerPool:
         for receive in self._receivers:
             receive.close()
         self._receivers.clear()
+        self._queue.close()
 
 
 def run_in_processes(
