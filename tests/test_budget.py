@@ -200,10 +200,9 @@ def test_sweep_without_ray_says_what_to_install(tmp_path, cli_in_process, monkey
     assert result.returncode == 2 and not (tmp_path / "sw").exists()
 
 
-def test_env_view_without_dm_control_says_what_to_install():
-    code = ("import sys; sys.modules['dm_control'] = None; from snake.cli import main; "
-            "sys.exit(main(sys.argv[1:]))")  # as if the env extra were not installed (the main job's lock)
-    result = cli("env-view", "fig9", "--headless", code=code)
+def test_env_view_without_dm_control_says_what_to_install(cli_in_process, monkeypatch):
+    monkeypatch.setitem(sys.modules, "dm_control", None)  # as if the env extra were not installed (run.lock)
+    result = cli_in_process("env-view", "fig9", "--headless")
     assert one_error_line(result) == ('error: python -m snake env-view needs dm_control, which is not installed: '
                                       'pip install "omnisnake[env]"')
     assert result.returncode == 2
