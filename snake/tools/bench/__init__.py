@@ -35,9 +35,12 @@ Sections (``rows[i]["section"]``):
   ``constraint_matrices`` (eq. 6, A and B) and its derivatives, per call, for n = 6 ... 50.
 * ``render``: :func:`snake.render.video.render_trajectory` of a MuJoCo fig9 log at 640x480 and 1280x720 (default
   VideoOptions): total fps, and ms/frame of rendering and of encoding (blocked time, and the encoder's CPU).
-* ``render_parallel``: the main job's two fig9 videos rendered at once, one process each
+* ``render_parallel``: the main job's two fig9 videos rendered at once, in segments on one process per core
   (:func:`snake.render.scenario_video.render_run_videos`, default VideoOptions, 640x480): frames/s in total,
   steady (each video's own rate, summed) and with the processes' start-up.
+* ``main_job`` (``--main-job`` only): :func:`~snake.tools.bench.main_job.bench_main_job`, the README's main job
+  timed whole in a new process (wall, CPU, each video's frames and size, the videos' rate in total) and, with
+  ``--fresh-clone``, the README's main-job line verbatim in a fresh clone.
 * ``rollout``: a batch of independent rollouts on 1 and 2 workers. Our closed loop is Python (the controller
   reads the state every control step), which ``mujoco.rollout`` (open-loop controls) cannot run, so the sweep
   runs as a process pool of closed-loop runs; a bare ``mujoco.rollout`` row (open loop, zero ctrl) is the
