@@ -1,6 +1,6 @@
 """Section ``render_parallel``: the main job's two videos at once, as ``python -m snake run fig9 --backend both``
-renders them (:func:`snake.render.scenario_video.render_run_videos`, one process per video, default
-VideoOptions at 640x480): frames/s in total over both videos.
+renders them (:func:`snake.render.scenario_video.render_run_videos`: segments on one render process per core,
+default VideoOptions at 640x480): frames/s in total over both videos.
 
 Two totals: ``steady``, the sum over the videos of each one's frames per second of its own render (what the
 1800-frame videos of the main job run at), and ``with start-up``, all frames over the parent's wall time,
@@ -48,7 +48,7 @@ def bench_render_parallel(budget: Budget) -> tuple[list[dict], float | None]:
             render_ms.append(statistics.mean(s.render_ms_per_frame for s in stats.values()))
     n = next(iter(stats.values())).frames
     case = (f"fig9 kinematic.mp4 + mujoco.mp4 at once, {n} frames each at {options.width}x{options.height} "
-            f"(one process per video, default VideoOptions)")
+            f"(segments on one process per core, default VideoOptions)")
     common = {"width": options.width, "height": options.height, "frames_per_video": n, "videos": len(stats)}
     rows = [make_row("render_parallel", case, "frames/s in total, steady (both videos)", "fps", steady, **common),
             make_row("render_parallel", case, "frames/s in total, with start-up", "fps", started, **common),
