@@ -243,7 +243,11 @@ class RunVideos:
         self._videos: dict[str, tuple[list[int], list[Path], int, float]] = {}  # slots, parts, frames, t0
         self._serial: list[tuple] = []
         self._tmp = Path(tempfile.mkdtemp(prefix=".videos-", dir=self.out_dir))
-        self._pool = WorkerPool(self.workers, env=worker_env(self.workers)) if self.workers > 1 else None
+        try:
+            self._pool = WorkerPool(self.workers, env=worker_env(self.workers)) if self.workers > 1 else None
+        except BaseException:  # no context manager yet to clean up after us
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            raise
 
     def __enter__(self) -> RunVideos:
         return self
