@@ -44,7 +44,7 @@ from controllers.base import (ControlInfo, Geometry, SolveSettings, TargetPath, 
                               resolve_with_common, tracking_kernel)
 from controllers.limits import LimitSettings
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.lifted import constraint_matrices_lifted_kernel
+from snake.core.lifted import constraint_matrices_anchored_kernel
 from snake.core.linalg import all_finite, gram_det3
 from snake.core.targets import LineTarget
 
@@ -169,7 +169,7 @@ class PythonLawController:
         rate = np.ascontiguousarray(rate, dtype=np.float64)
         if not (all_finite(lift) and all_finite(rate)):
             raise LawFailed(f"law {self.source}.lift returned a non-finite lift or rate at t = {t:.6g} s")
-        return lift, rate, lifted.astype(bool)
+        return lift, rate, np.ascontiguousarray(lifted, dtype=np.bool_)
 
     def _law_input(self, t: float, omega: np.ndarray, phi: np.ndarray, gamma: np.ndarray) -> LawInput:
         n = self.n_units
@@ -186,7 +186,8 @@ class PythonLawController:
             A, B = constraint_matrices_kernel(float(omega[2]), phi, self.geometry.half_length)
             L = None
         else:
-            A, B, L = constraint_matrices_lifted_kernel(float(omega[2]), phi, lift[0], self.geometry.half_length)
+            A, B, L = constraint_matrices_anchored_kernel(float(omega[2]), phi, lift[0], lift[2],
+                                                          self.geometry.half_length)
         return LawInput(t=float(t), omega=omega, omega_d=omega_d, omegadot_d=omegadot_d, v=v, phi=phi,
                         gamma=np.ascontiguousarray(gamma, dtype=np.float64), A=A, B=B,
                         R=float(self.geometry.roll_radius), l=float(self.geometry.half_length), K=self.gain,

@@ -30,7 +30,7 @@ import numpy as np
 
 from snake.core.jit import njit
 from snake.core.kinematics import joint_angles_kernel
-from snake.core.lifted import joint_angles_lifted_kernel
+from snake.core.lifted import joint_angles_anchored_kernel
 from snake.model.bend_range import collision_free_range
 from snake.model.coupling import actuator_targets_kernel, coupling_matrix
 from snake.model.params import ModelParams
@@ -94,15 +94,16 @@ def servo_step_kernel(phi_d: np.ndarray, rho_d: np.ndarray, u: np.ndarray, q_mea
 
 @njit
 def servo_step_lifted_kernel(phi_d: np.ndarray, rho_d: np.ndarray, u: np.ndarray, lift: np.ndarray,
-                             lift_rate: np.ndarray, q_measured: np.ndarray, h: float, gain: float, phi_limit: float,
-                             shell: bool, C: np.ndarray):
+                             lift_rate: np.ndarray, lifted: np.ndarray, q_measured: np.ndarray, h: float, gain: float,
+                             phi_limit: float, shell: bool, C: np.ndarray):
     """:func:`servo_step_kernel` of the omni robot with lifted units (a lifting law, docs/sinus-lifting.md): the
     joint targets are eq. (2')-(3')'s chained decoupling with the relative lifts (snake.core.lifted.
-    joint_angles_lifted_kernel), lift (n,) rad at t and lift + h lift_rate at t + h (the law's lifts are a
-    function of time: its rate is held over the step as u is); otherwise the same step. Returns (phi_d (n,),
-    rho_d (n,), ctrl (n, 3) rad/s)."""
+    joint_angles_anchored_kernel: the chain anchored at its first grounded unit of lifted (n,) bool, so a lifted
+    head pitches about joint 1 while that unit stays flat), lift (n,) rad at t and lift + h lift_rate at t + h
+    (the law's lifts are a function of time: its rate is held over the step as u is); otherwise the same step.
+    Returns (phi_d (n,), rho_d (n,), ctrl (n, 3) rad/s)."""
     n = phi_d.shape[0]
-    now = joint_angles_lifted_kernel(phi_d, lift, rho_d, shell)
+    now = joint_angles_anchored_kernel(phi_d, lift, lifted, rho_d, shell)
     new_phi = np.empty(n)
     new_rho = np.empty(n)
     new_lift = np.empty(n)
@@ -110,7 +111,7 @@ def servo_step_lifted_kernel(phi_d: np.ndarray, rho_d: np.ndarray, u: np.ndarray
         new_phi[i] = min(max(phi_d[i] + h * u[i], -phi_limit), phi_limit)
         new_rho[i] = rho_d[i] + h * u[n + i]
         new_lift[i] = lift[i] + h * lift_rate[i]
-    feedforward = (joint_angles_lifted_kernel(new_phi, new_lift, new_rho, shell) - now) / h
+    feedforward = (joint_angles_anchored_kernel(new_phi, new_lift, lifted, new_rho, shell) - now) / h
     return new_phi, new_rho, actuator_targets_kernel(feedforward + gain * (now - q_measured), C)
 
 
@@ -153,17 +154,19 @@ class JointServo:
                            self.wheeled, self._coupling)
 
     def step(self, u: np.ndarray, q_measured: np.ndarray, lift: np.ndarray | None = None,
-             lift_rate: np.ndarray | None = None) -> np.ndarray:
+             lift_rate: np.ndarray | None = None, lifted: np.ndarray | None = None) -> np.ndarray:
         """Advance the desired state by one control step of u (2n,) rad/s and return the motor ctrl (n, 3)
         rad/s for that step (module docstring). q_measured: (n, 3) rad joint angles (roll, pitch, yaw); wheeled:
         (n, 1) yaw, ctrl (n, 1), gammadot ignored. lift, lift_rate: a lifting law's relative lifts (n,) rad at
-        the step's start and their rates (n,) rad/s (:func:`servo_step_lifted_kernel`); None: planar."""
+        the step's start and their rates (n,) rad/s, lifted (n,) bool the units off the ground (None: none;
+        :func:`servo_step_lifted_kernel`); lift None: planar."""
         if lift is not None:
             if self.wheeled:
                 raise ValueError("the wheeled robot has no pitch joints: a lifting law needs the omni robot")
             self.phi_desired, self.rho_desired, ctrl = servo_step_lifted_kernel(
                 self.phi_desired, self.rho_desired, np.ascontiguousarray(u, dtype=np.float64),
                 np.ascontiguousarray(lift, dtype=np.float64), np.ascontiguousarray(lift_rate, dtype=np.float64),
+                np.zeros(len(lift), dtype=np.bool_) if lifted is None else np.ascontiguousarray(lifted, dtype=np.bool_),
                 np.ascontiguousarray(q_measured, dtype=np.float64), self.control_dt, self.position_gain,
                 self.phi_limit, self.layout == "shell", self._coupling)
             return ctrl

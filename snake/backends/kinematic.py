@@ -26,7 +26,7 @@ from controllers.base import Controller, SolveSettings
 from snake.backends.base import Backend, PlanarState, StepRecord
 from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_kernel
-from snake.core.lifted import constraint_matrices_lifted_kernel
+from snake.core.lifted import constraint_matrices_anchored_kernel
 from snake.core.linalg import damped_pinv_from_svd, jacobi_rows, transpose
 
 __all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel",
@@ -192,15 +192,17 @@ def lifted_model_derivative(q: np.ndarray, u: np.ndarray, lift: np.ndarray, lift
 
         A_G omegadot = D_G u + L_G liftdot     (G: the grounded units, ~lifted),
 
-    A, B, L of eq. (6') built here from the state q (3 + 2n,), the relative lifts lift (n,) rad and l [m]
+    A, B, L of eq. (6') built here from the state q (3 + 2n,), the relative lifts lift (n,) rad and l [m], the
+    chain anchored at its first grounded unit (a lifted head: snake.core.lifted.constraint_matrices_anchored_kernel)
     (never the law's own matrices: the model checks the law), solved for omegadot by the planar head solve
     (:func:`head_velocity_det_kernel`, its normal equations or damped SVD, on the grounded rows: the right side
     y = D_G u + L_G liftdot is passed as its u2 with B = 0 and R = 1). u: (2n,) rad/s; lift_rate: (n,) rad/s;
     lifted: (n,) bool; R: m. Returns (qdot [omegadot, u] (3 + 2n,), residual |A_G omegadot - y| m/s,
     det(A_G^T A_G) m^2, damped head solve)."""
     n = u.size // 2
-    A, B, L = constraint_matrices_lifted_kernel(float(q[2]), np.ascontiguousarray(q[3:3 + n]), lift, l)
-    rows = np.flatnonzero(~np.asarray(lifted, dtype=bool))
+    lifted = np.ascontiguousarray(lifted, dtype=np.bool_)
+    A, B, L = constraint_matrices_anchored_kernel(float(q[2]), np.ascontiguousarray(q[3:3 + n]), lift, lifted, l)
+    rows = np.flatnonzero(~lifted)
     y = B[rows] @ u[:n] + R * u[n + rows] + L[rows] @ lift_rate
     k = rows.size
     omegadot, residual, damped, det = head_velocity_det_kernel(

@@ -278,8 +278,8 @@ class MujocoBackend(Backend):
         m, d = self.model, self.data
         # a lifting law's lifts at t (None for a planar law, or without a controller): the servo realises them
         info = getattr(controller, "info", None)
-        lift, lift_rate = (info.lift, info.lift_rate) if info is not None else (None, None)
-        d.ctrl[self._actuators] = self.servo.step(u, d.qpos[self._qpos_adr], lift, lift_rate)
+        lift, lift_rate, lifted = (info.lift, info.lift_rate, info.lifted) if info is not None else (None,) * 3
+        d.ctrl[self._actuators] = self.servo.step(u, d.qpos[self._qpos_adr], lift, lift_rate, lifted)
         # one call for the control step's physics steps (nothing reads the substeps); angles are unwrapped once
         # per control step (_read): a unit turns by <= ctrl_limit * control_dt (0.05 rad by default), far below pi
         mujoco.mj_step(m, d, nstep=self.substeps)

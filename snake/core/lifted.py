@@ -16,6 +16,12 @@ rolls, ``l`` half the unit length, ``R`` the roll radius), plus
   ``Rz(psi_i - pi/2) Ry(rho_i)``.
 * ``lifted: (n,) bool``: units off the ground. A lifted unit has no no-slip constraint, so its row of
   eq. (5)-(7) goes (the head, which has no roll DOF, never had one).
+* **The head lifted** (docs/sinus-lifting.md, "The head over a step"): the grounded units lie flat, so the chain
+  is anchored at the first grounded unit a. Where its summed lift ``Lambda_a = sum_{k<=a} lift_k`` is not 0 the
+  head's own axis leaves the ground plane: its elevation is ``lam_h = -Lambda_a`` and every elevation is
+  ``lam_i = Lambda_i + lam_h`` (:func:`head_elevation_kernel`; a nose-up head has lam_h < 0, its axis pointing
+  down towards the body). Where Lambda_a = 0 (every tent) the head is on the ground and the ``*_anchored``
+  kernels are the plain ones to the bit.
 
 Decision (``docs/sinus-lifting.md``): eq. (4)'s unit positions stay the *ground projections*, with the projected
 length of unit k shortened to ``2 l cos(lam_k)``; a changing lift therefore moves the grounded units downstream
@@ -48,8 +54,14 @@ __all__ = [
     "reduced_constraint_matrices",
     "reduced_drive_matrix",
     "tent_lift",
+    "head_elevation",
+    "front_lift",
     # compiled kernels
     "elevations_kernel",
+    "head_elevation_kernel",
+    "anchored_elevations_kernel",
+    "constraint_matrices_anchored_kernel",
+    "joint_angles_anchored_kernel",
     "relative_frame_kernel",
     "decouple_direction_scalar",
     "joint_total_roll_scalar",
@@ -81,6 +93,50 @@ def elevations(lift: np.ndarray) -> np.ndarray:
     """Elevations lam_i = sum_{k<=i} lift_k of the unit axes out of the ground plane. lift: (n,) rad.
     Returns lam: (n,) rad (the head's elevation is 0)."""
     return elevations_kernel(_as_float(lift))
+
+
+@njit
+def head_elevation_kernel(lift: np.ndarray, lifted: np.ndarray) -> tuple[float, int]:
+    """The head's elevation lam_h [rad] and the anchor unit a (0-based) of the chain (module docstring): a is
+    the first grounded unit (~lifted); where its summed lift Lambda_a = sum_{k<=a} lift_k is not 0 the head is
+    lifted and lam_h = -Lambda_a, so that unit a lies flat. Otherwise (the head on the ground, or no grounded
+    unit) (0.0, -1). lift: (n,) float64 rad; lifted: (n,) bool."""
+    acc = 0.0
+    for i in range(lift.size):
+        acc += lift[i]
+        if not lifted[i]:
+            if acc != 0.0:
+                return -acc, i
+            return 0.0, -1
+    return 0.0, -1
+
+
+@njit
+def anchored_elevations_kernel(lift: np.ndarray, lifted: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """(lam (n,) rad, lam_h rad, a): the elevations lam_i = Lambda_i + lam_h of the units in the chain anchored
+    at its first grounded unit a (:func:`head_elevation_kernel`; a = -1, lam_h = 0: :func:`elevations_kernel`).
+    Lambda_i + lam_h is formed in that order, so unit a and every flat unit behind it are exactly 0."""
+    lam = elevations_kernel(lift)
+    lam_h, anchor = head_elevation_kernel(lift, lifted)
+    if anchor >= 0:
+        for i in range(lam.size):
+            lam[i] = lam[i] + lam_h
+    return lam, lam_h, anchor
+
+
+def head_elevation(lift: np.ndarray, lifted: np.ndarray) -> tuple[float, int]:
+    """The head's elevation lam_h [rad] (< 0: nose up) and the anchor unit a (0-based; -1: the head is on the
+    ground) of the relative lifts lift (n,) rad with the units lifted (n,) bool off the ground
+    (:func:`head_elevation_kernel`)."""
+    lam_h, anchor = head_elevation_kernel(_as_float(lift), _as_mask(lifted, np.asarray(lift).size))
+    return float(lam_h), int(anchor)
+
+
+def _as_mask(lifted, n: int) -> np.ndarray:
+    mask = np.ascontiguousarray(lifted, dtype=np.bool_)
+    if mask.shape != (n,):
+        raise ValueError(f"lifted must be a (n,) = ({n},) bool mask, got shape {mask.shape}")
+    return mask
 
 
 @njit
@@ -196,12 +252,31 @@ def joint_angles_lifted_kernel(phi: np.ndarray, lift: np.ndarray, rho: np.ndarra
     yaw follow from Q_i e_y, its roll sigma_i from :func:`child_world_roll_lifted_scalar`, and the ring's roll
     hinge is rho_i - sigma_i. With every lift 0 both equal snake.core.kinematics.joint_angles_kernel to rounding.
     """
+    return _joint_angles_core(phi, elevations_kernel(lift), 0.0, rho, shell)
+
+
+@njit
+def joint_angles_anchored_kernel(phi: np.ndarray, lift: np.ndarray, lifted: np.ndarray, rho: np.ndarray,
+                                 shell: bool) -> np.ndarray:
+    """:func:`joint_angles_lifted_kernel` with the chain anchored at its first grounded unit (module docstring):
+    the head's axis has elevation lam_h = -Lambda_a and unit i lam_i = Lambda_i + lam_h, so joint 1 sees the
+    parent frame Rz(theta_h - pi/2) Rx(lam_h). lifted: (n,) bool; the rest as there. With the head on the ground
+    (Lambda_a = 0) it is :func:`joint_angles_lifted_kernel` to the bit."""
+    lam, lam_h, anchor = anchored_elevations_kernel(lift, lifted)
+    if anchor < 0:
+        return joint_angles_lifted_kernel(phi, lift, rho, shell)
+    return _joint_angles_core(phi, lam, lam_h, rho, shell)
+
+
+@njit
+def _joint_angles_core(phi: np.ndarray, lams: np.ndarray, lam_h: float, rho: np.ndarray, shell: bool) -> np.ndarray:
+    """Eq. (1)-(3) chained over the elevations lams (n,) rad of the units and lam_h rad of the head."""
     n = phi.size
     out = np.empty((n, 3))
-    lam_parent = 0.0
+    lam_parent = lam_h
     rho_parent = 0.0  # chain: the parent's world roll; shell: the parent spine's world roll
     for i in range(n):
-        lam = lam_parent + lift[i]
+        lam = lams[i]
         q = relative_frame_kernel(phi[i], lam_parent, lam)
         if shell:
             g = rho_parent
@@ -220,34 +295,46 @@ def joint_angles_lifted_kernel(phi: np.ndarray, lift: np.ndarray, rho: np.ndarra
     return out
 
 
-def joint_angles_lifted(phi: np.ndarray, lift: np.ndarray, rho: np.ndarray, layout: str = "chain") -> np.ndarray:
+def joint_angles_lifted(phi: np.ndarray, lift: np.ndarray, rho: np.ndarray, layout: str = "chain",
+                        lifted: np.ndarray | None = None) -> np.ndarray:
     """Joint angles (n, 3) rad, columns (roll, pitch, yaw), of the state (phi, lift, rho) (n,) rad each, for the
-    ``"chain"`` (eq. (1) serial roll-pitch-yaw) or ``"shell"`` layout (:func:`joint_angles_lifted_kernel`)."""
+    ``"chain"`` (eq. (1) serial roll-pitch-yaw) or ``"shell"`` layout (:func:`joint_angles_lifted_kernel`); with
+    ``lifted`` (n,) bool, the chain anchored at its first grounded unit (:func:`joint_angles_anchored_kernel`)."""
     if layout not in ("chain", "shell"):
         raise ValueError(f"layout must be 'chain' or 'shell', got {layout!r}")
     phi, lift, rho = _as_float(phi), _as_float(lift), _as_float(rho)
     if not (phi.ndim == 1 and phi.shape == lift.shape == rho.shape):
         raise ValueError(f"phi, lift, rho must have one shape (n,), got {phi.shape}, {lift.shape}, {rho.shape}")
-    return joint_angles_lifted_kernel(phi, lift, rho, layout == "shell")
+    if lifted is None:
+        return joint_angles_lifted_kernel(phi, lift, rho, layout == "shell")
+    return joint_angles_anchored_kernel(phi, lift, _as_mask(lifted, lift.size), rho, layout == "shell")
 
 
 @njit
 def joint_positions_lifted_kernel(omega: np.ndarray, phi: np.ndarray, lift: np.ndarray, l: float) -> np.ndarray:
     """Joints 1..n+1 of eq. (4) with lifts, compiled: (n + 1, 3), columns (x, y) m of the ground projection and
     the height z [m] above the head's axis; see :func:`joint_positions_lifted`."""
+    return _joint_positions_core(omega, phi, elevations_kernel(lift), 0.0, l)
+
+
+@njit
+def _joint_positions_core(omega: np.ndarray, phi: np.ndarray, lams: np.ndarray, lam_h: float,
+                          l: float) -> np.ndarray:
+    """Joints 1..n+1 at the unit elevations lams (n,) rad and the head's lam_h rad: (n + 1, 3) m."""
     n = phi.size
     out = np.empty((n + 1, 3))
-    x = omega[0] + 2.0 * l * np.cos(omega[2])
-    y = omega[1] + 2.0 * l * np.sin(omega[2])
-    out[0, 0], out[0, 1], out[0, 2] = x, y, 0.0
+    head = 2.0 * l if lam_h == 0.0 else 2.0 * l * np.cos(lam_h)  # the head link's projected length
+    x = omega[0] + head * np.cos(omega[2])
+    y = omega[1] + head * np.sin(omega[2])
+    z = 0.0 if lam_h == 0.0 else 2.0 * l * np.sin(lam_h)
+    out[0, 0], out[0, 1], out[0, 2] = x, y, z
     psi = omega[2]
-    lam = 0.0
     sx = 0.0
     sy = 0.0
-    sz = 0.0
+    sz = z
     for i in range(n):
         psi += phi[i]
-        lam += lift[i]
+        lam = lams[i]
         c = 2.0 * l * np.cos(lam)  # projected length of unit i
         sx += c * np.cos(psi)
         sy += c * np.sin(psi)
@@ -258,23 +345,32 @@ def joint_positions_lifted_kernel(omega: np.ndarray, phi: np.ndarray, lift: np.n
     return out
 
 
-def joint_positions_lifted(omega: np.ndarray, phi: np.ndarray, lift: np.ndarray, l: float) -> np.ndarray:
+def joint_positions_lifted(omega: np.ndarray, phi: np.ndarray, lift: np.ndarray, l: float,
+                           lifted: np.ndarray | None = None) -> np.ndarray:
     """Joints 1..n+1 (joint n+1 is the tail tip) with lifted units: row 0 is joint 1 at the head link's distal
     end, row i + 1 the distal end of unit i, x_{i+1} = x_i + 2l cos(lam_i) cos(psi_i), y likewise with sin,
-    z_{i+1} = z_i + 2l sin(lam_i) (z: height above the head's axis, 0 for joint 1).
+    z_{i+1} = z_i + 2l sin(lam_i) (z: height above the head point's axis; 0 for joint 1 with the head on the
+    ground). With ``lifted`` (n,) bool the chain is anchored at its first grounded unit (module docstring):
+    joint 1 is then 2l cos(lam_h) from the head point and 2l sin(lam_h) above it.
 
     omega: (3,) [m, m, rad]; phi, lift: (n,) rad; l: m. Returns (n + 1, 3) m.
     """
-    return joint_positions_lifted_kernel(_as_float(omega), _as_float(phi), _as_float(lift), float(l))
+    omega, phi, lift = _as_float(omega), _as_float(phi), _as_float(lift)
+    if lifted is None:
+        return joint_positions_lifted_kernel(omega, phi, lift, float(l))
+    lam, lam_h, _ = anchored_elevations_kernel(lift, _as_mask(lifted, lift.size))
+    return _joint_positions_core(omega, phi, lam, lam_h, float(l))
 
 
-def unit_positions_lifted(omega: np.ndarray, phi: np.ndarray, lift: np.ndarray, l: float) -> np.ndarray:
+def unit_positions_lifted(omega: np.ndarray, phi: np.ndarray, lift: np.ndarray, l: float,
+                          lifted: np.ndarray | None = None) -> np.ndarray:
     """Eq. (4) with lifts: ground projections of the unit centres,
     x_i = x_h + 2l cos(theta_h) + 2l sum_{k<i} cos(lam_k) cos(psi_k) + l cos(lam_i) cos(psi_i), y with sin.
 
-    omega: (3,) [m, m, rad]; phi, lift: (n,) rad; l: m. Returns (n, 2) m. With lift 0: eq. (4).
+    omega: (3,) [m, m, rad]; phi, lift: (n,) rad; l: m; lifted: (n,) bool or None, as
+    :func:`joint_positions_lifted`. Returns (n, 2) m. With lift 0: eq. (4).
     """
-    joints = joint_positions_lifted(omega, phi, lift, l)
+    joints = joint_positions_lifted(omega, phi, lift, l, lifted)
     return 0.5 * (joints[:-1, :2] + joints[1:, :2])
 
 
@@ -284,22 +380,46 @@ def constraint_matrices_lifted_kernel(theta_h: float, phi: np.ndarray, lift: np.
     """Eq. (6) with lifts, compiled: A (n, 3) [1, 1, m], B (n, n) m, L (n, n) m at heading theta_h [rad],
     relative angles phi (n,) rad and relative lifts lift (n,) rad; see :func:`constraint_matrices_lifted`.
     O(n^2); the tail sums run from k = i - 1 down to j, as in snake.core.kinematics."""
+    return _constraint_matrices_core(theta_h, phi, elevations_kernel(lift), 0.0, -1, l)
+
+
+@njit
+def constraint_matrices_anchored_kernel(theta_h: float, phi: np.ndarray, lift: np.ndarray, lifted: np.ndarray,
+                                        l: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. (6') with the chain anchored at its first grounded unit a (module docstring): the head's axis at
+    elevation lam_h = -Lambda_a, unit i at lam_i = Lambda_i + lam_h. The head link's projection is
+    2l cos(lam_h), so A's heading column reads
+
+        A_i2 = -(2l cos(lam_h) cos(theta_h - psi_i) + 2 sum_{k<i} c_k cos(psi_i - psi_k) + c_i),
+
+    and the head's elevation rate lamdot_h = -sum_{j<=a} liftdot_j (it enters every lamdot_k too) adds to L
+
+        L_ij -= H_i  (j <= a),   H_i = 2l sin(lam_h) sin(psi_i - theta_h) + 2l sum_{k<i} sin(lam_k) sin(psi_i - psi_k).
+
+    Shapes and units as :func:`constraint_matrices_lifted_kernel`; lifted: (n,) bool. With the head on the
+    ground (Lambda_a = 0) it is that kernel to the bit."""
+    lam, lam_h, anchor = anchored_elevations_kernel(lift, lifted)
+    return _constraint_matrices_core(theta_h, phi, lam, lam_h, anchor, l)
+
+
+@njit
+def _constraint_matrices_core(theta_h: float, phi: np.ndarray, lam: np.ndarray, lam_h: float, anchor: int,
+                              l: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A, B, L of eq. (6') at the unit elevations lam (n,) rad and the head's lam_h rad; anchor < 0: the head
+    on the ground (lam_h = 0, no head column in L)."""
     n = phi.size
     psi = np.empty(n)
-    lam = np.empty(n)
     acc = 0.0
-    acl = 0.0
     for i in range(n):
         acc += phi[i]
-        acl += lift[i]
         psi[i] = theta_h + acc
-        lam[i] = acl
     ch = np.cos(theta_h)
     sh = np.sin(theta_h)
     c = np.cos(psi)
     s = np.sin(psi)
     half = l * np.cos(lam)  # projected half lengths c_k = l cos(lam_k)
     rise = 2.0 * l * np.sin(lam)  # 2 l sin(lam_k)
+    head = 2.0 * l if anchor < 0 else 2.0 * l * np.cos(lam_h)  # the head link's projected length
     A = np.empty((n, 3))
     B = np.zeros((n, n))
     L = np.zeros((n, n))
@@ -314,12 +434,17 @@ def constraint_matrices_lifted_kernel(theta_h: float, phi: np.ndarray, lift: np.
             L[i, j] = tail_l
         A[i, 0] = s[i]
         A[i, 1] = -c[i]
-        A[i, 2] = -(2.0 * l * (ch * c[i] + sh * s[i]) + B[i, 0])
+        A[i, 2] = -(head * (ch * c[i] + sh * s[i]) + B[i, 0])
+        if anchor >= 0:  # the head's elevation rate, -sum_{j<=a} liftdot_j, moves row i by H_i of it
+            H = 2.0 * l * np.sin(lam_h) * (s[i] * ch - c[i] * sh) + L[i, 0] if i > 0 else \
+                2.0 * l * np.sin(lam_h) * (s[i] * ch - c[i] * sh)
+            for j in range(anchor + 1):
+                L[i, j] -= H
     return A, B, L
 
 
 def constraint_matrices_lifted(
-    omega: np.ndarray, phi: np.ndarray, lift: np.ndarray, l: float
+    omega: np.ndarray, phi: np.ndarray, lift: np.ndarray, l: float, lifted: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (6) with lifts, every row: A omegadot = B phidot + L liftdot + R rhodot, from eq. (4) with projected
     lengths substituted into eq. (5). With c_k = l cos(lam_k):
@@ -329,10 +454,13 @@ def constraint_matrices_lifted(
     L_ij = 2l sum_{k=j}^{i-1} sin(lam_k) sin(psi_i - psi_k) for j < i (0 on and above the diagonal).
 
     omega: (3,) [m, m, rad]; phi, lift: (n,) rad; l: m. Returns A (n, 3) [1, 1, m], B (n, n) m, L (n, n) m.
-    With lift 0: eq. (6)'s A and B, L = 0.
+    With lift 0: eq. (6)'s A and B, L = 0. With ``lifted`` (n,) bool: the chain anchored at its first grounded
+    unit, the head lifted where that unit's summed lift is not 0 (:func:`constraint_matrices_anchored_kernel`).
     """
-    return constraint_matrices_lifted_kernel(float(np.asarray(omega, dtype=float)[2]), _as_float(phi),
-                                             _as_float(lift), float(l))
+    theta_h, phi, lift = float(np.asarray(omega, dtype=float)[2]), _as_float(phi), _as_float(lift)
+    if lifted is None:
+        return constraint_matrices_lifted_kernel(theta_h, phi, lift, float(l))
+    return constraint_matrices_anchored_kernel(theta_h, phi, lift, _as_mask(lifted, lift.size), float(l))
 
 
 def grounded_rows(lifted: np.ndarray) -> np.ndarray:
@@ -356,7 +484,7 @@ def reduced_constraint_matrices(
     rows = grounded_rows(lifted)
     if rows.size + np.count_nonzero(lifted) != np.asarray(phi).size:
         raise ValueError(f"lifted has {np.asarray(lifted).size} entries, phi {np.asarray(phi).size}")
-    A, B, L = constraint_matrices_lifted(omega, phi, lift, l)
+    A, B, L = constraint_matrices_lifted(omega, phi, lift, l, np.asarray(lifted, dtype=bool))
     return A[rows], B[rows], L[rows]
 
 
