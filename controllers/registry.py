@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from controllers.base import Controller, Geometry, TargetPath
+from controllers.head_lift import HEAD_LIFT_KEY, HeadLiftController, head_lift_options
 from controllers.law import LawSpec
 from controllers.python_law import PythonLawController
 
@@ -143,10 +144,15 @@ def law_spec(law: str, base_dir: str | Path | None = None) -> LawSpec:
 
 def make_controller(law: str, *, geometry: Geometry, target: TargetPath | None = None,
                     gain: Any = (1.0, 1.0, 1.0), base_dir: str | Path | None = None,
-                    **options: Any) -> Controller | PythonLawController:
+                    **options: Any) -> Controller | PythonLawController | HeadLiftController:
     """A controller of law ``law`` (a key of LAWS or a user-law reference) with its keyword ``options`` on a
     snake of ``geometry`` following ``target`` with gain diag K ``gain`` [1/s]. ValueError naming the option
-    for an unknown option or a bad value."""
+    for an unknown option or a bad value. The option ``head_lift`` (a controllers.head_lift.HeadLift or a table
+    of its fields), which every law takes, wraps the law's controller in the head lift."""
+    if HEAD_LIFT_KEY in options:
+        head = head_lift_options(options.pop(HEAD_LIFT_KEY))
+        inner = make_controller(law, geometry=geometry, target=target, gain=gain, base_dir=base_dir, **options)
+        return HeadLiftController(inner, head)
     spec = law_spec(law, base_dir)
     if spec.compiled:
         return Controller(spec, spec.make_options(**options), geometry, target, gain)

@@ -111,7 +111,9 @@ class Scenario:
         """JSON-ready description (saved as config.json beside every output)."""
         d = dataclasses.asdict(self)
         d["target"] = target_to_dict(self.target)
-        d["controller"] = {"law": self.controller.law, "options": self.controller.kwargs}
+        d["controller"] = {"law": self.controller.law,
+                           "options": {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v
+                                       for k, v in self.controller.kwargs.items()}}  # a nested table: head_lift
         return d
 
 

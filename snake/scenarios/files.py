@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from controllers import LAWS, is_law_reference, resolve_law
+from controllers.head_lift import HEAD_LIFT_KEY, HeadLift
 from controllers.base import Geometry
 from snake.core.targets import make_target
 from snake.model.params import GEOMETRIES, ModelParams
@@ -357,7 +358,8 @@ def _controller(table: Any, base: ControllerSpec | None, base_dir: Path) -> Cont
             law = resolve_law(law, base_dir)[1]
         except ValueError as exc:
             raise _KeyError(f"controller.law: {exc}") from None
-        options = {k: _tuples(v) for k, v in table.items() if k != "law"}
+        options = {k: _convert(f"controller.{k}", v, HeadLift) if k == HEAD_LIFT_KEY else _tuples(v)
+                   for k, v in table.items() if k != "law"}
         return ControllerSpec(law=law, options=tuple(options.items()))
     if law not in LAWS:
         raise _KeyError(f"controller.law must be one of {', '.join(LAWS)} or 'file.py:Class', got {law!r}")
@@ -368,9 +370,13 @@ def _controller(table: Any, base: ControllerSpec | None, base_dir: Path) -> Cont
     for key, value in table.items():
         if key == "law":
             continue
+        if key == HEAD_LIFT_KEY:  # every law's: the head lifted by the pitch joints (controllers.head_lift)
+            options[key] = _convert(f"controller.{key}", value, HeadLift)
+            continue
         if key not in allowed:
             raise _KeyError(
-                f"controller.{key} is not an option of law {law!r} (unknown key); allowed: law, {', '.join(allowed)}"
+                f"controller.{key} is not an option of law {law!r} (unknown key); allowed: law, {', '.join(allowed)}, "
+                f"{HEAD_LIFT_KEY}"
             )
         options[key] = _convert(f"controller.{key}", value, hints[key])
     return ControllerSpec(law=law, options=tuple(options.items()))
