@@ -484,7 +484,7 @@ def reduced_constraint_matrices(
     rows = grounded_rows(lifted)
     if rows.size + np.count_nonzero(lifted) != np.asarray(phi).size:
         raise ValueError(f"lifted has {np.asarray(lifted).size} entries, phi {np.asarray(phi).size}")
-    A, B, L = constraint_matrices_lifted(omega, phi, lift, l, np.asarray(lifted, dtype=bool))
+    A, B, L = constraint_matrices_lifted(omega, phi, lift, l)  # the head on the ground (as the probe's tents)
     return A[rows], B[rows], L[rows]
 
 
