@@ -51,6 +51,7 @@ import snake
 from snake.io import interrupt
 from snake.io.atomic import atomic_path
 from snake.io.progress import Progress
+from snake.render.floor_window import FOOTPRINT_MARGIN, FloorWindow, flat_ground_geom, ground_footprint
 from snake.render.polyline import simplify_polyline
 
 __all__ = [
@@ -201,6 +202,9 @@ class VideoOptions:
         for the preset's own. Default ``me=dia:subme=1`` (the simplest motion search and sub-pixel refinement):
         on the fig9 video 25-30 % less encoder CPU than the preset's for a 5 % larger file (docs/video.md).
     shadows, reflection: off by default; each costs llvmpipe much of its frame rate (docs/video.md).
+    floor_window: draw only the cells of an infinite flat floor's grid that the camera can see
+        (snake.render.floor_window: the same pixels, ~15-25 % less CPU per frame on llvmpipe, docs/video.md);
+        on by default, and used only without shadows and reflections. False draws MuJoCo's whole grid.
     msaa_samples: offscreen multisampling, 0, 1, 2, 4 or 8. Default 0: on llvmpipe 2 or more samples cost 2x
         the CPU per frame, and after H.264 the jagged edges hardly show; use 4 for stills and GIFs.
     numslices: tessellation of round geoms (spheres, ellipsoids, capsules, cylinders) for the video, in
@@ -237,6 +241,7 @@ class VideoOptions:
     x264_params: str = "me=dia:subme=1"
     shadows: bool = False
     reflection: bool = False
+    floor_window: bool = True
     msaa_samples: int = 0
     numslices: int | None = 16
     ghost_rgba: tuple[float, float, float, float] = (0.25, 1.0, 0.3, 0.35)
@@ -275,6 +280,9 @@ class VideoOptions:
         if not isinstance(self.x264_params, str) or not _X264_PARAMS.fullmatch(self.x264_params):
             raise ValueError(f"VideoOptions.x264_params={self.x264_params!r}: need '' or key=value pairs joined by "
                              "':' (letters, digits, '_', '-', '.', ',' and '+' only), e.g. 'me=dia:subme=1'")
+        for name in ("shadows", "reflection", "floor_window"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"VideoOptions.{name}={getattr(self, name)!r}: need True or False")
         if self.msaa_samples not in (0, 1, 2, 4, 8):
             raise ValueError(f"VideoOptions.msaa_samples={self.msaa_samples!r}: need one of 0, 1, 2, 4, 8")
         if self.numslices is not None and (
@@ -610,11 +618,16 @@ def iter_frames(
     n_ghost_lines = 0 if ghost_xy is None else ghost_xy.shape[1] - 1
     max_geom = 2 * model.ngeom + len(segments) + n_ghost_lines + 200  # main + ghost + path + decor margin
 
-    flat_ground = _has_flat_ground(render_model)
+    floor = flat_ground_geom(render_model)
+    flat_ground = floor is not None
     with offscreen_renderer(render_model, options.width, options.height, max_geom) as renderer:
         scene = renderer.scene
         scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = options.shadows
         scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = options.reflection
+        # the floor's grid only under the camera (same pixels; a shadow or reflection pass could show more)
+        floor_cells = (FloorWindow(renderer, render_model, floor)
+                  if floor is not None and options.floor_window and not (options.shadows or options.reflection)
+                  else None)
         # mjv_updateScene and mjv_addGeoms write the scene's geoms from index 0 up to ngeom and leave those above
         # alone, so when the path would start at the same index as in the last frame its geoms are still there.
         path_at = -1
@@ -640,23 +653,15 @@ def iter_frames(
             sky = sky_visible(scene.camera[0], options.width / options.height, flat_ground)
             scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = sky
             scene.flags[mujoco.mjtRndFlag.mjRND_HAZE] = sky
+            if floor_cells is not None and not sky:
+                floor_cells.apply(scene, options.width / options.height)
             frame = renderer.render()
             if text is not None:
                 frame = text.draw(frame, caption(k, float(t)))
             yield k, float(t), frame
 
 
-def _has_flat_ground(model: mujoco.MjModel) -> bool:
-    """Whether the world has an infinite ground plane z = 0 facing up (a plane geom of the world body at the
-    origin, unrotated, of size 0 in x and y). Other world geoms (terrain) lie on it and only hide more."""
-    for g in np.flatnonzero((model.geom_bodyid == 0) & (model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)):
-        if (np.all(model.geom_size[g, :2] == 0) and np.all(model.geom_pos[g] == 0)
-                and np.allclose(model.geom_quat[g], (1, 0, 0, 0), rtol=0, atol=1e-12)):
-            return True
-    return False
-
-
-SKY_MARGIN = 0.05
+SKY_MARGIN = FOOTPRINT_MARGIN
 """The frustum of :func:`sky_visible` is widened by this fraction on every side (rounding of MuJoCo's own
 frustum and aspect-ratio rule)."""
 
@@ -664,31 +669,15 @@ frustum and aspect-ratio rule)."""
 def sky_visible(camera: mujoco.MjvGLCamera, aspect: float, flat_ground: bool) -> bool:
     """Whether any pixel of a frame from ``camera`` (a scene's GL camera after mjv_updateScene; aspect = width /
     height) can show the sky: False only over an infinite flat ground z = 0 (``flat_ground``) with every ray of
-    the view frustum meeting the ground nearer than the far clipping plane. Then the skybox and the haze at the
-    horizon cannot show, and drawing them only costs llvmpipe time (~5 % of a frame of the side camera,
-    docs/video.md): the frame is the same pixel for pixel without them (tests/test_video.py).
+    the view frustum meeting the ground nearer than the far clipping plane
+    (snake.render.floor_window.ground_footprint exists). Then the skybox and the haze at the horizon cannot
+    show, and drawing them only costs llvmpipe time (~5 % of a frame of the side camera, docs/video.md): the
+    frame is the same pixel for pixel without them (tests/test_video.py).
 
     A ray through the near-plane point (x, y) has the direction d = forward + (x right + y up) / near per unit
     of depth and meets z = 0 at depth -pos_z / d_z; d_z is linear in (x, y), so checking the frustum's four
     corners checks every pixel."""
-    if not flat_ground or camera.orthographic:
-        return True
-    pos = np.asarray(camera.pos, dtype=float)
-    forward = np.asarray(camera.forward, dtype=float)
-    up = np.asarray(camera.up, dtype=float)
-    right = np.cross(forward, up)
-    near, far = float(camera.frustum_near), float(camera.frustum_far)
-    if not (pos[2] > 0 and near > 0 and far > near):
-        return True
-    half_h = 0.5 * (camera.frustum_top - camera.frustum_bottom) * (1 + SKY_MARGIN)
-    mid_h = 0.5 * (camera.frustum_top + camera.frustum_bottom)
-    half_w = max(float(camera.frustum_width), half_h * aspect) * (1 + SKY_MARGIN)
-    for x in (camera.frustum_center - half_w, camera.frustum_center + half_w):
-        for y in (mid_h - half_h, mid_h + half_h):
-            dz = forward[2] + (x * right[2] + y * up[2]) / near
-            if not dz < -pos[2] / far:  # looks up, or meets the ground beyond the far plane
-                return True
-    return False
+    return not flat_ground or ground_footprint(camera, aspect, SKY_MARGIN) is None
 
 
 def _add_lines(scene: mujoco.MjvScene, segments: np.ndarray, rgba: np.ndarray, width_px: float) -> None:
