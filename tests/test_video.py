@@ -415,6 +415,21 @@ def test_caption_draws_what_pillows_multiline_text_draws() -> None:
                 assert not np.array_equal(drawn, frame)
 
 
+def test_caption_font_lengths_are_pillows_to_the_last_bit() -> None:
+    """The caption font's text lengths, summed from kept character advances and pair kerning, equal Pillow's
+    getlength exactly (the basic layout's lengths are whole 1/64 px per glyph): random printable strings,
+    captions, and the same strings asked again."""
+    font = video._MaskCachedFont(16)
+    pillow = ImageFont.load_default(size=16)
+    assert font.layout_engine == pillow.layout_engine
+    rng = np.random.default_rng(3)
+    printable = [chr(c) for c in range(32, 127)] + ["°", "é", "±"]
+    strings = ["".join(rng.choice(printable, size=int(rng.integers(1, 60)))) for _ in range(300)]
+    strings += [f"fig9  mujoco  (green: ideal)  t = {t:5.2f} s" for t in np.arange(0, 3, 1 / 30)]
+    for s in strings + strings[:50]:
+        assert font.getlength(s) == pillow.getlength(s), repr(s)
+
+
 @pytest.mark.render
 def test_path_line_is_drawn_on_the_ground(model, top_renders) -> None:
     _, qpos = trajectory(model, 0.0)

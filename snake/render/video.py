@@ -491,7 +491,9 @@ class _MaskCachedFont(ImageFont.FreeTypeFont):
     """Pillow's default font (Aileron) whose glyph masks and text lengths are kept: ``getmask2`` (FreeType's
     rasteriser and stroker, ~85 % of a caption's cost) runs once per distinct (text, sub-pixel start, stroke)
     and Pillow's own ``ImageDraw.text`` blends the kept mask, so the pixels are those of an uncached font;
-    ``getlength`` (FreeType's layout, a quarter of what was left) once per distinct string."""
+    ``getlength`` (FreeType's layout, a quarter of what was left) once per distinct string, and a new string's
+    from kept character advances and pair kerning (:meth:`_basic_length`), exactly what Pillow's basic layout
+    gives."""
 
     MAX_MASKS = 512  # a caption's fixed fields stay; the changing ones (the time) are dropped in bulk
 
@@ -500,6 +502,8 @@ class _MaskCachedFont(ImageFont.FreeTypeFont):
         super().__init__(io.BytesIO(default.font_bytes), size_px, layout_engine=default.layout_engine)
         self._masks: dict[tuple, tuple] = {}
         self._lengths: dict[tuple, float] = {}
+        self._advance: dict[str, float] = {}  # character -> its length (basic layout)
+        self._kerning: dict[tuple[str, str], float] = {}  # (character, next) -> the pair's length less theirs
 
     def getmask2(self, text, mode="", *args, **kwargs):  # noqa: D102 (Pillow's signature)
         key = (text, mode, args, tuple(sorted(kwargs.items())))
@@ -516,8 +520,33 @@ class _MaskCachedFont(ImageFont.FreeTypeFont):
         if length is None:  # the caption's wrapping and field positions ask for the same strings every frame
             if len(self._lengths) >= self.MAX_MASKS:
                 self._lengths.clear()
-            length = self._lengths[key] = super().getlength(text, *args, **kwargs)
+            basic = not args and not kwargs and isinstance(text, str) and self.layout_engine == ImageFont.Layout.BASIC
+            length = self._lengths[key] = (self._basic_length(text) if basic and text
+                                           else super().getlength(text, *args, **kwargs))
         return length
+
+    def _basic_length(self, text: str) -> float:
+        """Pillow's getlength of ``text`` under the basic layout, from kept per-character advances and per-pair
+        kerning: that layout places glyph after glyph, each advance (kerning with the previous glyph included)
+        a whole number of 1/64 px, so the length of a string is the sum of its characters' lengths and of its
+        pairs' kerning, exactly (dyadic numbers add without rounding; tests/test_video.py checks it on random
+        strings). Pillow's own call costs ~0.5 ms per string here, and the changing time field makes every
+        frame's lines new strings."""
+        advance, kerning = self._advance, self._kerning
+        total = 0.0
+        for c in text:
+            a = advance.get(c)
+            if a is None:
+                a = advance[c] = ImageFont.FreeTypeFont.getlength(self, c)
+            total += a
+        for pair in zip(text, text[1:]):
+            k = kerning.get(pair)
+            if k is None:
+                x, y = pair
+                k = kerning[pair] = (ImageFont.FreeTypeFont.getlength(self, x + y)
+                                     - self._basic_length(x) - self._basic_length(y))
+            total += k
+        return total
 
 
 class Caption:
