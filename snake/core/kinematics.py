@@ -29,6 +29,7 @@ __all__ = [
     "absolute_angles",
     "unit_positions",
     "joint_positions",
+    "snake_polyline",
     "constraint_matrices",
     "constraint_matrix_derivatives",
     "constraint_b_inverse",
@@ -111,6 +112,12 @@ def joint_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
     the head link; row i + 1 is the distal end of unit i.
     """
     return _joint_positions_kernel(_as_float(omega), _as_float(phi), float(l))
+
+
+def snake_polyline(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
+    """Head point followed by joints 1..n+1: (n + 2, 2) m, the snake's centre line (omega (3,) [x, y, theta]
+    m, m, rad; phi (n,) rad; l m the half link length)."""
+    return np.vstack([np.asarray(omega)[:2], joint_positions(omega, phi, l)])
 
 
 def unit_positions(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:

@@ -42,7 +42,6 @@ from functools import lru_cache
 
 import mujoco
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from snake.model import names
 from snake.model.params import ModelParams
@@ -115,6 +114,10 @@ def ring_touch_angle(params: ModelParams) -> float | None:
 
 @lru_cache(maxsize=64)
 def _touch_closed_form(l: float, a: float, b: float, c: float) -> float | None:
+    # scipy.optimize imported here: a render process needs the bend limit of one geometry (its caption note),
+    # and the import costs ~1.5 s of CPU in each
+    from scipy.optimize import brentq, minimize_scalar
+
     def reach(theta: float) -> float:
         s, co = math.sin(theta / 2), math.cos(theta / 2)
 

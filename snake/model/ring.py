@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from snake.model.params import ModelParams
 
@@ -70,6 +69,8 @@ def ring_geometry(params: ModelParams) -> RingGeometry:
 
 @lru_cache(maxsize=64)
 def _ring_geometry(R: float, b: float, N: int, a_given: float | None) -> RingGeometry:
+    from scipy.optimize import brentq, minimize_scalar  # here: a render process need not import scipy (~1.5 s)
+
     if a_given is None:
 
         def ripple(a: float) -> float:

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from snake.core.kinematics import joint_positions  # noqa: E402
+from snake.core.kinematics import snake_polyline  # noqa: E402  (re-exported: figures.snake_polyline)
 from snake.io.atomic import atomic_path  # noqa: E402
 
 __all__ = ["plot_run", "plot_comparison", "plot_paper_layout", "snake_polyline"]
@@ -21,11 +21,6 @@ KINEMATIC_STYLE = {"color": "tab:blue", "lw": 3.5, "alpha": 0.35, "solid_capstyl
 """The ideal snake: wide, light and solid, so the MuJoCo line drawn over it stays visible where they agree."""
 MUJOCO_STYLE = {"color": "tab:red", "lw": 1.1, "ls": "--"}
 """The MuJoCo snake: thin, dark and dashed."""
-
-
-def snake_polyline(omega: np.ndarray, phi: np.ndarray, l: float) -> np.ndarray:
-    """Head point followed by joints 1..n+1: (n + 2, 2) m, the snake's centre line."""
-    return np.vstack([np.asarray(omega)[:2], joint_positions(omega, phi, l)])
 
 
 def plot_run(

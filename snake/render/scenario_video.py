@@ -30,8 +30,8 @@ from snake.io.progress import Progress
 from snake.model.bend_range import collision_free_range
 from snake.model.builder import build_model
 from snake.model.params import ModelParams
+from snake.core.kinematics import snake_polyline
 from snake.model.pose import qpos_for_planar_state
-from snake.render.figures import snake_polyline
 from snake.render.video import (
     RenderStats,
     VideoOptions,
