@@ -144,3 +144,35 @@ def test_no_window_where_the_sky_shows_or_shadows_are_drawn(gl, monkeypatch) -> 
 def test_switches_must_be_booleans(field) -> None:
     with pytest.raises(ValueError, match=rf"VideoOptions.{field}='yes': need True or False"):
         video.VideoOptions(**{field: "yes"})
+
+
+@pytest.mark.render
+def test_frames_fall_back_to_mujocos_grid_where_no_window_can_be_made(gl, monkeypatch) -> None:
+    """Without PyOpenGL no window is made; a list that fails to compile leaves MuJoCo's list for the rest of
+    the video: either way the frames are those of MuJoCo's whole grid."""
+    import sys
+
+    model = build_model(ModelParams())[0]
+    times, qpos = moving_snake(model, 4, 1.0)
+    options = video.VideoOptions(width=160, height=120, fps=10.0, camera="side")
+    reference = [f for _, _, f in video.iter_frames(model, times, qpos, replace_options(options, floor_window=False))]
+    with monkeypatch.context() as patch:
+        patch.setitem(sys.modules, "OpenGL", None)  # `from OpenGL import GL` raises ImportError
+        assert all(np.array_equal(a, b) for a, b in zip(
+            [f for _, _, f in video.iter_frames(model, times, qpos, options)], reference, strict=True))
+    calls = []
+
+    def broken(self, window):
+        calls.append(window)
+        raise RuntimeError("GL error")
+
+    monkeypatch.setattr(floor_window.FloorWindow, "_compile", broken)
+    frames = [f for _, _, f in video.iter_frames(model, times, qpos, options)]
+    assert len(calls) == 1  # tried once, then MuJoCo's list
+    assert all(np.array_equal(a, b) for a, b in zip(frames, reference, strict=True))
+
+
+def replace_options(options: video.VideoOptions, **changes) -> video.VideoOptions:
+    import dataclasses
+
+    return dataclasses.replace(options, **changes)

@@ -112,6 +112,16 @@ class FloorWindow:
         self.rebuilds = 0  # lists compiled so far (for tests and the docs)
         self.frames_windowed = 0  # frames drawn from the window's list
         self.frames_full = 0  # frames drawn from MuJoCo's own list
+        self._usable = True  # False after a list could not be made: MuJoCo's own list from then on
+
+    @classmethod
+    def make(cls, renderer: mujoco.Renderer, model: mujoco.MjModel, geom: int) -> FloorWindow | None:
+        """A FloorWindow, or None where one cannot be made here (PyOpenGL missing, or a mujoco.Renderer without
+        the attributes it uses): the frames are then drawn from MuJoCo's own list, as before."""
+        try:
+            return cls(renderer, model, geom)
+        except (ImportError, AttributeError):
+            return None
 
     def _cells(self, local_xy: np.ndarray) -> tuple[int, int, int, int]:
         n = len(self.grid_x) - 1
@@ -134,22 +144,24 @@ class FloorWindow:
             return False
         gx, gy = self.grid_x, self.grid_y
         gl.glNewList(new, gl.GL_COMPILE)
-        gl.glBegin(gl.GL_QUADS)
-        gl.glNormal3d(0.0, 0.0, 1.0)
-        for x in range(i0, i1):
-            x0, x1 = float(gx[x]), float(gx[x + 1])
-            for y in range(j0, j1):
-                y0, y1 = float(gy[y]), float(gy[y + 1])
-                gl.glTexCoord2d(0.5 * x0, -0.5 * y0)
-                gl.glVertex3d(x0, y0, 0.0)
-                gl.glTexCoord2d(0.5 * x1, -0.5 * y0)
-                gl.glVertex3d(x1, y0, 0.0)
-                gl.glTexCoord2d(0.5 * x1, -0.5 * y1)
-                gl.glVertex3d(x1, y1, 0.0)
-                gl.glTexCoord2d(0.5 * x0, -0.5 * y1)
-                gl.glVertex3d(x0, y1, 0.0)
-        gl.glEnd()
-        gl.glEndList()
+        try:
+            gl.glBegin(gl.GL_QUADS)
+            gl.glNormal3d(0.0, 0.0, 1.0)
+            for x in range(i0, i1):
+                x0, x1 = float(gx[x]), float(gx[x + 1])
+                for y in range(j0, j1):
+                    y0, y1 = float(gy[y]), float(gy[y + 1])
+                    gl.glTexCoord2d(0.5 * x0, -0.5 * y0)
+                    gl.glVertex3d(x0, y0, 0.0)
+                    gl.glTexCoord2d(0.5 * x1, -0.5 * y0)
+                    gl.glVertex3d(x1, y0, 0.0)
+                    gl.glTexCoord2d(0.5 * x1, -0.5 * y1)
+                    gl.glVertex3d(x1, y1, 0.0)
+                    gl.glTexCoord2d(0.5 * x0, -0.5 * y1)
+                    gl.glVertex3d(x0, y1, 0.0)
+            gl.glEnd()
+        finally:  # never leave the context compiling: MuJoCo's drawing would go into the list
+            gl.glEndList()
         if self._list:
             gl.glDeleteLists(self._list, 1)
         self._list, self._window = new, window
@@ -160,6 +172,9 @@ class FloorWindow:
         """Point the scene's floor geom at a list of the cells under the camera (compiling one when the current
         list does not cover them). Returns whether it did; False leaves MuJoCo's own list (unbounded footprint,
         or the floor not in the scene)."""
+        if not self._usable:
+            self.frames_full += 1
+            return False
         floor = next((g for g in scene.geoms[:scene.ngeom]
                       if g.type == mujoco.mjtGeom.mjGEOM_PLANE and g.objtype == mujoco.mjtObj.mjOBJ_GEOM
                       and g.objid == self.geom), None)
@@ -174,8 +189,13 @@ class FloorWindow:
             n = len(self.grid_x) - 1
             wide = (max(need[0] - PAD_CELLS, 0), min(need[1] + PAD_CELLS, n),
                     max(need[2] - PAD_CELLS, 0), min(need[3] + PAD_CELLS, n))
-            self._renderer._gl_context.make_current()  # noqa: SLF001 (the renderer's own context)
-            if not self._compile(wide):
+            try:
+                self._renderer._gl_context.make_current()  # noqa: SLF001 (the renderer's own context)
+                made = self._compile(wide)
+            except Exception:  # noqa: BLE001 (a GL error of PyOpenGL's: MuJoCo's own list still draws the floor)
+                made = False
+            if not made:
+                self._usable = False
                 self.frames_full += 1
                 return False
         floor.dataid = self._list - self._base - 1  # renderGeom draws list basePlane + dataid + 1

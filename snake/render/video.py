@@ -654,7 +654,7 @@ def iter_frames(
         scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = options.shadows
         scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = options.reflection
         # the floor's grid only under the camera (same pixels; a shadow or reflection pass could show more)
-        floor_cells = (FloorWindow(renderer, render_model, floor)
+        floor_cells = (FloorWindow.make(renderer, render_model, floor)
                   if floor is not None and options.floor_window and not (options.shadows or options.reflection)
                   else None)
         # mjv_updateScene and mjv_addGeoms write the scene's geoms from index 0 up to ngeom and leave those above
