@@ -57,9 +57,9 @@ def test_footprint_is_unbounded_where_a_ray_misses_the_ground() -> None:
 
 def test_plane_grid_cells_are_centred_and_span_more_than_the_far_plane() -> None:
     """The grid MuJoCo's list has for the snake's floor: 200 equal cells centred on the plane's origin, together
-    wider than 2.1 zfar (the far plane both ways, so nothing of the infinite floor is cut), and a whole number of
-    texture periods 2 / texrepeat wide per cell pair at most one period off (the list's cells are whole periods
-    of the checker: d = (2.1 zfar + 2 sX) / 200)."""
+    wider than 2.1 zfar (the far plane both ways, so nothing of the infinite floor is cut); a plane of finite
+    size is no infinite floor. (That these are MuJoCo's own cells, to the bit, is what the pixel tests below
+    check.)"""
     model = build_model(ModelParams())[0]
     geom = floor_window.flat_ground_geom(model)
     assert geom is not None and model.geom(geom).name == "floor"

@@ -109,9 +109,7 @@ class FloorWindow:
         self._base = int(renderer._mjr_context.basePlane)  # noqa: SLF001 (mujoco.Renderer keeps its MjrContext there)
         self._list = 0
         self._window = (0, 0, 0, 0)  # cells [i0, i1) x [j0, j1) of the current list
-        self.rebuilds = 0  # lists compiled so far (for tests and the docs)
-        self.frames_windowed = 0  # frames drawn from the window's list
-        self.frames_full = 0  # frames drawn from MuJoCo's own list
+        self.rebuilds = 0  # lists compiled so far
         self._usable = True  # False after a list could not be made: MuJoCo's own list from then on
 
     @classmethod
@@ -173,14 +171,12 @@ class FloorWindow:
         list does not cover them). Returns whether it did; False leaves MuJoCo's own list (unbounded footprint,
         or the floor not in the scene)."""
         if not self._usable:
-            self.frames_full += 1
             return False
         floor = next((g for g in scene.geoms[:scene.ngeom]
                       if g.type == mujoco.mjtGeom.mjGEOM_PLANE and g.objtype == mujoco.mjtObj.mjOBJ_GEOM
                       and g.objid == self.geom), None)
         corners = [ground_footprint(scene.camera[c], aspect) for c in range(2)]
         if floor is None or any(c is None for c in corners):
-            self.frames_full += 1
             return False
         local = np.concatenate(corners) - np.asarray(floor.pos[:2], dtype=float)
         need = self._cells(local)
@@ -196,8 +192,6 @@ class FloorWindow:
                 made = False
             if not made:
                 self._usable = False
-                self.frames_full += 1
                 return False
         floor.dataid = self._list - self._base - 1  # renderGeom draws list basePlane + dataid + 1
-        self.frames_windowed += 1
         return True

@@ -701,11 +701,8 @@ def sky_visible(camera: mujoco.MjvGLCamera, aspect: float, flat_ground: bool) ->
     the view frustum meeting the ground nearer than the far clipping plane
     (snake.render.floor_window.ground_footprint exists). Then the skybox and the haze at the horizon cannot
     show, and drawing them only costs llvmpipe time (~5 % of a frame of the side camera, docs/video.md): the
-    frame is the same pixel for pixel without them (tests/test_video.py).
-
-    A ray through the near-plane point (x, y) has the direction d = forward + (x right + y up) / near per unit
-    of depth and meets z = 0 at depth -pos_z / d_z; d_z is linear in (x, y), so checking the frustum's four
-    corners checks every pixel."""
+    frame is the same pixel for pixel without them (tests/test_video.py). A ray's height change is linear
+    across the image, so the frustum's four corner rays decide it for every pixel."""
     return not flat_ground or ground_footprint(camera, aspect, SKY_MARGIN) is None
 
 
