@@ -15,6 +15,8 @@ ROOT = Path(__file__).resolve().parents[1]
 OUR_PACKAGES = {"snake", "controllers", "tests", "conftest"}
 LOCKS = ROOT / "requirements"
 FULL_LOCK = LOCKS / "test.lock"
+#: the installer's own lock (uv, from requirements/tools.in): pip installs it first, then uv installs a purpose's lock
+TOOLS_LOCK = LOCKS / "tools.lock"
 #: the README command -> the lock it installs (the main job needs the runtime only)
 README_LOCKS = {"snake run": "requirements/run.lock", "pytest": "requirements/test.lock"}
 
@@ -37,6 +39,11 @@ def _declared(extras: set[str] | None = None) -> set[str]:
         if extras is None or extra in extras:
             names |= {_requirement_name(r) for r in reqs}
     return names
+
+
+def _purpose_locks() -> list[Path]:
+    """The locks resolved from pyproject.toml (every lock but the installer's)."""
+    return sorted(p for p in LOCKS.glob("*.lock") if p != TOOLS_LOCK)
 
 
 def _pins(lock: Path) -> dict[str, set[str]]:
@@ -88,7 +95,7 @@ def test_every_imported_third_party_package_is_declared() -> None:
 def test_each_lock_pins_what_its_extras_declare_and_no_other_extra() -> None:
     """A lock pins every dependency of its extras, and no package that only an extra it lacks declares
     (the runtime lock holds no pytest and no Ray)."""
-    locks = sorted(LOCKS.glob("*.lock"))
+    locks = _purpose_locks()
     assert {p.name for p in locks} >= {"run.lock", "test.lock", "sweep.lock"}, locks
     all_extras = set(_project()["optional-dependencies"])
     for lock in locks:
@@ -103,19 +110,32 @@ def test_each_lock_pins_what_its_extras_declare_and_no_other_extra() -> None:
 def test_every_lock_pins_the_full_locks_versions() -> None:
     """A package pinned by two locks has the same versions in both (the main job runs what the tests test)."""
     full = _pins(FULL_LOCK)
-    for lock in LOCKS.glob("*.lock"):
+    for lock in _purpose_locks():
         for name, versions in _pins(lock).items():
             assert name in full and versions == full[name], f"{lock.name}: {name} {versions} vs test.lock {full.get(name)}"
 
 
 def test_readme_commands_install_their_lock_and_ci_runs_the_test_command_verbatim() -> None:
-    """The README's test command is the last line of .ci/run, unchanged; each README command installs its lock."""
+    """The README's test command is the last line of .ci/run, unchanged; each README command installs the pinned
+    installer (tools.lock, with pip) and then its lock (with that uv, into the new venv)."""
     readme = (ROOT / "README.md").read_text()
     commands = re.findall(r"```bash\n(.+?)\n```", readme)
     for marker, lock in README_LOCKS.items():
         matching = [c for c in commands if marker in c]
         assert len(matching) == 1, (marker, matching)
         assert f"-r {lock} " in matching[0], (lock, matching[0])
+        tools = "python -m pip install -q -r requirements/tools.lock && "
+        assert tools in matching[0], matching[0]
+        assert matching[0].index(tools) < matching[0].index(f"-r {lock} "), matching[0]
+        assert f".venv/bin/uv pip install -q --python .venv/bin/python --compile-bytecode -r {lock} " in matching[0]
         assert (ROOT / lock).exists(), lock
     ci_lines = [line for line in (ROOT / ".ci" / "run").read_text().splitlines() if line.strip()]
     assert ci_lines[-1] == next(c for c in commands if "pytest" in c)
+
+
+def test_the_installer_lock_pins_uv_alone_at_the_version_of_tools_in() -> None:
+    """tools.lock pins exactly uv, with hashes, at the one version requirements/tools.in names (which .ci/lock
+    also resolves the other locks with)."""
+    wanted = re.search(r"^uv==(\S+)$", (LOCKS / "tools.in").read_text(), flags=re.M).group(1)
+    assert _pins(TOOLS_LOCK) == {"uv": {wanted}}
+    assert "--hash=sha256:" in TOOLS_LOCK.read_text()
