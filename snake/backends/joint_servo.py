@@ -135,6 +135,11 @@ class JointServo:
         self.phi_desired = np.zeros(params.n_units)
         self.rho_desired = np.zeros(params.n_units)
 
+    @property
+    def coupling(self) -> np.ndarray:
+        """The coupled drive's matrix (3, 3) (snake.model.coupling.coupling_matrix; joint rates -> motor rates)."""
+        return self._coupling
+
     def reset(self, phi: np.ndarray, rho: np.ndarray) -> None:
         """Desired shape phi (n,) rad and world rolls rho (n,) rad to start from (copies are kept)."""
         self.phi_desired = np.array(phi, dtype=float)

@@ -271,6 +271,61 @@ class MujocoBackend(Backend):
             extra=extra,
         )
 
+    # ------------------------------------------------------------------------- the compiled loop's view
+    @property
+    def elliptic_cone(self) -> bool:
+        """Whether the model's friction cone is elliptic (its contact forces are read from efc_force directly)."""
+        return self._elliptic
+
+    @property
+    def heading(self) -> float:
+        """The head heading of the last read [rad], unwrapped."""
+        return self._heading
+
+    @property
+    def rolls(self) -> np.ndarray:
+        """The world rolls of the last read (n,) rad, unwrapped (a copy)."""
+        return self._rolls.copy()
+
+    def loop_views(self) -> tuple:
+        """What a compiled control step (snake.run.mujoco_rollout.mujoco_sample) reads and writes, in its order:
+        MjData's arrays (qpos, qvel, xmat, xpos, cvel, subtree_com, site_xpos, actuator_force, actuator_velocity,
+        ctrl, the warning counts: views, which stay valid for the backend's life), the readout's model indices
+        (snake.backends.mujoco_readout.MujocoReadout), the checks' watched warnings and thresholds, each geom's
+        unit and link (contact diagnostics) and R [m]."""
+        d, r = self.data, self._map
+        return (d.qpos, d.qvel, d.xmat, d.xpos, d.cvel, d.subtree_com, d.site_xpos, d.actuator_force,
+                d.actuator_velocity, d.ctrl, d.warning.number, r.body_rootid, r.head_body, r.link_bodies,
+                r.roll_bodies, r.centre_sites, r.site_bodies, r.ground_R, r.ground_o, r.flat, _WARNING_INDEX,
+                float(self.settings.max_joint_speed), float(self.settings.max_tilt), self._geom_unit,
+                self._geom_link, float(self.params.roll_radius))
+
+    def servo_loop_arguments(self) -> tuple:
+        """The joint servo as a compiled control step drives it: (phi_d (n,), rho_d (n,): copies of the desired
+        state, advanced in place by the loop and handed back with :meth:`resume`; h s, gain 1/s, phi_limit rad,
+        shell, wheeled, the coupling (3, 3); the servoed joints' qpos addresses, the motors' actuator ids and the
+        joints' dof addresses, (n, k) each)."""
+        s = self.servo
+        return (s.phi_desired.astype(np.float64).copy(), s.rho_desired.astype(np.float64).copy(), s.control_dt,
+                s.position_gain, s.phi_limit, s.layout == "shell", s.wheeled, s.coupling, self._qpos_adr,
+                self._actuators, self._dof_adr)
+
+    def resume(self, heading: float, rolls: np.ndarray, phi_desired: np.ndarray, rho_desired: np.ndarray,
+               readout: PlanarReadout) -> None:
+        """Take over the state a compiled loop left: the unwrapped heading [rad] and rolls (n,) rad of its last
+        read, the servo's desired state (n,), (n,) rad and that read's readout (kept as given)."""
+        self._heading = float(heading)
+        self._rolls = np.array(rolls, dtype=np.float64)
+        self.servo.phi_desired = np.array(phi_desired, dtype=np.float64)
+        self.servo.rho_desired = np.array(rho_desired, dtype=np.float64)
+        self._readout = readout
+        self._axes = readout.link_axes
+
+    def check(self, t: float) -> None:
+        """The divergence checks of the current state at time t s (what each step runs): SimulationDiverged or
+        UnitTipped with its message where one fails."""
+        self._check(t, self.readout.tilt)
+
     # ---------------------------------------------------------------------------------------- actuating
     def step(self, controller: Controller, t: float, u: np.ndarray) -> None:
         """Hold the command u (2n,) rad/s over [t, t + control_dt): the joint servo's motor ctrl, then the

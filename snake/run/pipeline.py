@@ -348,6 +348,12 @@ class ShapedController:
         self._targets = _TargetSteps(law.target, pipeline.control_dt) if self._compiled else None
 
     @property
+    def is_compiled(self) -> bool:
+        """Whether a call runs the compiled law and the pipeline in one kernel (:func:`shaped_command_kernel`):
+        a controllers.base.Controller whose call and compute are not overridden."""
+        return self._compiled
+
+    @property
     def geometry(self):  # noqa: ANN201  (controllers.base.Geometry)
         return self.law.geometry
 

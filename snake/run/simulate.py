@@ -24,6 +24,7 @@ from snake.io.log_schema import COMMON_FIELDS
 from snake.io.progress import Progress
 from snake.model.params import ModelParams, geometry_for_roll_radius
 from snake.run.ideal_rollout import ideal_rollout
+from snake.run.mujoco_rollout import can_roll_out, mujoco_rollout
 from snake.run.pipeline import CommandPipeline, PipelineSettings, ShapedController
 from snake.scenarios import Scenario
 
@@ -89,6 +90,9 @@ def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *
     with Progress(n_samples, label or f"{scenario.name} {backend.name}", enabled=progress) as bar:
         if isinstance(backend, KinematicBackend):  # the one ideal loop (snake.run.ideal_rollout)
             log, failure = ideal_rollout(backend, controller, n_samples, bar.update)
+        elif can_roll_out(backend, controller):  # MuJoCo, one compiled call per step (snake.run.mujoco_rollout)
+            omega_d = np.asarray(scenario.target.pose(np.arange(n_samples) * backend.control_dt), dtype=np.float64)
+            log, failure = mujoco_rollout(backend, controller, omega_d, n_samples, bar.update)
         else:
             log, failure = step_loop(scenario, backend, controller, n_samples, bar.update)
         if failure is not None:
