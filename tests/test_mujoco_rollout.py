@@ -77,8 +77,9 @@ def test_a_slope_reads_in_the_ground_frame_in_both_loops():
 
 
 def test_a_divergence_stops_both_loops_at_the_same_step_with_the_same_message():
-    """fig8 with a 0.5 rad/s runaway threshold (test_robustness's case): SimulationDiverged after the same row."""
-    scenario = get_scenario("fig8").replace(duration=2.0)
+    """fig9 with a 0.5 rad/s runaway threshold, which its roll joints pass once the start ramp is under way:
+    SimulationDiverged after the same row."""
+    scenario = get_scenario("fig9").replace(duration=2.0)
     settings = MujocoSettings(max_joint_speed=0.5)
     python = _run("python", scenario, settings=settings)
     compiled = _run("compiled", scenario, settings=settings)
