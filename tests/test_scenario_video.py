@@ -116,7 +116,8 @@ def test_no_gl_context_is_one_line_and_exit_4(tmp_path, case):
 
 def test_videos_rendered_at_once_equal_videos_rendered_one_after_the_other(run_dir, tmp_path):
     """The run's two videos, each drawn in its own process, decode to the same frames as the same videos drawn
-    in this process one after the other: which process renders a video does not change a pixel."""
+    in this process one after the other: which process renders a video does not change a pixel. The output folder
+    need not exist (it is made, as the benchmark's render section relies on)."""
     from snake.render.scenario_video import render_run_videos
     from snake.run.runner import load_config
 
@@ -124,7 +125,8 @@ def test_videos_rendered_at_once_equal_videos_rendered_one_after_the_other(run_d
     logs = {name: dict(np.load(run_dir / f"{name}.npz")) for name in ("kinematic", "mujoco")}
     options = VideoOptions(
         **{k: tuple(v) if isinstance(v, list) else v for k, v in config["video"].items()})
-    serial = render_run_videos(tmp_path, ["kinematic", "mujoco"], logs, scenario_name=scenario.name,
+    out = tmp_path / "new" / "videos"
+    serial = render_run_videos(out, ["kinematic", "mujoco"], logs, scenario_name=scenario.name,
                                params=params, options=options, progress=False, workers=1)
     for name, stats in serial.items():
         parallel = iio.imread(run_dir / f"{name}.mp4", index=None)
@@ -132,7 +134,7 @@ def test_videos_rendered_at_once_equal_videos_rendered_one_after_the_other(run_d
         assert np.array_equal(iio.imread(stats.path, index=None), parallel), name
         # the segments do not depend on the processes, so neither do the files' bytes
         assert stats.path.read_bytes() == (run_dir / f"{name}.mp4").read_bytes(), name
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["kinematic.mp4", "mujoco.mp4"]  # no segment left
+    assert sorted(p.name for p in out.iterdir()) == ["kinematic.mp4", "mujoco.mp4"]  # no segment left
 
 
 def test_a_video_cut_into_segments_is_the_same_file_whatever_draws_the_segments(run_dir, tmp_path, monkeypatch):

@@ -242,6 +242,7 @@ class RunVideos:
         self.workers = max(1, workers or os.cpu_count() or 1)
         self._videos: dict[str, tuple[list[int], list[Path], int, float]] = {}  # slots, parts, frames, t0
         self._serial: list[tuple] = []
+        self.out_dir.mkdir(parents=True, exist_ok=True)  # a new DIR is made, as a run's output folder is
         self._tmp = Path(tempfile.mkdtemp(prefix=".videos-", dir=self.out_dir))
         try:
             self._pool = WorkerPool(self.workers, env=worker_env(self.workers)) if self.workers > 1 else None
