@@ -51,9 +51,9 @@ def mujoco_sample(k, read, act, dt, tag, common, floats, index_a, index_b, state
                   pipe, servo, views, contacts, readout, heading_rolls, log):
     """Sample k of the MuJoCo closed loop (module docstring), t = k dt s.
 
-    read: the state was stepped since it was last read (k > 0): read it (the readout kernel, the heading and
-    rolls unwrapped from heading_rolls (1 + n,), the previous ones kept in heading_rolls' second row) and check
-    it (status SAMPLE_CHECK: the checks failed, nothing else done). Then the law's discrete update (the new state
+    read: the state was stepped since it was last read (k > 0): read it (the readout kernel; heading_rolls
+    (2, 1 + n): row 0 the unwrapped heading [rad] and rolls (n,) rad of the last read, updated here, row 1 the
+    read's input copy) and check it (status SAMPLE_CHECK: the checks failed, nothing else done). Then the law's discrete update (the new state
     returned), the law and the pipeline at (omega_d_law, omegadot_d_law) (3,) (status SAMPLE_NONFINITE: u is not
     finite, no row written), the diagnostics, log row k (``log``: the arrays of COMMON and MUJOCO in their order,
     the logged omega_d included) and, where ``act`` (every sample but the last), the servo step (its desired state
@@ -173,7 +173,7 @@ def _entry_point(dispatcher, args: tuple) -> Callable:
 
 def _log_buffers(backend: MujocoBackend, n_samples: int) -> dict[str, np.ndarray]:
     """Uninitialised arrays of COMMON's and MUJOCO's fields for n_samples rows, in step_loop's key order."""
-    n, m, d = backend.n, backend.model, backend.data
+    n, m = backend.n, backend.model
     sizes = {"3": 3, "n": n, "2n": 2 * n, "2": 2, "n_motors": m.nu, "nq": m.nq}
     return {f.name: np.empty((n_samples, *(sizes[s] for s in f.shape)), dtype=f.dtype) for f in (*COMMON, *MUJOCO)}
 
