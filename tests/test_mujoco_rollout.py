@@ -109,3 +109,43 @@ def test_the_wheeled_robot_runs_the_compiled_loop_too():
     model = model_params_for(scenario, robot="wheeled")
     python, compiled = _run("python", scenario, model), _run("compiled", scenario, model)
     _assert_same(python, compiled)
+
+
+def test_an_interrupt_in_the_physics_leaves_the_backend_as_the_python_loop_does(monkeypatch):
+    """A KeyboardInterrupt out of mj_step at the 10th control step propagates from both loops, and both leave the
+    backend at the last state read and the servo one step on (test of the compiled loop's hand-back)."""
+    import mujoco
+
+    scenario = get_scenario("fig9").replace(duration=0.5)
+    real_step = mujoco.mj_step
+    results = []
+    for loop in ("python", "compiled"):
+        calls = {"control": 0}
+
+        def interrupted(m, d, nstep=1):
+            if nstep > 1:  # a control step's physics (the settling steps one at a time)
+                calls["control"] += 1
+                if calls["control"] == 10:
+                    raise KeyboardInterrupt
+            real_step(m, d, nstep)
+
+        monkeypatch.setattr(mujoco, "mj_step", interrupted)
+        backend = make_backend("mujoco", scenario)
+        omega, phi, gamma = scenario.initial_state()
+        backend.reset(PlanarState(omega, phi, gamma))
+        controller = ShapedController(scenario.make_controller(), pipeline_for(scenario))
+        controller.reset(0.0, omega, phi, gamma)
+        n = scenario.n_steps + 1
+        with pytest.raises(KeyboardInterrupt):
+            if loop == "python":
+                step_loop(scenario, backend, controller, n)
+            else:
+                omega_d = np.asarray(scenario.target.pose(np.arange(n) * backend.control_dt), dtype=np.float64)
+                mujoco_rollout(backend, controller, omega_d, n)
+        monkeypatch.setattr(mujoco, "mj_step", real_step)
+        results.append(backend)
+    python, compiled = results
+    assert np.array_equal(compiled.readout.phi, python.readout.phi)
+    assert np.array_equal(compiled.readout.omega, python.readout.omega)
+    assert np.array_equal(compiled.servo.phi_desired, python.servo.phi_desired)
+    assert np.array_equal(compiled.data.qpos, python.data.qpos)

@@ -53,11 +53,11 @@ def mujoco_sample(k, read, act, dt, tag, common, floats, index_a, index_b, state
 
     read: the state was stepped since it was last read (k > 0): read it (the readout kernel; heading_rolls
     (2, 1 + n): row 0 the unwrapped heading [rad] and rolls (n,) rad of the last read, updated here, row 1 the
-    read's input copy) and check it (status SAMPLE_CHECK: the checks failed, nothing else done). Then the law's discrete update (the new state
-    returned), the law and the pipeline at (omega_d_law, omegadot_d_law) (3,) (status SAMPLE_NONFINITE: u is not
-    finite, no row written), the diagnostics, log row k (``log``: the arrays of COMMON and MUJOCO in their order,
-    the logged omega_d included) and, where ``act`` (every sample but the last), the servo step (its desired state
-    in servo's buffers) and the motor ctrl written into MjData.
+    read's input copy) and check it (status SAMPLE_CHECK: the checks failed, nothing else done). Then the law's
+    discrete update (the new state returned), the law and the pipeline at (omega_d_law, omegadot_d_law) (3,)
+    (status SAMPLE_NONFINITE: u is not finite, no row written), the diagnostics, log row k (``log``: the arrays
+    of COMMON and MUJOCO in their order, the logged omega_d included) and, where ``act`` (every sample but the
+    last), the servo step (its desired state in servo's buffers) and the motor ctrl written into MjData.
 
     pipe: snake.run.pipeline.CommandPipeline.compiled(); servo: (phi_d (n,), rho_d (n,), h, gain, phi_limit,
     shell, wheeled, C, qpos_adr (n, k), actuators (n, k), dof_adr (n, k)); views: MjData's arrays (qpos, qvel,
@@ -226,41 +226,50 @@ def mujoco_rollout(backend: MujocoBackend, controller: ShapedController, omega_d
     substeps = backend.substeps
     step = mujoco.mj_step
     sample = None
-    for k in range(n_samples):
-        row = k - begin
-        if k == 0 or row >= pose.shape[0]:
-            begin, row = k, 0
-            pose, rate = target.evaluate((np.arange(k, k + TARGET_CHUNK) * dt).astype(np.float64))
-            pose = np.ascontiguousarray(pose, dtype=np.float64)
-            rate = np.ascontiguousarray(rate, dtype=np.float64)
-        c = d.contact  # this state's contacts (contiguous copies: one compiled type whatever ncon is)
-        contacts = (d.ncon, np.ascontiguousarray(c.geom), np.ascontiguousarray(c.efc_address),
-                    np.ascontiguousarray(c.frame), np.ascontiguousarray(c.dim), d.efc_force)
-        args = (k, k > 0, k < n_samples - 1, dt, p.tag, common, p.floats, p.index_a, p.index_b, state, pose[row], rate[row], pipe,
-                servo_args, views, contacts, readout, heading_rolls, log_arrays)
-        if sample is None:  # the first call: through the dispatcher (compiles or loads), then its machine code
-            status, new_state, code, ci, ck, cv = mujoco_sample(*args)
-            sample = _entry_point(mujoco_sample, args)
-        else:
-            status, new_state, code, ci, ck, cv = sample(*args)
-        if status == SAMPLE_CHECK:
-            _resume(backend, heading_rolls, servo_args, readout)
-            try:
-                backend.check((k - 1) * dt + dt)
-            except RuntimeError as exc:  # the backend's own exception and message
-                failure = exc
-            break
-        if new_state != state:
-            state = new_state
-            switch_times.append(float(k * dt))
-        if status == SAMPLE_NONFINITE:
-            failure = FloatingPointError(f"law {law.name!r} produced a non-finite u at t = {k * dt:.6g} s")
-            break
-        filled = k + 1
-        if k < n_samples - 1:
-            step(m, d, substeps)
-        if on_progress is not None and (filled % PROGRESS_EVERY == 0 or filled == n_samples):
-            on_progress(filled)
+    try:
+        for k in range(n_samples):
+            row = k - begin
+            if k == 0 or row >= pose.shape[0]:
+                begin, row = k, 0
+                pose, rate = target.evaluate((np.arange(k, k + TARGET_CHUNK) * dt).astype(np.float64))
+                pose = np.ascontiguousarray(pose, dtype=np.float64)
+                rate = np.ascontiguousarray(rate, dtype=np.float64)
+            c = d.contact  # this state's contacts (contiguous copies: one compiled type whatever ncon is)
+            contacts = (d.ncon, np.ascontiguousarray(c.geom), np.ascontiguousarray(c.efc_address),
+                        np.ascontiguousarray(c.frame), np.ascontiguousarray(c.dim), d.efc_force)
+            args = (k, k > 0, k < n_samples - 1, dt, p.tag, common, p.floats, p.index_a, p.index_b, state,
+                    pose[row], rate[row], pipe, servo_args, views, contacts, readout, heading_rolls, log_arrays)
+            if sample is None:  # the first call: through the dispatcher (compiles or loads), then its machine code
+                status, new_state, code, _, _, _ = mujoco_sample(*args)
+                sample = _entry_point(mujoco_sample, args)
+            else:
+                status, new_state, code, _, _, _ = sample(*args)
+            if status == SAMPLE_CHECK:
+                _resume(backend, heading_rolls, servo_args, readout)
+                t = (k - 1) * dt + dt  # the time step_loop's check reports: the step's start plus control_dt
+                try:
+                    backend.check(t)
+                except RuntimeError as exc:  # the backend's own exception and message
+                    failure = exc
+                else:  # the same kernel on the same readout: cannot pass there, but never end a run silently
+                    failure = RuntimeError(f"t = {t:.3f} s: the compiled check failed (code {code}) where the "
+                                           f"backend's passed")
+                break
+            if new_state != state:
+                state = new_state
+                switch_times.append(float(k * dt))
+            if status == SAMPLE_NONFINITE:
+                failure = FloatingPointError(f"law {law.name!r} produced a non-finite u at t = {k * dt:.6g} s")
+                break
+            filled = k + 1
+            if k < n_samples - 1:
+                step(m, d, substeps)
+            if on_progress is not None and (filled % PROGRESS_EVERY == 0 or filled == n_samples):
+                on_progress(filled)
+    except BaseException:  # an error in MuJoCo or an interrupt: the backend still holds the last state read
+        _resume(backend, heading_rolls, servo_args, readout)
+        law.state = state
+        raise
     if failure is None or isinstance(failure, FloatingPointError):
         _resume(backend, heading_rolls, servo_args, readout)
     law.state = state
