@@ -6,9 +6,11 @@ u_applied_k, the command after the command pipeline (snake.run.pipeline), which 
 snake.io.log_schema.
 
 The ideal backend always runs snake.run.ideal_rollout's loop (compiled for every law with a kernel and every
-target; a Python law through the same step from Python); the MuJoCo backend runs :func:`step_loop` (per sample:
-advance, observe, log the row, step). :func:`step_loop` with a KinematicBackend is the plain-Python reference
-of the ideal loop, which the tests hold it against.
+target; a Python law through the same step from Python); the MuJoCo backend runs snake.run.mujoco_rollout's loop
+(one compiled call per control step) where it can (snake.run.mujoco_rollout.can_roll_out: a compiled law that
+lifts nothing, an elliptic cone), else :func:`step_loop` (per sample: advance, observe, log the row, step), the
+Python reference both compiled loops are held against bit for bit (tests/test_ideal_rollout.py,
+tests/test_mujoco_rollout.py).
 """
 
 from __future__ import annotations
