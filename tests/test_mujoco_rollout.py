@@ -18,23 +18,27 @@ from snake.run.simulate import pipeline_for, step_loop
 from snake.scenarios import get_scenario
 
 
-def _run(loop: str, scenario, model=None, settings=None, break_law=None):
-    """(log, failure, backend, law) of ``scenario`` on MuJoCo through ``loop`` ("python": step_loop; "compiled":
-    mujoco_rollout), set up as snake.run.simulate does."""
+LOOPS = {"python": step_loop, "compiled": mujoco_rollout}
+
+
+def _start(scenario, model=None, settings=None):
+    """(backend, controller) of ``scenario`` on MuJoCo after their resets, as snake.run.simulate sets them up."""
     backend = make_backend("mujoco", scenario, model, settings)
     omega, phi, gamma = scenario.initial_state()
     backend.reset(PlanarState(omega, phi, gamma))
     controller = ShapedController(scenario.make_controller(), pipeline_for(scenario))
     controller.reset(0.0, omega, phi, gamma)
+    return backend, controller
+
+
+def _run(loop: str, scenario, model=None, settings=None, break_law=None):
+    """(log, failure, backend, law) of ``scenario`` on MuJoCo through ``loop`` (a key of LOOPS)."""
+    backend, controller = _start(scenario, model, settings)
     if break_law is not None:
         break_law(controller.law)
-    n = scenario.n_steps + 1
-    if loop == "python":
-        log, failure = step_loop(scenario, backend, controller, n)
-    else:
+    if loop == "compiled":
         assert can_roll_out(backend, controller)
-        omega_d = np.asarray(scenario.target.pose(np.arange(n) * backend.control_dt), dtype=np.float64)
-        log, failure = mujoco_rollout(backend, controller, omega_d, n)
+    log, failure = LOOPS[loop](scenario, backend, controller, scenario.n_steps + 1)
     return log, failure, backend, controller.law
 
 
@@ -130,18 +134,9 @@ def test_an_interrupt_in_the_physics_leaves_the_backend_as_the_python_loop_does(
             real_step(m, d, nstep)
 
         monkeypatch.setattr(mujoco, "mj_step", interrupted)
-        backend = make_backend("mujoco", scenario)
-        omega, phi, gamma = scenario.initial_state()
-        backend.reset(PlanarState(omega, phi, gamma))
-        controller = ShapedController(scenario.make_controller(), pipeline_for(scenario))
-        controller.reset(0.0, omega, phi, gamma)
-        n = scenario.n_steps + 1
+        backend, controller = _start(scenario)
         with pytest.raises(KeyboardInterrupt):
-            if loop == "python":
-                step_loop(scenario, backend, controller, n)
-            else:
-                omega_d = np.asarray(scenario.target.pose(np.arange(n) * backend.control_dt), dtype=np.float64)
-                mujoco_rollout(backend, controller, omega_d, n)
+            LOOPS[loop](scenario, backend, controller, scenario.n_steps + 1)
         monkeypatch.setattr(mujoco, "mj_step", real_step)
         results.append(backend)
     python, compiled = results

@@ -31,6 +31,7 @@ from snake.backends.mujoco_readout import PlanarReadout
 from snake.core.jit import njit
 from snake.io.log_schema import COMMON, MUJOCO
 from snake.run.pipeline import ShapedController, shaped_command_kernel
+from snake.scenarios import Scenario
 
 __all__ = ["mujoco_rollout", "mujoco_sample", "can_roll_out", "SAMPLE_OK", "SAMPLE_NONFINITE", "SAMPLE_CHECK"]
 
@@ -188,13 +189,13 @@ def _resume(backend: MujocoBackend, heading_rolls: np.ndarray, servo_args: tuple
     backend.resume(heading_rolls[0, 0], heading_rolls[0, 1:], servo_args[0], servo_args[1], last)
 
 
-def mujoco_rollout(backend: MujocoBackend, controller: ShapedController, omega_d: np.ndarray, n_samples: int,
+def mujoco_rollout(scenario: Scenario, backend: MujocoBackend, controller: ShapedController, n_samples: int,
                    on_progress: Callable[[int], None] | None = None) -> tuple[dict[str, np.ndarray],
                                                                               Exception | None]:
-    """Run n_samples samples of the MuJoCo closed loop from the backend's state after reset (module docstring).
-    omega_d: (n_samples, 3) the logged target pose. Returns (log, failure) as snake.run.simulate.step_loop:
-    the rows filled and the error that stopped the run (None where it finished). The backend ends at the last
-    state, the law at its last discrete state and switch times."""
+    """Run n_samples samples of ``scenario``'s MuJoCo closed loop from the backend's state after reset (module
+    docstring); the arguments and the result are snake.run.simulate.step_loop's, so the two loops are
+    interchangeable: (log, failure), the rows filled and the error that stopped the run (None where it finished).
+    The backend ends at the last state, the law at its last discrete state and switch times."""
     law = controller.law
     m, d = backend.model, backend.data
     dt = backend.control_dt
@@ -214,7 +215,8 @@ def mujoco_rollout(backend: MujocoBackend, controller: ShapedController, omega_d
     heading_rolls[0, 1:] = backend.rolls
     heading_rolls[1] = heading_rolls[0]
     log = _log_buffers(backend, n_samples)
-    log["omega_d"][:] = omega_d[:n_samples]
+    # the logged target pose: what step_loop logs, scenario.target.pose at every sample time at once
+    log["omega_d"][:] = np.asarray(scenario.target.pose(np.arange(n_samples) * dt), dtype=np.float64)
     log_arrays = tuple(log.values())
     pipe = controller.pipeline.compiled()
     target = law.target

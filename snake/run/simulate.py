@@ -93,8 +93,7 @@ def _simulate(scenario: Scenario, backend: Backend, pipeline: CommandPipeline, *
         if isinstance(backend, KinematicBackend):  # the one ideal loop (snake.run.ideal_rollout)
             log, failure = ideal_rollout(backend, controller, n_samples, bar.update)
         elif can_roll_out(backend, controller):  # MuJoCo, one compiled call per step (snake.run.mujoco_rollout)
-            omega_d = np.asarray(scenario.target.pose(np.arange(n_samples) * backend.control_dt), dtype=np.float64)
-            log, failure = mujoco_rollout(backend, controller, omega_d, n_samples, bar.update)
+            log, failure = mujoco_rollout(scenario, backend, controller, n_samples, bar.update)
         else:
             log, failure = step_loop(scenario, backend, controller, n_samples, bar.update)
         if failure is not None:
