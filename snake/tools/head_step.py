@@ -24,6 +24,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from controllers.head_lift import stage_pattern
 from snake.model import names
 from snake.model.builder import build_model
 from snake.model.terrain import STEP_LENGTH, TERRAIN_X0, max_height_in, parse_terrain
@@ -85,7 +86,10 @@ def head_step_row(folder: str | Path) -> dict:
 
     up = np.zeros(t.size, dtype=bool)
     head = scenario.controller.kwargs.get("head_lift")
-    if head is not None:
+    if head is not None and head.triggered:  # the head stage fully up: its pattern exactly (s == 1.0 in the log)
+        pattern, _ = stage_pattern(head, 0, log["lift"].shape[1], scenario.geometry.half_length)
+        up = np.all(log["lift"] == pattern, axis=1)
+    elif head is not None:
         s = np.array([head.scale(float(x))[0] for x in t])
         up = s >= 1.0
     stride = max(1, round(CLEARANCE_DT / scenario.control_dt))
