@@ -42,9 +42,9 @@ m = 1 + climb *stages*, each a fixed pattern of relative lifts raised and lowere
 Each stage has two trigger points (:func:`stage_points`, x from the planar chain of eq. (4)): stage 0 the head's
 front spheres; stage 1 the head's rear sphere (up) and unit 0's centre (down); stage u + 1 unit u's centre. A
 stage is lifted when its up point comes within ``lead`` of the face and set down, once fully up, when its down
-point is ``past`` beyond it. The next stage may begin only once the one before it has begun its way down, so at
-most two stages move at once (the lifted hump passes backwards along the body as the body goes forwards, and at
-most three units are off the ground). The faces are taken in turn. The state (the times each stage went up and
+point is ``past`` beyond it. The next stage may begin once the one before it is fully up and the one before
+that has landed, so at most two stages are lifted at once (the lifted hump passes backwards along the body as
+the body goes forwards; two tents lift at most three units). The faces are taken in turn. The state (the times each stage went up and
 down) changes only in the ``advance`` hook, once per control step, from the pose the controller sees (omega,
 phi), and the lift at t is a function of t and that state (:class:`FaceTrigger`): both backends apply the same
 lifts, and a run's logs are bit-identical between runs.
@@ -130,10 +130,10 @@ class HeadLift:
     ramp_time: float = 0.5
     stop: float = math.inf
     faces: tuple[float, ...] = ()
-    lead: float = 0.03
-    past: float = 0.03
+    lead: float = 0.08
+    past: float = 0.05
     climb: int = 0
-    climb_angle: float = 0.42
+    climb_angle: float = 0.38
     height: float = 0.02
 
     def __post_init__(self) -> None:
@@ -207,11 +207,15 @@ class HeadLift:
         if self.units > n_units - MIN_GROUNDED:
             raise ValueError(f"units must be in 0..{n_units - MIN_GROUNDED} for a snake of {n_units} units (three "
                              f"rows must stay on the ground), got {self.units}")
-        if self.climb > 0 and n_units - 2 < MIN_GROUNDED:
-            raise ValueError(f"climb must be 0 for a snake of {n_units} units (a tent lifts two and three rows must "
-                             f"stay on the ground), got {self.climb}")
         if self.climb > n_units:
             raise ValueError(f"climb must be in 0..{n_units} for a snake of {n_units} units, got {self.climb}")
+        if self.triggered:  # two neighbouring stages may be up at once (FaceTrigger.may_lift)
+            lifted = [stage_pattern(self, k, n_units, 1.0)[1] for k in range(1 + self.climb)]
+            pairs = list(zip(lifted, lifted[1:])) + ([(lifted[-1], lifted[0])] if len(self.faces) > 1 else [])
+            most = max([int(np.count_nonzero(a | b)) for a, b in pairs] + [int(np.count_nonzero(lifted[0]))])
+            if n_units - most < MIN_GROUNDED:
+                raise ValueError(f"climb must leave {MIN_GROUNDED} units on the ground with two neighbouring stages "
+                                 f"up (up to {most} units lifted) for a snake of {n_units} units, got {self.climb}")
         if self.climb > 0 and half_length is not None and 2.0 * half_length * math.sin(self.climb_angle) < \
                 self.height:
             raise ValueError(f"climb_angle must put the tent's apex 2 l sin(climb_angle) at least height = "
@@ -330,8 +334,9 @@ class FaceTrigger:
         """One control step at t s (:func:`stage_points` for the points x_up, x_down of each stage):
 
         * a stage fully up (ramp_time after its t_up) is set down once its x_down >= face + past;
-        * the next stage is lifted once its x_up >= face - lead, t >= ``start`` and the stage before it (if any)
-          has begun its way down, so at most two stages move at once: one going down, the next going up.
+        * the next stage is lifted once its x_up >= face - lead, t >= ``start``, the stage before it (if any) is
+          fully up and the one before that has landed (:meth:`may_lift`), so at most two stages are off zero at
+          once (in the measured runs: the one going down and the next going up).
 
         Stage k belongs to face k // m (m = 1 + climb stages per face) and is that face's stage k % m."""
         o, ramp, m = self.options, self.options.ramp_time, self.stages_per_face
@@ -341,10 +346,23 @@ class FaceTrigger:
                 self.t_down[k] = float(t)
                 self.events.append((float(t), int(k), -1))
         k = self.stage
-        if k < self.t_up.size and t >= o.start and (k == 0 or not math.isnan(self.t_down[k - 1])):
+        if k < self.t_up.size and t >= o.start and self.may_lift(k, t):
             if stage_points(k % m, omega, phi, self.half_length)[0] >= o.faces[k // m] - o.lead:
                 self.t_up[k] = float(t)
                 self.events.append((float(t), k, 1))
+
+    def may_lift(self, k: int, t: float) -> bool:
+        """Whether stage k may be lifted at t s as far as the other stages go: stage k - 1 fully up (ramp_time
+        after its t_up; it may be on its way down already) and stage k - 2 landed (ramp_time after its t_down).
+        Waiting for stage k - 1 to begin its way down instead can deadlock: the head's front pair is set down
+        ``past`` beyond the face, but its rear sphere, 1.4 l behind them, stops at the face first (measured,
+        docs/sinus-lifting.md)."""
+        ramp = self.options.ramp_time
+        if k >= 1 and not t >= self.t_up[k - 1] + ramp:
+            return False
+        if k >= 2:
+            return not math.isnan(self.t_down[k - 2]) and t >= self.t_down[k - 2] + ramp
+        return True
 
     def scale(self, t: float, stage: int) -> tuple[float, float]:
         """(s, sdot [1/s]) of stage ``stage`` at t s: its cosine ramp up from t_up, down from t_down."""

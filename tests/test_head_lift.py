@@ -3,13 +3,16 @@ step"): the option's checks, the anchored chain of snake.core.lifted against a 3
 from the head, eq. (7') with a lifted head by finite differences, the ideal backend's lifts and exact grounded
 rows, and a short MuJoCo run whose head spheres leave the ground by the commanded height."""
 
+import math
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from controllers.head_lift import HeadLift, HeadLiftController, support_clearance
+from controllers.head_lift import (FaceTrigger, HeadLift, HeadLiftController, stage_pattern, support_clearance,
+                                  tent_angles)
 from snake.core.lifted import (
+    anchored_elevations_kernel,
     constraint_matrices_anchored_kernel,
     constraint_matrices_lifted,
     constraint_matrices_lifted_kernel,
@@ -85,8 +88,8 @@ def test_a_scenario_file_sets_it_for_any_law_and_checks_it():
     assert file.scenario.to_dict()["controller"]["options"]["head_lift"]["angle"] == 0.3
     with pytest.raises(ValueError, match=r"controller\.head_lift: angle must be in \(0, 0.8\] rad, got 2"):
         parse_scenario_text('base = "fig9"\n[controller]\nhead_lift = {angle = 2}\n', source="x", name="x")
-    with pytest.raises(ValueError, match=r"controller\.head_lift\.height is not a key"):
-        parse_scenario_text('base = "fig9"\n[controller]\nhead_lift = {height = 0.02}\n', source="x", name="x")
+    with pytest.raises(ValueError, match=r"controller\.head_lift\.elevation is not a key"):
+        parse_scenario_text('base = "fig9"\n[controller]\nhead_lift = {elevation = 0.02}\n', source="x", name="x")
     with pytest.raises(ValueError, match=r"head_lift\.units must be in 0\.\.3 for a snake of 6 units"):
         parse_scenario_text('base = "fig9"\n[controller]\nhead_lift = {angle = 0.3, units = 4, unit_angle = 0.1}\n',
                             source="x", name="x")
@@ -105,6 +108,23 @@ def test_the_shipped_step_scenario_lifts_the_head_on_two_centimetre_steps():
     # while unit 1 is on the ground (docs/sinus-lifting.md, "The head over a step": why a head alone stops there)
     assert front > 0.02 > rear
     assert head.units == 0 and head.angle == 0.5
+    from snake.scenarios.catalog import default_camera
+
+    assert default_camera(scenario) == "low"
+
+
+def test_the_shipped_face_scenario_climbs_four_units_over_the_first_face():
+    file = load_scenario_file("step_climb_faces.toml")
+    scenario, model = file.resolve()
+    assert model.terrain == "steps:0.02" and model.roll_radius == 0.045 and scenario.duration == 40.0
+    head = scenario.controller.kwargs["head_lift"]
+    assert head.faces == (0.5,) and head.climb == 4 and head.height == 0.02  # the terrain's first face
+    assert isinstance(scenario.make_controller(), HeadLiftController)  # built: the options fit the snake
+    e_f, e_r = tent_angles(head, L)
+    # each unit's ring clears the 2 cm face in its tent, the front unit sloping down to the top (e_f > 0)
+    assert L * math.sin(e_r) + model.roll_radius * (1 - math.cos(e_r)) > 0.02 and e_f > 0
+    # and the tent's tilt, the elevation e_r, stays inside the backend's tip-over check (0.5 rad)
+    assert e_r < 0.5
     from snake.scenarios.catalog import default_camera
 
     assert default_camera(scenario) == "low"
@@ -236,3 +256,189 @@ def test_mujoco_lifts_the_head_spheres_by_the_commanded_height():
     assert front - SAG_TOL > 0.02  # 0.35 rad is enough for the front pair over a 2 cm step
     np.testing.assert_allclose(log["pitch"][up, 0], 0.35, atol=0.03)
     assert np.degrees(np.abs(log["tilt"]).max()) < 5.0  # nothing tips: the head is light
+
+
+# ------------------------------------------------------------------------------------------------ at a face
+# docs/sinus-lifting.md, "The head over a step": the lift triggered by where the snake is (faces), the head and
+# then the first `climb` units carried over the face in turn as tents.
+FACE = 0.5
+
+
+@pytest.mark.parametrize("fields, named", [
+    ({"faces": (0.5, 0.4)}, "faces"), ({"faces": (0.5, math.inf)}, "faces"), ({"faces": ("x",)}, "faces"),
+    ({"faces": 0.5}, "faces"),  # one face is a list of one
+    ({"faces": (0.5,), "stop": 5.0}, "stop"),  # the face sets the lift down, not the clock
+    ({"faces": (0.5,), "lead": -0.01}, "lead"), ({"faces": (0.5,), "past": 0.6}, "past"),
+    ({"faces": (0.5,), "climb": -1}, "climb"), ({"climb": 2}, "climb"),  # a climb needs a face
+    ({"faces": (0.5,), "climb": 2, "climb_angle": 0.0}, "climb_angle"),
+    ({"faces": (0.5,), "climb": 2, "climb_angle": 0.9}, "climb_angle"),
+    ({"faces": (0.5,), "height": 0.0}, "height"), ({"faces": (0.5,), "height": 0.2}, "height"),
+])
+def test_the_face_options_name_the_field_and_its_range(fields, named):
+    with pytest.raises(ValueError, match=rf"^{named}(\[\d\])? must"):
+        HeadLift(**fields)
+
+
+def test_the_face_options_are_checked_against_the_snake():
+    with pytest.raises(ValueError, match=r"^climb must be in 0\.\.6 for a snake of 6 units, got 7"):
+        HeadLift(faces=(0.5,), climb=7).validate(N, L)
+    # four units, tents over units 0 and 1 up at once: 2 lifted, 2 < MIN_GROUNDED left
+    with pytest.raises(ValueError, match=r"^climb must leave 3 units on the ground"):
+        HeadLift(faces=(0.5,), climb=2).validate(4, L)
+    HeadLift(faces=(0.5,), climb=1).validate(4, L)  # the head and unit 0: one lifted, three grounded
+    # the apex 2 l sin(0.1) = 10 mm is below a 2 cm step's top: the front unit cannot slope down to it
+    with pytest.raises(ValueError, match=r"^climb_angle must put the tent's apex"):
+        HeadLift(faces=(0.5,), climb=2, climb_angle=0.1).validate(N, L)
+    file = parse_scenario_text('base = "fig9"\n[controller]\nhead_lift = {faces = [0.5, 1.5], climb = 4}\n',
+                               source="x", name="x")
+    head = file.scenario.controller.kwargs["head_lift"]
+    assert head.faces == (0.5, 1.5) and head.triggered and head.climb == 4
+    with pytest.raises(ValueError, match=r"controller\.head_lift: faces must increase"):
+        parse_scenario_text('base = "fig9"\n[controller]\nhead_lift = {faces = [1.5, 0.5]}\n', source="x", name="x")
+    with pytest.raises(ValueError, match=r"use FaceTrigger"):
+        file.scenario.controller.kwargs["head_lift"].lift(1.0, N)  # the clock's lift() has no state to read
+
+
+@pytest.mark.parametrize("u", range(N))
+def test_a_tent_lifts_the_unit_at_the_face_and_the_one_in_front_to_an_apex_over_the_step(u):
+    head = HeadLift(faces=(FACE,), climb=N, climb_angle=0.38, height=0.02)
+    pattern, lifted = stage_pattern(head, u + 1, N, L)
+    lam, lam_h, _ = anchored_elevations_kernel(pattern, lifted)
+    e_f, e_r = tent_angles(head, L)
+    expected = np.zeros(N)
+    expected[u] = -e_r  # nose up: its rear end on the floor, its front end (the apex) up
+    if u >= 1:
+        expected[u - 1] = e_f  # rear up: from the apex down to the step's top
+    np.testing.assert_allclose(lam, expected, rtol=0, atol=1e-15)  # sums of <= 3 numbers of size 1
+    assert lam_h == pytest.approx(e_f if u == 0 else 0.0, abs=1e-15)  # the head is the unit in front of unit 0
+    assert list(np.flatnonzero(lifted)) == ([u] if u == 0 else [u - 1, u])
+    # the apex is 2 l sin e_r above the floor's axis height, and the front unit's front end 2 l sin e_f below it:
+    # on the step's top
+    assert 2 * L * math.sin(e_r) - 2 * L * math.sin(e_f) == pytest.approx(0.02, abs=1e-15)
+    # the unit at the face clears the floor by l sin e_r + R (1 - cos e_r) at its ring: > 2 cm on the clear ring
+    assert L * math.sin(e_r) + 0.045 * (1 - math.cos(e_r)) > 0.02
+
+
+def straight_snake(x_h: float):
+    """A straight snake heading along +x (theta_h = pi: its axis toward the tail), head point at x_h m."""
+    return np.array([x_h, 0.0, math.pi]), np.zeros(N)
+
+
+def drive(trigger, xs, dt, check=None):
+    """Advance ``trigger`` at t = k dt with the head point at xs[k] (a straight snake); check(t) after each."""
+    for k, x in enumerate(xs):
+        omega, phi = straight_snake(x)
+        trigger.advance(k * dt, omega, phi)
+        if check is not None:
+            check(k * dt)
+
+
+def test_the_stages_go_up_and_down_where_the_straight_snake_reaches_the_face():
+    """A straight snake at 0.1 m/s: each stage's trigger point is x_h minus a fixed distance (front spheres
+    0.3 l, rear sphere 1.7 l, unit u's centre 3 l + 2 l u), so each event's time follows from the face, lead and
+    past; a crossing is seen at the first control step at or after it."""
+    dt, v, ramp = 0.01, 0.1, 0.2
+    head = HeadLift(faces=(FACE,), climb=3, lead=0.08, past=0.05, ramp_time=ramp, start=0.0)
+    trigger = FaceTrigger(head, N, L)
+    lifted_most = []
+
+    def check(t):
+        got = trigger.lift(t)
+        lifted_most.append(0 if got is None else int(got[2].sum()))
+
+    drive(trigger, v * dt * np.arange(1200), dt, check)
+    up, down = FACE - 0.08, FACE + 0.05
+    expected = {  # stage: (t up, t down) s, from x_h = v t
+        0: ((up + 0.3 * L) / v, (down + 0.3 * L) / v),
+        1: ((up + 1.7 * L) / v, (down + 3 * L) / v),
+        2: ((up + 5 * L) / v, (down + 5 * L) / v),
+        3: ((up + 7 * L) / v, (down + 7 * L) / v),
+    }
+    events = {(k, sign): t for t, k, sign in trigger.events}
+    assert len(events) == 8
+    for k, (t_up, t_down) in expected.items():
+        # each stage here is position-bound: the one before it is fully up (ramp 0.2 s) and the one before that
+        # has landed before its point arrives (checked: the expected times are >= those conditions' times)
+        assert 0.0 <= events[(k, 1)] - t_up < dt + 1e-9
+        assert 0.0 <= events[(k, -1)] - t_down < dt + 1e-9
+    assert max(lifted_most) == 3 and lifted_most[-1] == 0  # two tents at once lift units u - 1, u, u + 1
+    assert N - max(lifted_most) >= 3  # MIN_GROUNDED
+
+
+def test_the_tent_over_unit_1_goes_up_while_the_head_waits_at_the_face():
+    """The head's rear sphere stops at the face before its front pair is `past` beyond it (measured on MuJoCo,
+    head point stuck at 0.548 m): the tent that carries the rear sphere must not wait for the head to go down."""
+    dt = 0.01
+    trigger = FaceTrigger(HeadLift(faces=(FACE,), climb=2, lead=0.08, past=0.05, start=0.0), N, L)
+    drive(trigger, np.concatenate([np.linspace(0.40, 0.548, 100), np.full(200, 0.548)]), dt)
+    assert [(k, sign) for _, k, sign in trigger.events] == [(0, 1), (1, 1)]  # the head up, then the tent up
+    lift, _, lifted = trigger.lift(299 * dt)
+    expected = stage_pattern(trigger.options, 0, N, L)[0] + stage_pattern(trigger.options, 1, N, L)[0]
+    np.testing.assert_allclose(lift, expected, rtol=0, atol=1e-15)  # both fully up: s = 1 exactly
+    assert list(np.flatnonzero(lifted)) == [0]
+
+
+def test_the_lift_is_a_function_of_the_time_and_the_state_set_in_advance():
+    """Two triggers fed the same poses give the same lifts to the bit; lift() within a step (the RK4 stages)
+    changes nothing; reset() starts again; the ramps are C1 (the rate is the lift's derivative)."""
+    dt = 0.01
+    xs = 0.3 + 0.1 * dt * np.arange(900)
+    head = HeadLift(faces=(FACE,), climb=4, ramp_time=0.3, start=0.0)
+    a, b = FaceTrigger(head, N, L), FaceTrigger(head, N, L)
+    drive(a, xs, dt)
+    for _ in range(2):
+        b.reset()
+        drive(b, xs, dt, check=lambda t: [b.lift(t + s) for s in (0.0, dt / 2, dt)])
+    assert a.events == b.events and len(a.events) == 10
+    ts = np.arange(0.0, 9.0, dt / 4)
+    for t in ts:
+        la, lb = a.lift(t), b.lift(t)
+        assert (la is None) == (lb is None)
+        if la is not None:
+            assert all(np.array_equal(x, y) for x, y in zip(la, lb))
+    t = a.events[3][0] + 0.1  # in the middle of a ramp
+    h = 1e-6
+    up, down = a.lift(t + h)[0], a.lift(t - h)[0]
+    # central difference of a cosine ramp: truncation ~ h^2 |s'''| ~ 1e-12 rad/s, rounding ~ eps / h ~ 1e-10
+    np.testing.assert_allclose((up - down) / (2 * h), a.lift(t)[1], rtol=0, atol=1e-8)
+
+
+def test_the_ideal_backend_runs_the_face_lift_on_flat_ground_bit_for_bit():
+    """The ideal backend models flat ground, but takes the option: fig9 with a face at 0.12 m, 2.5 s; the log's
+    lifts are the trigger's, at most 3 units lifted, and a second run is identical."""
+    from snake.run.runner import make_backend
+    from snake.run.simulate import simulate
+
+    head = HeadLift(faces=(0.12,), climb=1, start=0.5, ramp_time=0.3, lead=0.05, past=0.03)
+    scenario = fig9_with(head, 2.5)
+    logs = [simulate(scenario, make_backend("kinematic", scenario), progress=False) for _ in range(2)]
+    for key in logs[0]:
+        assert np.array_equal(logs[0][key], logs[1][key], equal_nan=True), key
+    log = logs[0]
+    replay = FaceTrigger(head, N, L)
+    for k, t in enumerate(log["t"]):  # the logged state is the one advance() saw at each control step
+        replay.advance(float(t), log["omega"][k], log["phi"][k])
+        got = replay.lift(float(t))
+        assert np.array_equal(log["lift"][k], np.zeros(N) if got is None else got[0])
+    assert np.abs(log["lift"][:, 0]).max() > 0.4 and log["lifted"][:, 0].any()  # the head, then unit 0's tent
+    assert log["lifted"].sum(axis=1).max() <= N - 3
+    assert np.isfinite(log["omega"]).all()
+
+
+def test_mujoco_takes_the_face_lift_through_the_lift_channel():
+    """fig9, clear geometry, flat ground, a face at 0.1 m, 2 s: the MuJoCo log carries the triggered head lift
+    and joint 1 realises it."""
+    from snake.run.runner import make_backend, model_params_for, scenario_for_geometry
+    from snake.run.simulate import simulate
+
+    head = HeadLift(faces=(0.1,), angle=0.35, start=0.3, ramp_time=0.4, lead=0.05, past=0.5)
+    scenario = scenario_for_geometry(fig9_with(head, 2.0), "clear")
+    model = model_params_for(scenario, geometry="clear")
+    log = simulate(scenario, make_backend("mujoco", scenario, model), progress=False)
+    full = np.all(log["lift"] == stage_pattern(head, 0, N, L)[0], axis=1)  # s == 1 exactly
+    first = np.argmax(full)
+    assert full.any() and log["t"][first] > head.start
+    settled = full & (log["t"] >= log["t"][first] + 0.2)  # 0.2 s for the servo after the ramp
+    assert settled.sum() > 20
+    # the servo's sag, as in test_mujoco_lifts_the_head_spheres_by_the_commanded_height
+    np.testing.assert_allclose(log["pitch"][settled, 0], 0.35, atol=0.03)

@@ -9,9 +9,10 @@ Columns: the head point's largest x [m]; the first time the whole head link is p
 x > x0 + 2l: the head is on the step) and the first time the head point is past the first step's top
 (x > x0 + STEP_LENGTH); the largest x of unit 1's centre (its ring is what meets the face next); the snake
 centre's progress along the path (snake.tools.terrain_study.progress); the final head error; the largest unit
-tilt (the backend's tilt check: a unit axis out of the ground plane); and, while the head lift is fully up, the
-lowest clearance of the head's support spheres above the ground beneath them (sphere bottom minus the terrain
-height at the sphere's centre, from qpos through mj_kinematics).
+tilt (the backend's tilt check: a unit axis out of the ground plane); and, while the head lift is fully up (the
+schedule's s = 1; with ``faces``, the samples whose logged lift is the head stage's pattern), the lowest clearance
+of the head's support spheres above the ground beneath them (sphere bottom minus the terrain height at the
+sphere's centre, from qpos through mj_kinematics).
 """
 
 from __future__ import annotations
