@@ -44,10 +44,10 @@ front spheres; stage 1 the head's rear sphere (up) and unit 0's centre (down); s
 stage is lifted when its up point comes within ``lead`` of the face and set down, once fully up, when its down
 point is ``past`` beyond it. The next stage may begin once the one before it is fully up and the one before
 that has landed, so at most two stages are lifted at once (the lifted hump passes backwards along the body as
-the body goes forwards; two tents lift at most three units). The faces are taken in turn. The state (the times each stage went up and
-down) changes only in the ``advance`` hook, once per control step, from the pose the controller sees (omega,
-phi), and the lift at t is a function of t and that state (:class:`FaceTrigger`): both backends apply the same
-lifts, and a run's logs are bit-identical between runs.
+the body goes forwards; two tents lift at most three units). The faces are taken in turn. The state (the times
+each stage went up and down) changes only in the ``advance`` hook, once per control step, from the pose the
+controller sees (omega, phi), and the lift at t is a function of t and that state (:class:`FaceTrigger`): both
+backends apply the same lifts, and a run's logs are bit-identical between runs.
 
 **The law under it** plans on the flat chain (eq. (6)): a compiled law cannot see eq. (6'), and a lifted head
 changes only A's heading column by a factor cos(lam_h) of its 2l term and adds the head's column to L
@@ -117,8 +117,8 @@ class HeadLift:
         face"; with faces, start is the earliest time the head may be lifted and stop must be inf;
     lead: m in [0, LEAD_MAX], a stage is lifted when its up point is this close to the face;
     past: m in [0, LEAD_MAX], a stage is set down when its down point is this far beyond the face;
-    climb: int in 0..n, the units carried over each face by tents after the head (0 without faces; a tent lifts
-        two units, so n - 2 >= MIN_GROUNDED);
+    climb: int in 0..n, the units carried over each face by tents after the head (0 without faces; two
+        neighbouring stages may be up at once, and the units they lift must leave MIN_GROUNDED on the ground);
     climb_angle: e_r rad in (0, ANGLE_MAX], the elevation of the unit at the face in its tent (its apex
         2 l sin e_r must be at least height up);
     height: m in (0, HEIGHT_MAX], the step's height (the tents' front slope)."""
@@ -201,9 +201,10 @@ class HeadLift:
         return bool(self.faces)
 
     def validate(self, n_units: int, half_length: float | None = None) -> None:
-        """The ramp against the snake: at least MIN_GROUNDED units stay on the ground; with a face, the climb's
-        tents (two units each) leave MIN_GROUNDED too, climb <= n, and the tent's apex 2 l sin(climb_angle) is at
-        least ``height`` above the grounded axis (l = half_length m, checked where given)."""
+        """The options against the snake of n_units: the ramp leaves at least MIN_GROUNDED units on the ground;
+        with faces, climb <= n, any two neighbouring stages up at once (FaceTrigger.may_lift; the last of a face
+        and the head at the next) leave MIN_GROUNDED too, and a tent's apex 2 l sin(climb_angle) is at least
+        ``height`` above the grounded axis (l = half_length m, checked where given)."""
         if self.units > n_units - MIN_GROUNDED:
             raise ValueError(f"units must be in 0..{n_units - MIN_GROUNDED} for a snake of {n_units} units (three "
                              f"rows must stay on the ground), got {self.units}")
