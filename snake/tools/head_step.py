@@ -9,9 +9,10 @@ Columns: the head point's largest x [m]; the first time the whole head link is p
 x > x0 + 2l: the head is on the step) and the first time the head point is past the first step's top
 (x > x0 + STEP_LENGTH); the largest x of unit 1's centre (its ring is what meets the face next); the snake
 centre's progress along the path (snake.tools.terrain_study.progress); the final head error; the largest unit
-tilt (the backend's tilt check: a unit axis out of the ground plane); and, while the head lift is fully up, the
-lowest clearance of the head's support spheres above the ground beneath them (sphere bottom minus the terrain
-height at the sphere's centre, from qpos through mj_kinematics).
+tilt (the backend's tilt check: a unit axis out of the ground plane); and, while the head lift is fully up (the
+schedule's s = 1; with ``faces``, the samples whose logged lift is the head stage's pattern), the lowest clearance
+of the head's support spheres above the ground beneath them (sphere bottom minus the terrain height at the
+sphere's centre, from qpos through mj_kinematics).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from controllers.head_lift import stage_pattern
 from snake.model import names
 from snake.model.builder import build_model
 from snake.model.terrain import STEP_LENGTH, TERRAIN_X0, max_height_in, parse_terrain
@@ -85,7 +87,10 @@ def head_step_row(folder: str | Path) -> dict:
 
     up = np.zeros(t.size, dtype=bool)
     head = scenario.controller.kwargs.get("head_lift")
-    if head is not None:
+    if head is not None and head.triggered:  # the head stage fully up: its pattern exactly (s == 1.0 in the log)
+        pattern, _ = stage_pattern(head, 0, log["lift"].shape[1], scenario.geometry.half_length)
+        up = np.all(log["lift"] == pattern, axis=1)
+    elif head is not None:
         s = np.array([head.scale(float(x))[0] for x in t])
         up = s >= 1.0
     stride = max(1, round(CLEARANCE_DT / scenario.control_dt))
