@@ -24,7 +24,7 @@ import numpy as np
 
 from controllers.limits import LimitSettings, limits_work, resolve_in_limits_into
 from snake.core.angles import wrap_angle_scalar
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.linalg import all_finite, damped_pinv
 from snake.core.targets import LineTarget
@@ -97,7 +97,7 @@ def tracking_kernel(omega_d: np.ndarray, omegadot_d: np.ndarray, common: np.ndar
     return v
 
 
-@njit
+@njit_borrowing
 def tracking_into(omega_d: np.ndarray, omegadot_d: np.ndarray, common: np.ndarray, omega: np.ndarray,
                   v: np.ndarray) -> None:
     """v (3,) [m/s, m/s, rad/s] <- :func:`tracking_kernel` of the same arguments (a compiled loop's buffer)."""
@@ -171,18 +171,22 @@ def resolve_with_common(u: np.ndarray, phi: np.ndarray, B: np.ndarray, common: n
     saturation in the null space of eq. (7)'s D at the shape phi (n,) rad, B (n, n) m, then the roll-rate
     scale): (u (2n,) rad/s, task scale in [0, 1], inputs saturated). u itself, 1, 0 where ``common`` holds no
     limits. :func:`resolve_with_common_into` with a new workspace."""
-    return resolve_with_common_into(u, phi, B, common, limits_work(phi.size))
+    work = limits_work(phi.size)
+    moved, scale, saturated = resolve_with_common_into(u, phi, B, common, work)
+    return (work[5] if moved else u), scale, saturated
 
 
-@njit
-def resolve_with_common_into(u: np.ndarray, phi: np.ndarray, B: np.ndarray, common: np.ndarray, work):
-    """:func:`resolve_with_common` in the buffers of ``work`` (controllers.limits.limits_work (n)): no allocation;
-    the u returned is u itself or work's u buffer (controllers.limits.resolve_in_limits_into)."""
+@njit_borrowing
+def resolve_with_common_into(u: np.ndarray, phi: np.ndarray, B: np.ndarray, common: np.ndarray,
+                             work) -> tuple[bool, float, int]:
+    """:func:`resolve_with_common` in the buffers of ``work`` (controllers.limits.limits_work (n)): no allocation,
+    no reference counting (snake.core.jit.njit_borrowing). Returns (moved, task scale, saturated): the u is
+    work's u buffer (index 5) where moved, else u itself (controllers.limits.resolve_in_limits_into)."""
     lo = common[C_LIMIT_LO]
     hi = common[C_LIMIT_HI]
     rate = common[C_LIMIT_RATE]
     if not (math.isfinite(lo) or math.isfinite(hi) or math.isfinite(rate)):
-        return u, 1.0, 0
+        return False, 1.0, 0
     return resolve_in_limits_into(u, phi, B, common[C_ROLL_RADIUS], lo, hi, common[C_LIMIT_BUFFER],
                                   common[C_LIMIT_DAMPER], rate, work)
 

@@ -26,9 +26,11 @@ from numba.extending import overload
 from controllers.base import C_HALF_LENGTH, resolve_with_common_into, tracking_into
 from controllers.law import LawSpec
 from controllers.limits import limits_work
+from snake.core.jit import njit
 from snake.core.kinematics import constraint_matrices_into, constraint_matrices_kernel
 
-__all__ = ["law_command", "law_command_into", "law_workspace", "law_advance", "spec_of_tag"]
+__all__ = ["law_command", "law_command_into", "law_workspace", "law_advance", "law_kernel", "command_into_buffer",
+           "advanced_state", "spec_of_tag"]
 
 
 def spec_of_tag(tag_class: type) -> LawSpec:
@@ -69,9 +71,9 @@ def _law_command(tag, common, floats, index_a, index_b, state, omega_d, omegadot
 
 def law_workspace(tag, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray, n: int):
     """The buffers :func:`law_command_into` works in for the law of ``tag`` on n units: (v (3,), cos psi (n,),
-    sin psi (n,), A (n, 3), B (n, n), the resolution's (controllers.limits.limits_work), the law's own (its
-    ``workspace``; an empty array for a law without ``command_into``)). A compiled loop makes them once per run.
-    Compiled callers only."""
+    sin psi (n,), A (n, 3), B (n, n), the resolution's (controllers.limits.limits_work), the law's own: (its
+    ``workspace``, u (2n,)) for a law with ``command_into``, u (2n,) otherwise). A compiled loop makes them once
+    per run. Compiled callers only."""
     raise NotImplementedError("law_workspace is called from compiled code only")
 
 
@@ -81,11 +83,11 @@ def _law_workspace(tag, floats, index_a, index_b, n):
     if workspace is None:
         def impl(tag, floats, index_a, index_b, n):
             return (np.empty(3), np.empty(n), np.empty(n), np.empty((n, 3)), np.empty((n, n)), limits_work(n),
-                    np.empty(0))
+                    np.empty(2 * n))
     else:
         def impl(tag, floats, index_a, index_b, n):
             return (np.empty(3), np.empty(n), np.empty(n), np.empty((n, 3)), np.empty((n, n)), limits_work(n),
-                    workspace(tag, floats, index_a, index_b, n))
+                    (workspace(tag, floats, index_a, index_b, n), np.empty(2 * n)))
     return impl
 
 
@@ -100,28 +102,60 @@ def law_command_into(tag, common: np.ndarray, floats: np.ndarray, index_a: np.nd
 
 @overload(law_command_into, inline="always")
 def _law_command_into(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi, work):
-    spec = _spec(tag)
-    command = spec.command
-    command_into = spec.command_into
+    command_into = _spec(tag).command_into
     if command_into is None:
         def impl(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi, work):
-            v, c, s, A, B, resolve_work, _ = work
+            v, c, s, A, B, resolve_work, u = work
             tracking_into(omega_d, omegadot_d, common, omega, v)
             constraint_matrices_into(omega[2], phi, common[C_HALF_LENGTH], c, s, A, B)
-            u, damped, sigma_min, det_motion = command(tag, common, floats, index_a, index_b, state, omega, phi, v,
-                                                       A, B)
-            u, task_scale, saturated = resolve_with_common_into(u, phi, B, common, resolve_work)
+            damped, sigma_min, det_motion = command_into_buffer(tag, common, floats, index_a, index_b, state, omega,
+                                                                phi, v, A, B, u)
+            moved, task_scale, saturated = resolve_with_common_into(u, phi, B, common, resolve_work)
+            if moved:
+                u = resolve_work[5]
             return u, damped, sigma_min, det_motion, A, B, task_scale, saturated
     else:
         def impl(tag, common, floats, index_a, index_b, state, omega_d, omegadot_d, omega, phi, work):
-            v, c, s, A, B, resolve_work, law_work = work
+            v, c, s, A, B, resolve_work, (law_work, u) = work
             tracking_into(omega_d, omegadot_d, common, omega, v)
             constraint_matrices_into(omega[2], phi, common[C_HALF_LENGTH], c, s, A, B)
-            u, damped, sigma_min, det_motion = command_into(tag, common, floats, index_a, index_b, state, omega,
-                                                            phi, v, A, B, law_work)
-            u, task_scale, saturated = resolve_with_common_into(u, phi, B, common, resolve_work)
+            damped, sigma_min, det_motion = command_into(tag, common, floats, index_a, index_b, state, omega, phi,
+                                                         v, A, B, law_work, u)
+            moved, task_scale, saturated = resolve_with_common_into(u, phi, B, common, resolve_work)
+            if moved:
+                u = resolve_work[5]
             return u, damped, sigma_min, det_motion, A, B, task_scale, saturated
     return impl
+
+
+def law_kernel(tag, common: np.ndarray, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray, state: int,
+               omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray):
+    """The ``command`` kernel of the law of ``tag`` (controllers.law): (u (2n,) rad/s, damped, sigma_min [m],
+    det_ATA_motion [m^2]). Compiled callers only."""
+    raise NotImplementedError("law_kernel is called from compiled code only")
+
+
+@overload(law_kernel, inline="always")
+def _law_kernel(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B):
+    command = _spec(tag).command
+
+    def impl(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B):
+        return command(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B)
+    return impl
+
+
+@njit
+def command_into_buffer(tag, common: np.ndarray, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray,
+                        state: int, omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
+                        u: np.ndarray) -> tuple[bool, float, float]:
+    """u (2n,) rad/s <- the ``command`` of the law of ``tag`` (a law without ``command_into``: it allocates its u,
+    copied here); returns (damped, sigma_min [m], det_ATA_motion [m^2]). It counts references and returns no
+    array, so a borrowing kernel (snake.core.jit.njit_borrowing) may call it."""
+    u_law, damped, sigma_min, det_motion = law_kernel(tag, common, floats, index_a, index_b, state, omega, phi, v,
+                                                      A, B)
+    for i in range(u.size):
+        u[i] = u_law[i]
+    return damped, sigma_min, det_motion
 
 
 def law_advance(tag, common: np.ndarray, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray, state: int,
@@ -142,3 +176,11 @@ def _law_advance(tag, common, floats, index_a, index_b, state, omega, phi):
             A, _ = constraint_matrices_kernel(omega[2], phi, common[C_HALF_LENGTH])
             return advance(tag, common, floats, index_a, index_b, state, A)
     return impl
+
+
+@njit
+def advanced_state(tag, common: np.ndarray, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray,
+                   state: int, omega: np.ndarray, phi: np.ndarray) -> int:
+    """:func:`law_advance` as a kernel of its own that counts references (a law's update builds eq. (6)'s A in
+    new arrays), so a borrowing kernel (snake.core.jit.njit_borrowing) may call it."""
+    return law_advance(tag, common, floats, index_a, index_b, state, omega, phi)

@@ -27,14 +27,14 @@ from numba.extending import overload
 from controllers.base import C_HALF_LENGTH, C_LAMBDA_MAX, C_ROLL_RADIUS, C_SIGMA_THRESHOLD, Geometry
 from controllers.law import LawOptions, LawSpec, Packed
 from controllers.manipulability import PotentialWeights, gram_inverse_from_svd, potential_gradient_gram_into
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
 from snake.core.kinematics import b_inverse_from_cs
 from snake.core.linalg import (
     ROWS_PINV_MAX_COND,
     AnySVD,
     JacobiSVD,
     cholesky_lower,
-    cholesky_solve,
+    cholesky_solve_in_place,
     chosen_svd,
     damped_pinv_from_svd,
     gram_rows,
@@ -170,23 +170,6 @@ def _structured_pinv(solver, A, l, rows_m, rows_s, sigma_threshold, lambda_max):
     return impl
 
 
-def structured_damped_solve(solver, L, y):
-    """K^-1 y for K = L L^T of :func:`motion_rows_pinv`'s damped form where ``solver`` is AnySVD; y itself under
-    JacobiSVD (whose laws never take the structured solve: nothing compiled). Compiled callers only."""
-    raise NotImplementedError("structured_damped_solve is called from compiled code only")
-
-
-@overload(structured_damped_solve, inline="always")
-def _structured_damped_solve(solver, L, y):
-    if is_jacobi_choice(solver):
-        def impl(solver, L, y):
-            return y
-    else:
-        def impl(solver, L, y):
-            return cholesky_solve(L, y)
-    return impl
-
-
 @njit
 def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
                 common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float, joint_share: float,
@@ -195,39 +178,40 @@ def composite_u(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray
     (for eta); solver: :func:`solver_choice` (rows_m.size), how B_m is inverted.
     Returns (u (2n,) rad/s, damped, sigma_min of B_m [m] (a lower bound where the structured solve settled it
     by one, see :func:`motion_rows_pinv`), nan). :func:`composite_u_into` with a new workspace."""
-    return composite_u_into(omega, phi, v, A, B, common, rows_s, rows_m, eps, joint_share, roll_share, a, b,
-                            solver, composite_work(phi.size, rows_m.size))
+    u = np.empty(2 * phi.size)
+    damped, sigma_min, det_motion = composite_u_into(omega, phi, v, A, B, common, rows_s, rows_m, eps, joint_share,
+                                                     roll_share, a, b, solver,
+                                                     composite_work(phi.size, rows_m.size), u)
+    return u, damped, sigma_min, det_motion
 
 
 @njit
 def composite_work(n: int, m: int):
-    """The workspace of :func:`composite_u_into` for n units and m motion rows: (B_m (m, n), X (3, n), u (2n,),
+    """The workspace of :func:`composite_u_into` for n units and m motion rows: (B_m (m, n), X (3, n),
     A_m v (m,), y (m,), 0..n-1 (n,) int64, c (n,), s (n,), P (n, n), eta (n,), B_m eta (m,))."""
     all_rows = np.empty(n, dtype=np.int64)
     for k in range(n):
         all_rows[k] = k
-    return (np.empty((m, n)), np.empty((3, n)), np.empty(2 * n), np.empty(m), np.empty(m), all_rows, np.empty(n),
-            np.empty(n), np.empty((n, n)), np.empty(n), np.empty(m))
+    return (np.empty((m, n)), np.empty((3, n)), np.empty(m), np.empty(m), all_rows, np.empty(n), np.empty(n),
+            np.empty((n, n)), np.empty(n), np.empty(m))
 
 
 @njit
 def composite_u_into(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
                      common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float, joint_share: float,
-                     roll_share: float, a: float, b: float, solver, work):
-    """:func:`composite_u` in the buffers of ``work`` (:func:`composite_work` (n, m)): a compiled loop makes
-    them once, so the law allocates nothing per call where B_m is inverted in closed form (n = 6). The u
-    returned is work's u buffer (overwritten by the next call)."""
+                     roll_share: float, a: float, b: float, solver, work, u: np.ndarray):
+    """:func:`composite_u` in the buffers of ``work`` (:func:`composite_work` (n, m)): u (2n,) rad/s <- the law;
+    returns (damped, sigma_min of B_m [m], nan). Every way of inverting B_m; the ways that allocate (the
+    structured solve of more rows, the SVD where a closed form declines) make this kernel count references.
+    :func:`composite_command_into` takes the closed form of three rows without it and calls this otherwise."""
     l = common[C_HALF_LENGTH]
-    R = common[C_ROLL_RADIUS]
-    n = phi.size
     m = rows_m.size
-    Bm, X3, u, Amv, y, all_rows, c_work, s_work, P_work, eta, Bm_eta = work
+    Bm, X3, Amv, y, all_rows, c_work, s_work, P_work, eta, Bm_eta = work
     take_rows_into(B, rows_m, Bm)
     # B_m is wide ((n - 3) x n). Three rows (n = 6), well conditioned: N = B_m B_m^T inverted in closed form
     # serves the pseudo-inverse B_m^T N^-1 and eta's det N and N^-1 B_m. More rows: the same from B^-1's
     # structure (motion_rows_pinv, O(n^2)), its damped form as X^T K^-1. Otherwise one SVD serves both.
-    # PT (m, n) is B_m^+ transposed (undamped: PT = X). Element loops in the order of
-    # snake.core.linalg.matvec, no temporaries.
+    # PT (m, n) is B_m^+ transposed (undamped: PT = X).
     fast = False
     X = X3
     det_N = 0.0
@@ -249,6 +233,26 @@ def composite_u_into(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.nd
                                                     common[C_LAMBDA_MAX])
         PT = transpose(P)
         det_N, X = gram_inverse_from_svd(W, J, s, eps != 0.0 and b > 0.0)
+    composite_from_inverse_into(omega, phi, v, A, B, common, rows_s, rows_m, eps, joint_share, roll_share, a, b,
+                                PT, X, det_N, fast and lam2 > 0.0, K_factor, work, u)
+    return damped, sigma_min, np.nan
+
+
+@njit_borrowing
+def composite_from_inverse_into(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.ndarray, B: np.ndarray,
+                                common: np.ndarray, rows_s: np.ndarray, rows_m: np.ndarray, eps: float,
+                                joint_share: float, roll_share: float, a: float, b: float, PT: np.ndarray,
+                                X: np.ndarray, det_N: float, damped_solve: bool, K_factor: np.ndarray, work,
+                                u: np.ndarray) -> None:
+    """u (2n,) rad/s <- eq. (11)-(14) once B_m is inverted: PT (m, n) [1/m] B_m^+ transposed (the undamped
+    X^T K^-1 form where ``damped_solve``, K = L L^T with L = K_factor (m, m)), X (m, n) [1/m] = N^-1 B_m and
+    det N [m^(2m)] for eta (N = B_m B_m^T); work: :func:`composite_work` (B_m filled). Element loops in the order
+    of snake.core.linalg.matvec, no temporaries, no reference counting (snake.core.jit.njit_borrowing)."""
+    l = common[C_HALF_LENGTH]
+    R = common[C_ROLL_RADIUS]
+    n = phi.size
+    m = rows_m.size
+    Bm, _, Amv, y, all_rows, c_work, s_work, P_work, eta, Bm_eta = work
     # Amv: A_m v; y: c_j A_m v, the right-hand side of eq. (11)'s range part
     for k in range(m):
         acc = 0.0
@@ -256,8 +260,8 @@ def composite_u_into(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.nd
             acc += A[rows_m[k], x] * v[x]
         Amv[k] = acc
         y[k] = joint_share * acc
-    if fast and lam2 > 0.0:  # the damped pseudo-inverse X^T K^-1
-        y = structured_damped_solve(solver, K_factor, y)
+    if damped_solve:  # the damped pseudo-inverse X^T K^-1
+        cholesky_solve_in_place(K_factor, y)
     for j in range(n):  # eq. (11), range part: u1 = B_m^+ (c_j A_m v)
         acc = 0.0
         for k in range(m):
@@ -267,8 +271,8 @@ def composite_u_into(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.nd
         potential_gradient_gram_into(omega[2], phi, l, A, all_rows, rows_m, a, b, det_N, X, c_work, s_work, P_work,
                                      eta)
         matvec_into(Bm, eta, Bm_eta)
-        if fast and lam2 > 0.0:
-            Bm_eta = structured_damped_solve(solver, K_factor, Bm_eta)
+        if damped_solve:
+            cholesky_solve_in_place(K_factor, Bm_eta)
         for j in range(n):
             acc = 0.0
             for k in range(m):
@@ -289,7 +293,7 @@ def composite_u_into(omega: np.ndarray, phi: np.ndarray, v: np.ndarray, A: np.nd
         u[n + r] = (As_w - Bs_u1) / R  # eq. (12)
     for k in range(m):
         u[n + rows_m[k]] = roll_share * Amv[k] / R  # eq. (13)
-    return u, damped, sigma_min, np.nan  # eq. (14)
+    # eq. (14): u = [u1; u2]
 
 
 def solver_of(tag):
@@ -322,12 +326,23 @@ def composite_command(tag, common, floats, index_a, index_b, state, omega, phi, 
                        floats[_ROLL_SHARE], floats[_A], floats[_B], solver_of(tag))
 
 
-@njit
-def composite_command_into(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B, work):
-    """:func:`composite_command` in the buffers of ``work`` (:func:`composite_workspace`); the same
-    arithmetic, so the same u to the bit (u is work's buffer, overwritten by the next call)."""
+@njit_borrowing
+def composite_command_into(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B, work, u):
+    """:func:`composite_command` in the buffers of ``work`` (:func:`composite_workspace`): u (2n,) rad/s <- the
+    law; returns (damped, sigma_min of B_m [m], nan). The same arithmetic, so the same u to the bit. Three
+    motion rows (n = 6) inverted in closed form run here without reference counting
+    (snake.core.jit.njit_borrowing); every other case goes on to :func:`composite_u_into`."""
+    if index_b.size == 3:
+        Bm, X3 = work[0], work[1]
+        take_rows_into(B, index_b, Bm)
+        fast, det_N, sigma_min = wide3_gram_inverse_into(Bm, common[C_SIGMA_THRESHOLD], X3)
+        if fast:
+            composite_from_inverse_into(omega, phi, v, A, B, common, index_a, index_b, floats[_EPS],
+                                        floats[_JOINT_SHARE], floats[_ROLL_SHARE], floats[_A], floats[_B], X3, X3,
+                                        det_N, False, work[7], work, u)
+            return False, sigma_min, np.nan
     return composite_u_into(omega, phi, v, A, B, common, index_a, index_b, floats[_EPS], floats[_JOINT_SHARE],
-                            floats[_ROLL_SHARE], floats[_A], floats[_B], solver_of(tag), work)
+                            floats[_ROLL_SHARE], floats[_A], floats[_B], solver_of(tag), work, u)
 
 
 @njit

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
 
 __all__ = ["LIMIT_MODES", "LimitSettings", "joint_rate_bounds", "joint_rate_bounds_into", "saturate_in_null_space",
            "saturate_in_null_space_into", "resolve_in_limits", "resolve_in_limits_into", "limits_work",
@@ -109,7 +109,7 @@ def joint_rate_bounds(phi: np.ndarray, lo: float, hi: float, buffer: float, damp
     return lower, upper
 
 
-@njit
+@njit_borrowing
 def joint_rate_bounds_into(phi: np.ndarray, lo: float, hi: float, buffer: float, damper: float, rate_limit: float,
                            lower: np.ndarray, upper: np.ndarray) -> None:
     """lower, upper (2n,) rad/s <- :func:`joint_rate_bounds` of the same arguments (a compiled loop's buffers)."""
@@ -134,7 +134,9 @@ def resolve_in_limits(u_law: np.ndarray, phi: np.ndarray, B: np.ndarray, R: floa
     rate_limit rad/s (the task scale). phi: (n,) rad; B: (n, n) m; R: m. Returns (u, task scale, saturated):
     u_law itself where it is inside every limit, else a new array. :func:`resolve_in_limits_into` with a new
     :func:`limits_work`."""
-    return resolve_in_limits_into(u_law, phi, B, R, lo, hi, buffer, damper, rate_limit, limits_work(phi.size))
+    work = limits_work(phi.size)
+    moved, scale, saturated = resolve_in_limits_into(u_law, phi, B, R, lo, hi, buffer, damper, rate_limit, work)
+    return (work[5] if moved else u_law), scale, saturated
 
 
 @njit
@@ -145,32 +147,34 @@ def limits_work(n: int):
             np.empty(2 * n), np.empty((n, n)), np.empty(n))
 
 
-@njit
+@njit_borrowing
 def resolve_in_limits_into(u_law: np.ndarray, phi: np.ndarray, B: np.ndarray, R: float, lo: float, hi: float,
-                           buffer: float, damper: float, rate_limit: float, work) -> tuple[np.ndarray, float, int]:
-    """:func:`resolve_in_limits` in the buffers of ``work`` (:func:`limits_work` (n)), allocating nothing: the u
-    returned is u_law itself where it is inside every limit, else work's u buffer (overwritten by the next
-    call). The same arithmetic, so the same u to the bit."""
+                           buffer: float, damper: float, rate_limit: float, work) -> tuple[bool, float, int]:
+    """:func:`resolve_in_limits` in the buffers of ``work`` (:func:`limits_work` (n)), allocating nothing and
+    counting no references (snake.core.jit.njit_borrowing): returns (moved, task scale, saturated), the u being
+    work's u buffer (index 5, overwritten by the next call) where moved, else u_law itself (inside every limit).
+    The same arithmetic, so the same u to the bit."""
     lower, upper, x, free, u_null, u_work, L, y = work
     joint_rate_bounds_into(phi, lo, hi, buffer, damper, rate_limit, lower, upper)
-    u, scale, saturated = saturate_in_null_space_into(u_law, B, R, lower, upper, x, free, u_null, u_work, L, y)
+    moved, scale, saturated = saturate_in_null_space_into(u_law, B, R, lower, upper, x, free, u_null, u_work, L,
+                                                          y)
     n = phi.size
     peak = 0.0
     for i in range(n, 2 * n):
-        peak = max(peak, abs(u[i]))
+        peak = max(peak, abs(u_work[i] if moved else u_law[i]))
     if peak > rate_limit:
         shrink = rate_limit / peak
-        if u is u_law:
+        if not moved:
             for i in range(2 * n):
                 u_work[i] = u_law[i]
-            u = u_work
+            moved = True
         for i in range(2 * n):
-            u[i] *= shrink
+            u_work[i] *= shrink
         scale *= shrink
-    return u, scale, saturated
+    return moved, scale, saturated
 
 
-@njit
+@njit_borrowing
 def _factor_free_gram(B: np.ndarray, R: float, free: np.ndarray, L: np.ndarray) -> bool:
     """L (n, n) <- the Cholesky factor of D W D^T = B_F B_F^T + R^2 E_F (F: the free inputs, free (2n,) bool),
     in place; whether it is positive definite (relative pivot tolerance 1e-12 of the largest diagonal entry).
@@ -203,7 +207,7 @@ def _factor_free_gram(B: np.ndarray, R: float, free: np.ndarray, L: np.ndarray) 
     return True
 
 
-@njit
+@njit_borrowing
 def _solve_free(B: np.ndarray, R: float, free: np.ndarray, L: np.ndarray, u_null: np.ndarray, x: np.ndarray,
                 y: np.ndarray, u: np.ndarray) -> None:
     """u (2n,) <- u_null + (D W)^+ (x - D u_null), (D W)^+ = W D^T (D W D^T)^-1 with L its Gram matrix's
@@ -251,23 +255,27 @@ def saturate_in_null_space(u_law: np.ndarray, B: np.ndarray, R: float, lower: np
     delivers along D u_law (0 .. 1). :func:`saturate_in_null_space_into` with new buffers."""
     n = B.shape[0]
     size = u_law.size
-    return saturate_in_null_space_into(u_law, B, R, lower, upper, np.empty(n), np.empty(size, dtype=np.bool_),
-                                       np.empty(size), np.empty(size), np.empty((n, n)), np.empty(n))
+    u = np.empty(size)
+    moved, scale, saturated = saturate_in_null_space_into(u_law, B, R, lower, upper, np.empty(n),
+                                                          np.empty(size, dtype=np.bool_), np.empty(size), u,
+                                                          np.empty((n, n)), np.empty(n))
+    return (u if moved else u_law), scale, saturated
 
 
-@njit
+@njit_borrowing
 def saturate_in_null_space_into(u_law: np.ndarray, B: np.ndarray, R: float, lower: np.ndarray, upper: np.ndarray,
                                 x: np.ndarray, free: np.ndarray, u_null: np.ndarray, u: np.ndarray, L: np.ndarray,
-                                y: np.ndarray) -> tuple[np.ndarray, float, int]:
-    """:func:`saturate_in_null_space` in given buffers (a compiled loop's, no allocation): x (n,), free (2n,)
-    bool, u_N (2n,), u (2n,), L (n, n), y (n,). Returns u_law itself where it is inside its bounds, else the
-    buffer u."""
+                                y: np.ndarray) -> tuple[bool, float, int]:
+    """:func:`saturate_in_null_space` in given buffers (a compiled loop's, no allocation, no reference counting:
+    snake.core.jit.njit_borrowing): x (n,), free (2n,) bool, u_N (2n,), u (2n,), L (n, n), y (n,). Returns
+    (moved, task scale, inputs saturated): the answer is the buffer u where moved, else u_law itself (inside its
+    bounds; u is then not written)."""
     size = u_law.size
     inside = True
     for i in range(size):
         inside = inside and lower[i] <= u_law[i] <= upper[i]
     if inside:
-        return u_law, 1.0, 0
+        return False, 1.0, 0
     n = B.shape[0]
     for r in range(n):  # x = D u_law
         acc = R * u_law[n + r]
@@ -307,4 +315,4 @@ def saturate_in_null_space_into(u_law: np.ndarray, B: np.ndarray, R: float, lowe
             kept += acc * x[r]
             norm += x[r] * x[r]
         scale = min(max(kept / norm, 0.0), 1.0) if norm > 0.0 else 1.0
-    return u, scale, saturated
+    return True, scale, saturated

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
 from snake.core.kinematics import sine_prefix_into
 from snake.core.linalg import row_svd, take_rows
 
@@ -129,7 +129,7 @@ def potential_gradient_gram(theta_h: float, phi: np.ndarray, half_length: float,
     return eta
 
 
-@njit
+@njit_borrowing
 def potential_gradient_gram_into(theta_h: float, phi: np.ndarray, half_length: float, A: np.ndarray,
                                  rows_A: np.ndarray, rows_B: np.ndarray, a: float, b: float, det_N: float,
                                  X: np.ndarray, c: np.ndarray, sn: np.ndarray, P: np.ndarray,

@@ -24,14 +24,14 @@ import numpy as np
 
 from controllers.base import Controller, SolveSettings
 from snake.backends.base import Backend, PlanarState, StepRecord
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
 from snake.core.kinematics import constraint_matrices_kernel
 from snake.core.lifted import constraint_matrices_anchored_kernel
 from snake.core.linalg import damped_pinv_from_svd, jacobi_rows, transpose
 
 __all__ = ["KinematicBackend", "head_velocity", "head_velocity_kernel", "head_velocity_det_kernel",
            "head_velocity_det_into", "model_derivative", "model_derivative_into", "lifted_model_derivative",
-           "rk4_stage_state", "rk4_stage_state_into", "rk4_combine"]
+           "rk4_stage_state", "rk4_stage_state_into", "rk4_combine", "rk4_combine_into"]
 
 
 NORMAL_EQUATIONS_MIN_RATIO = 1e-4
@@ -61,11 +61,30 @@ def head_velocity_det_kernel(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarr
 
 
 @njit
+def _damped_head_velocity_into(A: np.ndarray, Du: np.ndarray, sigma_threshold: float, lambda_max: float,
+                               omegadot: np.ndarray) -> bool:
+    """omegadot (3,) <- the damped least-squares solution of A omegadot = D u (Du (n,)); whether it damped.
+    snake.core.linalg.damped_pinv_kernel's arithmetic with its Jacobi branch called directly: A has 3 columns,
+    so the SVD has <= 3 rows and the LAPACK branch is never taken (nor compiled here). Allocates (the SVD), so
+    it counts references, unlike its caller :func:`head_velocity_det_into`."""
+    n = A.shape[0]
+    tall = n > 3
+    W, J, s = jacobi_rows(transpose(A) if tall else A)
+    pinv, _, damped = damped_pinv_from_svd(W, J, s, tall, sigma_threshold, lambda_max)
+    for x in range(3):
+        acc = 0.0
+        for i in range(n):
+            acc += pinv[x, i] * Du[i]
+        omegadot[x] = acc
+    return damped
+
+
+@njit_borrowing
 def head_velocity_det_into(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray, sigma_threshold: float,
                            lambda_max: float, Du: np.ndarray, omegadot: np.ndarray) -> tuple[float, bool, float]:
     """:func:`head_velocity_det_kernel` into given arrays (a compiled loop's buffers): omegadot (3,) <- the head
-    velocity, Du (n,) <- D u (workspace); returns (residual m/s, damped, det). Allocates only on the damped
-    path."""
+    velocity, Du (n,) <- D u (workspace); returns (residual m/s, damped, det). Counts no references
+    (snake.core.jit.njit_borrowing); the damped path allocates in :func:`_damped_head_velocity_into`."""
     n = B.shape[0]
     for i in range(n):  # D u = B u1 + R u2, summed as snake.core.linalg.matvec does
         acc = 0.0
@@ -112,16 +131,7 @@ def head_velocity_det_into(A: np.ndarray, B: np.ndarray, R: float, u: np.ndarray
         omegadot[2] = (c02 * b0 - c12 * b1 + c22 * b2) / det
         damped = False
     else:
-        # snake.core.linalg.damped_pinv_kernel's arithmetic with its Jacobi branch called directly: A has 3
-        # columns, so the SVD has <= 3 rows and the LAPACK branch is never taken (nor compiled here)
-        tall = n > 3
-        W, J, s = jacobi_rows(transpose(A) if tall else A)
-        pinv, _, damped = damped_pinv_from_svd(W, J, s, tall, sigma_threshold, lambda_max)
-        for x in range(3):
-            acc = 0.0
-            for i in range(n):
-                acc += pinv[x, i] * Du[i]
-            omegadot[x] = acc
+        damped = _damped_head_velocity_into(A, Du, sigma_threshold, lambda_max, omegadot)
     rr = 0.0
     for i in range(n):
         e = A[i, 0] * omegadot[0] + A[i, 1] * omegadot[1] + A[i, 2] * omegadot[2] - Du[i]
@@ -222,7 +232,7 @@ def rk4_stage_state(q: np.ndarray, k: np.ndarray, c: float) -> np.ndarray:
     return out
 
 
-@njit
+@njit_borrowing
 def rk4_stage_state_into(q: np.ndarray, k: np.ndarray, c: float, out: np.ndarray) -> None:
     """out <- :func:`rk4_stage_state` (q, k, c) (a compiled loop's buffer)."""
     for i in range(q.size):
@@ -232,12 +242,19 @@ def rk4_stage_state_into(q: np.ndarray, k: np.ndarray, c: float, out: np.ndarray
 @njit
 def rk4_combine(q: np.ndarray, h: float, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
                 k4: np.ndarray) -> np.ndarray:
-    """Classical RK4 update q + h/6 (k1 + 2 k2 + 2 k3 + k4) over a step of h s."""
-    w = h / 6.0
+    """Classical RK4 update q + h/6 (k1 + 2 k2 + 2 k3 + k4) over a step of h s (:func:`rk4_combine_into`)."""
     out = np.empty(q.size)
+    rk4_combine_into(q, h, k1, k2, k3, k4, out)
+    return out
+
+
+@njit_borrowing
+def rk4_combine_into(q: np.ndarray, h: float, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray, k4: np.ndarray,
+                     out: np.ndarray) -> None:
+    """out <- :func:`rk4_combine` (q, h, k1, k2, k3, k4) (a compiled loop's buffer)."""
+    w = h / 6.0
     for i in range(q.size):
         out[i] = q[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    return out
 
 
 class KinematicBackend(Backend):

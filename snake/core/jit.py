@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["njit", "vectorize", "kernel_modules", "KERNEL_MODULES", "CACHE_DIR"]
+__all__ = ["njit", "njit_borrowing", "vectorize", "kernel_modules", "KERNEL_MODULES", "CACHE_DIR"]
 
 _ROOT = Path(__file__).resolve().parents[2]
 _MARKERS = ("from snake.core.jit import", "import snake.core.jit", "from numba", "import numba")
@@ -67,5 +67,22 @@ CACHE_DIR = _cache_dir()
 os.environ["NUMBA_CACHE_DIR"] = str(CACHE_DIR)  # survives numba re-reading its environment
 numba.config.CACHE_DIR = str(CACHE_DIR)
 
-njit = functools.partial(numba.njit, cache=True)
+# _nrt=True is numba's default, given explicitly: a kernel without it inherits the setting of the kernel that
+# first calls it, so one called from a borrowing kernel (below) would lose its reference counting and could not
+# allocate
+njit = functools.partial(numba.njit, cache=True, _nrt=True)
+
+njit_borrowing = functools.partial(numba.njit, cache=True, _nrt=False)
+"""A kernel of the hot loops that only borrows arrays: compiled without numba's reference counting (NRT).
+
+numba counts references to every array a compiled function receives: each array argument (a tuple of buffers
+counts each member) costs an atomic increment on entry and a decrement on exit, calls to two out-of-line
+functions each. In the ideal loop's law, limits and model kernels (n = 6, ~10 array arguments per call) these
+were about half of the compiled time (docs/compiled.md, "Reference counting"). A kernel made with this decorator
+emits none. The rule that keeps that safe: it allocates nothing (numba refuses to compile np.empty and the like
+without NRT), **returns no array** and stores none anywhere (a caller with NRT would count a reference that was
+never taken), and passes arrays on only to kernels of the same kind or to kernels that return no array
+(``tests/test_borrowing_kernels.py`` checks every such kernel's compiled signatures). Its callers keep the arrays
+alive for the duration of the call, as they do anyway.
+"""
 vectorize = functools.partial(numba.vectorize, cache=True)

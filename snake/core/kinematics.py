@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from snake.core.jit import njit, vectorize
+from snake.core.jit import njit, njit_borrowing, vectorize
 
 __all__ = [
     "absolute_angles",
@@ -143,7 +143,7 @@ def constraint_matrices_kernel(theta_h: float, phi: np.ndarray, l: float) -> tup
     return A, B
 
 
-@njit
+@njit_borrowing
 def constraint_matrices_into(theta_h: float, phi: np.ndarray, l: float, c: np.ndarray, s: np.ndarray,
                              A: np.ndarray, B: np.ndarray) -> None:
     """:func:`constraint_matrices_kernel` into given arrays (a compiled loop's buffers, no allocation): A (n, 3)
@@ -238,7 +238,7 @@ def sine_prefix_from_cs(c: np.ndarray, s: np.ndarray) -> np.ndarray:
     return P
 
 
-@njit
+@njit_borrowing
 def sine_prefix_into(c: np.ndarray, s: np.ndarray, P: np.ndarray) -> None:
     """P (n, n) <- :func:`sine_prefix_from_cs` (c, s) (every entry written; a compiled loop's buffer)."""
     n = c.size

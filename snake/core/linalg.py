@@ -19,14 +19,14 @@ import numpy as np
 from numba import types
 from numba.extending import overload
 
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
 
 __all__ = ["DampedSolve", "damped_pinv", "damped_pinv_kernel", "jacobi_rows", "row_svd", "gram_det3", "JACOBI_MAX_ROWS",
            "damped_pinv_from_svd", "matvec", "matvec_into", "take_rows", "take_rows_into", "transpose", "all_finite",
            "wide3_gram_inverse", "wide3_gram_inverse_into",
            "GRAM_MIN_RATIO", "JacobiSVD", "AnySVD", "chosen_svd", "is_jacobi_choice",
            "rows_pinv_from_inverse", "ROWS_PINV_MAX_COND", "gram_rows", "largest_eigenvalue_psd", "cholesky_lower",
-           "cholesky_solve"]
+           "cholesky_solve", "cholesky_solve_in_place"]
 
 
 @njit
@@ -58,7 +58,7 @@ def matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit
+@njit_borrowing
 def matvec_into(M: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out (r,) <- :func:`matvec` (M, x) (a compiled loop's buffer)."""
     r, c = M.shape
@@ -77,7 +77,7 @@ def take_rows(M: np.ndarray, rows: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit
+@njit_borrowing
 def take_rows_into(M: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
     """out (k, c) <- :func:`take_rows` (M, rows) (a compiled loop's buffer)."""
     c = M.shape[1]
@@ -291,7 +291,7 @@ def wide3_gram_inverse(M: np.ndarray, sigma_threshold: float) -> tuple[bool, np.
     return ok, X, det, sigma_min
 
 
-@njit
+@njit_borrowing
 def wide3_gram_inverse_into(M: np.ndarray, sigma_threshold: float, X: np.ndarray) -> tuple[bool, float, float]:
     """:func:`wide3_gram_inverse` with X (3, L) given (a compiled loop's buffer): (ok, det N, sigma_min)."""
     L = M.shape[1]
@@ -528,18 +528,25 @@ def cholesky_lower(K: np.ndarray) -> tuple[np.ndarray, bool]:
 
 @njit
 def cholesky_solve(L: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """x with L L^T x = y, L (r, r) from :func:`cholesky_lower`, y (r,): forward then back substitution."""
+    """x with L L^T x = y, L (r, r) from :func:`cholesky_lower`, y (r,): forward then back substitution
+    (:func:`cholesky_solve_in_place` on a copy of y)."""
+    x = y.copy()
+    cholesky_solve_in_place(L, x)
+    return x
+
+
+@njit_borrowing
+def cholesky_solve_in_place(L: np.ndarray, y: np.ndarray) -> None:
+    """y (r,) <- x with L L^T x = y, L (r, r) from :func:`cholesky_lower`: forward substitution into y, then back
+    substitution into y (each entry is overwritten only after its last use)."""
     r = y.size
-    z = np.empty(r)
     for i in range(r):
         acc = y[i]
         for p in range(i):
-            acc -= L[i, p] * z[p]
-        z[i] = acc / L[i, i]
-    x = np.empty(r)
+            acc -= L[i, p] * y[p]
+        y[i] = acc / L[i, i]
     for i in range(r - 1, -1, -1):
-        acc = z[i]
+        acc = y[i]
         for p in range(i + 1, r):
-            acc -= L[p, i] * x[p]
-        x[i] = acc / L[i, i]
-    return x
+            acc -= L[p, i] * y[p]
+        y[i] = acc / L[i, i]

@@ -23,17 +23,19 @@ import numpy as np
 from numba import prange
 
 from controllers.base import TargetPath
-from controllers.compiled import law_advance, law_command_into, law_workspace
+from controllers.compiled import advanced_state, law_command_into, law_workspace
 from snake.backends.kinematic import (
     KinematicBackend,
     lifted_model_derivative,
     model_derivative,
     model_derivative_into,
     rk4_combine,
+    rk4_combine_into,
     rk4_stage_state,
     rk4_stage_state_into,
 )
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
+from snake.core.kinematics import constraint_matrices_into
 from snake.io.log_schema import empty_lift_log, empty_log
 from snake.run.pipeline import CommandPipeline, ShapedController, shape_kernel_into
 
@@ -58,6 +60,48 @@ def target_table(target: TargetPath, k_begin: int, k_end: int, dt: float) -> tup
             np.ascontiguousarray(np.asarray(rate, dtype=np.float64).reshape(shape)))
 
 
+@njit_borrowing
+def rollout_stage(tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C, reuse, l, R,
+                  sigma_threshold, lambda_max, target_pose, target_rate, row, column, q, ks, s, c, ts, law_work,
+                  q_stage, u_out, shaped, at_limit, A_own, B_own, c_own, s_own, Du, omegadot):
+    """RK4 stage s (0..3) of the step from q (3 + 2n,): the state q_s = q + c ks[s - 1] (q itself for s = 0), the
+    law of ``tag`` (controllers.compiled.law_command_into) tracking target_pose[row, column],
+    target_rate[row, column], the pipeline (shape_kernel_into) and eq. (7) (model_derivative_into) at (ts, q_s):
+    ks[s] <- qdot (3 + 2n,), u_out (2n,) rad/s <- the law's u, shaped (2n,) rad/s <- u_applied, at_limit (n,) <-
+    the joints the pipeline cut. Every array is the caller's (made once per call of :func:`rollout_steps`), and the
+    stage counts no references (snake.core.jit.njit_borrowing: they were about half of its time).
+
+    Returns (finite u, ramp, scale, residual m/s, det(A^T A) m^2, damped head solve, damped law, det_ATA_motion,
+    task scale, inputs saturated); where u is not finite nothing after the law ran (the other values are 0).
+    """
+    size = q.size
+    n = (size - 3) // 2
+    qs = q
+    if s > 0:
+        rk4_stage_state_into(q, ks[s - 1], c, q_stage)
+        qs = q_stage
+    phi = qs[3:3 + n]
+    gamma = qs[3 + n:]
+    u, law_damped, _, det_motion, A, B, task_scale, saturated = law_command_into(
+        tag, common, floats, index_a, index_b, state, target_pose[row, column], target_rate[row, column], qs[:3],
+        phi, law_work)
+    finite = True
+    for x in range(2 * n):
+        u_out[x] = u[x]
+        finite = finite and math.isfinite(u[x])
+    if not finite:
+        return False, 0.0, 0.0, 0.0, 0.0, False, law_damped, det_motion, task_scale, saturated
+    ramp, scale = shape_kernel_into(ts, phi, gamma, u_out, h, start_ramp, lo, hi, limit, shell, C, shaped,
+                                    at_limit)
+    if not reuse:  # the law's l is not the backend's: eq. (6) again with the backend's
+        constraint_matrices_into(qs[2], phi, l, c_own, s_own, A_own, B_own)
+        A = A_own
+        B = B_own
+    residual, det, head_damped = model_derivative_into(qs, shaped, A, B, True, l, R, sigma_threshold, lambda_max,
+                                                       Du, omegadot, ks[s])
+    return True, ramp, scale, residual, det, head_damped, law_damped, det_motion, task_scale, saturated
+
+
 @njit
 def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C, reuse, l,
                   R, sigma_threshold, lambda_max, target_pose, target_rate, q, k_begin, k_end, n_samples, dt,
@@ -68,62 +112,67 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
     last sample). Rows go into the log_* arrays (first axis: sample), switch times into switch_times;
     target_pose, target_rate: :func:`target_table` of these samples (first axis: k - k_begin).
 
-    Each RK4 stage s = 0..3 (stage 0 is the logged observation) runs the law of ``tag``
+    Each RK4 stage s = 0..3 (stage 0 is the logged observation) is :func:`rollout_stage`: the law of ``tag``
     (controllers.compiled.law_command_into), the pipeline (shape_kernel_into) and eq. (7) (model_derivative_into)
-    at (t_s, q_s), in buffers made once per call;
-    the stages share one call site, so numba compiles the stage once (docs/compiled.md).
+    at (t_s, q_s), in buffers made here once per call; the stages share one call site, so numba compiles the
+    stage once (docs/compiled.md). The steps run in :func:`rollout_loop`, which counts no references.
 
     Returns (status, rows filled, q, law state, n_switches, t of a failure): status OK, FAILED_OBSERVE
-    (row k not written) or FAILED_STEP (row k written, a later stage's u was non-finite).
+    (row k not written) or FAILED_STEP (row k written, a later stage's u was non-finite); q (3 + 2n,) is a new
+    array, the state at the last row filled.
     """
     size = q.size
     n = (size - 3) // 2
-    ks = np.empty((4, size))  # RK4 stage derivatives
     # every stage works in these buffers, made once per call: a numba array costs ~0.1 us to make and free,
     # and a stage made ~35 of them (docs/compiled.md)
     law_work = law_workspace(tag, floats, index_a, index_b, n)
-    q_stage = np.empty(size)
-    shaped = np.empty(2 * n)
-    at_limit = np.empty(n, dtype=np.bool_)
-    Du = np.empty(n)
-    omegadot = np.empty(3)
-    qdot = np.empty(size)
+    q_now = q.copy()
+    buffers = (np.empty((4, size)), np.empty(size), np.empty(size), np.empty(2 * n), np.empty(2 * n),
+               np.empty(n, dtype=np.bool_), np.empty((n, 3)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
+               np.empty(3))
+    status, filled, state, n_switches, t_fail = rollout_loop(
+        tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C, reuse, l, R,
+        sigma_threshold, lambda_max, target_pose, target_rate, q_now, k_begin, k_end, n_samples, dt, log_t,
+        log_omega, log_omega_d, log_phi, log_gamma, log_u, log_u_applied, log_ramp, log_scale, log_at_limit,
+        log_omegadot, log_det, log_residual, log_damped, log_group, log_det_motion, log_task_scale, log_saturated,
+        switch_times, n_switches, law_work, buffers)
+    return status, filled, q_now, state, n_switches, t_fail
+
+
+@njit_borrowing
+def rollout_loop(tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C, reuse, l, R,
+                 sigma_threshold, lambda_max, target_pose, target_rate, q, k_begin, k_end, n_samples, dt, log_t,
+                 log_omega, log_omega_d, log_phi, log_gamma, log_u, log_u_applied, log_ramp, log_scale, log_at_limit,
+                 log_omegadot, log_det, log_residual, log_damped, log_group, log_det_motion, log_task_scale,
+                 log_saturated, switch_times, n_switches, law_work, buffers):
+    """The steps of :func:`rollout_steps` in its buffers (law_work: controllers.compiled.law_workspace; buffers:
+    (ks (4, 3 + 2n), q_s, q_next (3 + 2n,), u, u_applied (2n,), at_limit (n,) bool, A (n, 3), B (n, n), cos psi,
+    sin psi, D u (n,), omegadot (3,))), q (3 + 2n,) advanced in place. Counts no references
+    (snake.core.jit.njit_borrowing). Returns (status, rows filled, law state, n_switches, t of a failure)."""
+    size = q.size
+    n = (size - 3) // 2
+    ks, q_stage, q_next, u, shaped, at_limit, A_own, B_own, c_own, s_own, Du, omegadot = buffers
     stage_dt = (0.0, dt / 2, dt / 2, dt)  # t_s - t and the c of q_s = q + c k_{s-1}
     stage_column = (0, 1, 1, 2)
     for k in range(k_begin, k_end):
         t = k * dt
         row = k - k_begin
-        new_state = law_advance(tag, common, floats, index_a, index_b, state, q[:3], q[3:3 + n])
+        new_state = advanced_state(tag, common, floats, index_a, index_b, state, q[:3], q[3:3 + n])
         if new_state != state:  # only a law with a discrete state switches
             state = new_state
             switch_times[n_switches] = t
             n_switches += 1
         for s in range(4):
             ts = t + stage_dt[s]
-            qs = q
-            if s > 0:
-                rk4_stage_state_into(q, ks[s - 1], stage_dt[s], q_stage)
-                qs = q_stage
-            phi = qs[3:3 + n]
-            gamma = qs[3 + n:]
-            c = stage_column[s]
-            u, law_damped, _, det_motion, A, B, task_scale, saturated = law_command_into(
-                tag, common, floats, index_a, index_b, state, target_pose[row, c], target_rate[row, c], qs[:3], phi,
-                law_work)
-            finite = True
-            for x in range(2 * n):
-                finite = finite and math.isfinite(u[x])
+            finite, ramp, scale, residual, det, head_damped, law_damped, det_motion, task_scale, saturated = (
+                rollout_stage(tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C,
+                              reuse, l, R, sigma_threshold, lambda_max, target_pose, target_rate, row,
+                              stage_column[s], q, ks, s, stage_dt[s], ts, law_work, q_stage, u, shaped, at_limit,
+                              A_own, B_own, c_own, s_own, Du, omegadot))
             if not finite:
                 if s == 0:
-                    return FAILED_OBSERVE, k, q, state, n_switches, t
-                return FAILED_STEP, k + 1, q, state, n_switches, ts
-            ramp, scale = shape_kernel_into(ts, phi, gamma, u, h, start_ramp, lo, hi, limit, shell, C, shaped,
-                                            at_limit)
-            u_applied = shaped
-            residual, det, head_damped = model_derivative_into(qs, u_applied, A, B, reuse, l, R, sigma_threshold,
-                                                               lambda_max, Du, omegadot, qdot)
-            for x in range(size):
-                ks[s, x] = qdot[x]
+                    return FAILED_OBSERVE, k, state, n_switches, t
+                return FAILED_STEP, k + 1, state, n_switches, ts
             if s > 0:
                 continue
             # the observation: log row k (element loops: numba's array-setitem shape checks cost seconds of
@@ -132,14 +181,14 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
             for x in range(3):
                 log_omega[k, x] = q[x]
                 log_omega_d[k, x] = target_pose[row, 0, x]
-                log_omegadot[k, x] = qdot[x]
+                log_omegadot[k, x] = ks[0, x]
             for x in range(n):
                 log_phi[k, x] = q[3 + x]
                 log_gamma[k, x] = q[3 + n + x]
                 log_at_limit[k, x] = at_limit[x]
             for x in range(2 * n):
                 log_u[k, x] = u[x]
-                log_u_applied[k, x] = u_applied[x]
+                log_u_applied[k, x] = shaped[x]
             log_ramp[k] = ramp
             log_scale[k] = scale
             log_det[k] = det
@@ -150,9 +199,11 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
             log_task_scale[k] = task_scale
             log_saturated[k] = saturated
             if k == n_samples - 1:
-                return OK, k_end, q, state, n_switches, np.nan
-        q = rk4_combine(q, dt, ks[0], ks[1], ks[2], ks[3])
-    return OK, k_end, q, state, n_switches, np.nan
+                return OK, k_end, state, n_switches, np.nan
+        rk4_combine_into(q, dt, ks[0], ks[1], ks[2], ks[3], q_next)
+        for x in range(size):
+            q[x] = q_next[x]
+    return OK, k_end, state, n_switches, np.nan
 
 
 def python_rollout_steps(controller: ShapedController, backend: KinematicBackend, q: np.ndarray, k_begin: int,

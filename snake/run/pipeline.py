@@ -39,7 +39,7 @@ import numpy as np
 from controllers.base import ControlInfo, Controller
 from controllers.compiled import law_command
 from controllers.limits import LimitSettings
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
 from snake.core.kinematics import joint_angles_kernel
 from snake.core.linalg import all_finite
 from snake.model.bend_range import collision_free_range
@@ -104,7 +104,7 @@ BOUND_MARGIN = 1e-6
 the computed motor rates differ from the exact ones by rounding, (|angle| eps) / h ~ 1e-12 rad/s here, far less."""
 
 
-@njit
+@njit_borrowing
 def motor_rate_bound(phi: np.ndarray, u: np.ndarray, h: float, shell: bool, C: np.ndarray) -> float:
     """An upper bound [rad/s] of max |motor rate| (:func:`motor_rates_kernel`) over the step h s from the planar
     shape phi (n,) rad under u (2n,) rad/s, without eq. (1)-(3)'s transcendental functions; inf where a yaw
@@ -167,13 +167,13 @@ def shape_kernel(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h:
     return shaped, ramp, scale, at_limit
 
 
-@njit
+@njit_borrowing
 def shape_kernel_into(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: float, start_ramp: float,
                       lo: float, hi: float, limit: float, shell: bool, C: np.ndarray, shaped: np.ndarray,
                       at_limit: np.ndarray) -> tuple[float, float]:
     """:func:`shape_kernel` into given arrays (a compiled loop's buffers): shaped (2n,) rad/s <- u_applied,
-    at_limit (n,) bool <- the joints cut at the range; returns (ramp, scale). Allocates only where the motor
-    limit's fixed point runs."""
+    at_limit (n,) bool <- the joints cut at the range; returns (ramp, scale). Counts no references
+    (snake.core.jit.njit_borrowing); only the motor limit's fixed point allocates (:func:`_motor_limit_scale_into`)."""
     n = phi.size
     ramp = start_ramp_factor(t, start_ramp)
     for i in range(u.size):
@@ -194,18 +194,29 @@ def shape_kernel_into(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarra
     # the fixed point only where the bound cannot rule the limit out (then its first step would keep scale 1)
     if math.isfinite(limit) and moving and not motor_rate_bound(phi, shaped, h, shell, C) <= limit * (
             1.0 - BOUND_MARGIN):
-        now = joint_angles_kernel(phi, gamma, shell)
-        trial = np.empty(u.size)
-        for _ in range(SCALE_ITERATIONS):
-            for i in range(u.size):
-                trial[i] = scale * shaped[i]
-            peak = _abs_max(motor_rates_from(now, phi, gamma, trial, h, shell, C))
-            if peak <= limit:
-                break
-            scale *= limit / peak
-        for i in range(u.size):
-            shaped[i] = scale * shaped[i]
+        scale = _motor_limit_scale_into(phi, gamma, shaped, h, limit, shell, C)
     return ramp, scale
+
+
+@njit
+def _motor_limit_scale_into(phi: np.ndarray, gamma: np.ndarray, shaped: np.ndarray, h: float, limit: float,
+                            shell: bool, C: np.ndarray) -> float:
+    """The motor limit's fixed point (step 3 of :func:`shape_kernel`): shaped (2n,) rad/s <- scale shaped with
+    the largest motor rate over the step h s at most ``limit`` rad/s; returns the scale. Allocates (the joint
+    angles, the trial rates), so it counts references, unlike its caller :func:`shape_kernel_into`."""
+    scale = 1.0
+    now = joint_angles_kernel(phi, gamma, shell)
+    trial = np.empty(shaped.size)
+    for _ in range(SCALE_ITERATIONS):
+        for i in range(shaped.size):
+            trial[i] = scale * shaped[i]
+        peak = _abs_max(motor_rates_from(now, phi, gamma, trial, h, shell, C))
+        if peak <= limit:
+            break
+        scale *= limit / peak
+    for i in range(shaped.size):
+        shaped[i] = scale * shaped[i]
+    return scale
 
 
 @dataclass(frozen=True)
