@@ -17,9 +17,12 @@ A law module (one file in ``controllers/``) holds everything about its law:
   eq. (6) at the state);
 * optionally, ``command_into`` and ``workspace``: the same kernel working in buffers the compiled loops make
   once per run, ``workspace(tag, floats, index_a, index_b, n) -> work`` (any tuple of arrays) and
-  ``command_into(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B, work)``, the same
-  arithmetic as ``command`` (so the same u to the bit) without allocating per call; a law without them runs
-  its ``command`` in the compiled loops too;
+  ``command_into(tag, common, floats, index_a, index_b, state, omega, phi, v, A, B, work, u)
+  -> (damped, sigma_min, det_ATA_motion)``, writing u (2n,) rad/s: the same arithmetic as ``command`` (so the
+  same u to the bit) without allocating per call. The ideal loop calls it from a kernel that counts no
+  references (snake.core.jit.njit_borrowing), so it returns no array; it may be a borrowing kernel itself
+  (the composite law's is). A law without them runs its ``command`` in the compiled loops too (its u copied
+  into the loop's buffer by controllers.compiled.command_into_buffer);
 * its discrete state, where it has one (section 5's motion group): an int64 ``state`` (-1 = none) that
   ``initial_state(packed, A)`` sets at the start of a run and the njit kernel
   ``advance(tag, common, floats, index_a, index_b, state, A) -> state`` updates once per control step;
