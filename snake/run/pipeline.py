@@ -111,13 +111,24 @@ def motor_rate_bound(phi: np.ndarray, u: np.ndarray, h: float, shell: bool, C: n
     reaches BOUND_MAX_YAW (or phi is not finite).
 
     By the mean value theorem on the segment (phi, rho) -> (phi + h u1, rho + h u2), with c = cos p, t = tan p,
-    p = the largest |phi_i| on it (every bound below grows with |phi| on [0, pi/2)):
+    p = the largest |phi_i| of any joint on it (every bound below grows with |phi| on [0, pi/2), so one p for all
+    joints bounds each joint's terms too: two transcendental calls per call instead of two per joint):
     eq. (1)'s total roll g = atan(cos(phi) tan(rho)) has |dg/drho| <= 1/c, |dg/dphi| <= t/2; the roll joint
     gamma_i = g_i - rho_{i-1}; eq. (2) alpha = atan(-sin(g) tan(phi)) has |dalpha/dg| <= t,
     |dalpha/dphi| <= 1/c^2; eq. (3) beta = asin(sin(phi) cos(g)) has |dbeta/dg| <= 1, |dbeta/dphi| <= 1.
     The shell layout's joint angles are (rho_i, 0, phi_i). Motor k of a unit: sum_j |C_kj| |rate_j|.
     """
     n = phi.size
+    c = 1.0
+    t = 0.0
+    if not shell:
+        p = 0.0
+        for i in range(n):
+            p = max(p, abs(phi[i]), abs(phi[i] + h * u[i]))
+            if not p < BOUND_MAX_YAW:
+                return math.inf
+        c = math.cos(p)
+        t = math.sin(p) / c
     peak = 0.0
     for i in range(n):
         d_phi = abs(u[i])  # rad/s
@@ -125,11 +136,6 @@ def motor_rate_bound(phi: np.ndarray, u: np.ndarray, h: float, shell: bool, C: n
         if shell:
             d_roll, d_pitch, d_yaw = d_rho, 0.0, d_phi
         else:
-            p = max(abs(phi[i]), abs(phi[i] + h * u[i]))
-            if not p < BOUND_MAX_YAW:
-                return math.inf
-            c = math.cos(p)
-            t = math.sin(p) / c
             d_g = d_rho / c + d_phi * t / 2.0
             d_roll = d_g + (abs(u[n + i - 1]) if i > 0 else 0.0)
             d_pitch = t * d_g + d_phi / (c * c)
