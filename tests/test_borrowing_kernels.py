@@ -63,7 +63,7 @@ def test_borrowing_kernels_return_no_array():
     one (the resolution used to return the law's own u where it was inside its limits)."""
     kernels = _borrowing_dispatchers()
     # the loop, its stage and the limits' resolution are among them (else this test checks nothing)
-    for expected in ("snake.run.ideal_rollout.rollout_loop", "snake.run.ideal_rollout.rollout_stage",
+    for expected in ("snake.run.ideal_rollout.rollout_loop", "snake.run.pipeline.shape_kernel_into",
                      "controllers.limits.saturate_in_null_space_into",
                      "controllers.composite.composite_command_into"):
         assert expected in kernels, sorted(kernels)

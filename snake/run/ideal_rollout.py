@@ -60,48 +60,6 @@ def target_table(target: TargetPath, k_begin: int, k_end: int, dt: float) -> tup
             np.ascontiguousarray(np.asarray(rate, dtype=np.float64).reshape(shape)))
 
 
-@njit_borrowing
-def rollout_stage(tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C, reuse, l, R,
-                  sigma_threshold, lambda_max, target_pose, target_rate, row, column, q, ks, s, c, ts, law_work,
-                  q_stage, u_out, shaped, at_limit, A_own, B_own, c_own, s_own, Du, omegadot):
-    """RK4 stage s (0..3) of the step from q (3 + 2n,): the state q_s = q + c ks[s - 1] (q itself for s = 0), the
-    law of ``tag`` (controllers.compiled.law_command_into) tracking target_pose[row, column],
-    target_rate[row, column], the pipeline (shape_kernel_into) and eq. (7) (model_derivative_into) at (ts, q_s):
-    ks[s] <- qdot (3 + 2n,), u_out (2n,) rad/s <- the law's u, shaped (2n,) rad/s <- u_applied, at_limit (n,) <-
-    the joints the pipeline cut. Every array is the caller's (made once per call of :func:`rollout_steps`), and the
-    stage counts no references (snake.core.jit.njit_borrowing: they were about half of its time).
-
-    Returns (finite u, ramp, scale, residual m/s, det(A^T A) m^2, damped head solve, damped law, det_ATA_motion,
-    task scale, inputs saturated); where u is not finite nothing after the law ran (the other values are 0).
-    """
-    size = q.size
-    n = (size - 3) // 2
-    qs = q
-    if s > 0:
-        rk4_stage_state_into(q, ks[s - 1], c, q_stage)
-        qs = q_stage
-    phi = qs[3:3 + n]
-    gamma = qs[3 + n:]
-    u, law_damped, _, det_motion, A, B, task_scale, saturated = law_command_into(
-        tag, common, floats, index_a, index_b, state, target_pose[row, column], target_rate[row, column], qs[:3],
-        phi, law_work)
-    finite = True
-    for x in range(2 * n):
-        u_out[x] = u[x]
-        finite = finite and math.isfinite(u[x])
-    if not finite:
-        return False, 0.0, 0.0, 0.0, 0.0, False, law_damped, det_motion, task_scale, saturated
-    ramp, scale = shape_kernel_into(ts, phi, gamma, u_out, h, start_ramp, lo, hi, limit, shell, C, shaped,
-                                    at_limit)
-    if not reuse:  # the law's l is not the backend's: eq. (6) again with the backend's
-        constraint_matrices_into(qs[2], phi, l, c_own, s_own, A_own, B_own)
-        A = A_own
-        B = B_own
-    residual, det, head_damped = model_derivative_into(qs, shaped, A, B, True, l, R, sigma_threshold, lambda_max,
-                                                       Du, omegadot, ks[s])
-    return True, ramp, scale, residual, det, head_damped, law_damped, det_motion, task_scale, saturated
-
-
 @njit
 def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C, reuse, l,
                   R, sigma_threshold, lambda_max, target_pose, target_rate, q, k_begin, k_end, n_samples, dt,
@@ -112,24 +70,19 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
     last sample). Rows go into the log_* arrays (first axis: sample), switch times into switch_times;
     target_pose, target_rate: :func:`target_table` of these samples (first axis: k - k_begin).
 
-    Each RK4 stage s = 0..3 (stage 0 is the logged observation) is :func:`rollout_stage`: the law of ``tag``
+    Each RK4 stage s = 0..3 (stage 0 is the logged observation) runs the law of ``tag``
     (controllers.compiled.law_command_into), the pipeline (shape_kernel_into) and eq. (7) (model_derivative_into)
     at (t_s, q_s), in buffers made here once per call; the stages share one call site, so numba compiles the
-    stage once (docs/compiled.md). The steps run in :func:`rollout_loop`, which counts no references.
+    stage once (docs/compiled.md). The steps run in :func:`rollout_loop`, which counts no references (one
+    function with its stage: numba optimises a callee again in every caller's module, so a stage of its own
+    cost ~10 s more compile time per law).
 
     Returns (status, rows filled, q, law state, n_switches, t of a failure): status OK, FAILED_OBSERVE
     (row k not written) or FAILED_STEP (row k written, a later stage's u was non-finite); q (3 + 2n,) is a new
     array, the state at the last row filled.
     """
-    size = q.size
-    n = (size - 3) // 2
-    # every stage works in these buffers, made once per call: a numba array costs ~0.1 us to make and free,
-    # and a stage made ~35 of them (docs/compiled.md)
-    law_work = law_workspace(tag, floats, index_a, index_b, n)
+    law_work, buffers = rollout_buffers(tag, floats, index_a, index_b, (q.size - 3) // 2)
     q_now = q.copy()
-    buffers = (np.empty((4, size)), np.empty(size), np.empty(size), np.empty(2 * n), np.empty(2 * n),
-               np.empty(n, dtype=np.bool_), np.empty((n, 3)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
-               np.empty(3))
     status, filled, state, n_switches, t_fail = rollout_loop(
         tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C, reuse, l, R,
         sigma_threshold, lambda_max, target_pose, target_rate, q_now, k_begin, k_end, n_samples, dt, log_t,
@@ -139,16 +92,30 @@ def rollout_steps(tag, common, floats, index_a, index_b, state, h, start_ramp, l
     return status, filled, q_now, state, n_switches, t_fail
 
 
+@njit
+def rollout_buffers(tag, floats: np.ndarray, index_a: np.ndarray, index_b: np.ndarray, n: int):
+    """The buffers :func:`rollout_loop` works in for the law of ``tag`` on n units: (law_work
+    (controllers.compiled.law_workspace), (ks (4, 3 + 2n), q_s, q_next (3 + 2n,), u, u_applied (2n,), at_limit (n,)
+    bool, A (n, 3), B (n, n), cos psi, sin psi, D u (n,), omegadot (3,))). Every stage works in them: a numba
+    array costs ~0.1 us to make and free, and a stage made ~35 of them (docs/compiled.md)."""
+    size = 3 + 2 * n
+    return law_workspace(tag, floats, index_a, index_b, n), (
+        np.empty((4, size)), np.empty(size), np.empty(size), np.empty(2 * n), np.empty(2 * n),
+        np.empty(n, dtype=np.bool_), np.empty((n, 3)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
+        np.empty(3))
+
+
 @njit_borrowing
 def rollout_loop(tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C, reuse, l, R,
                  sigma_threshold, lambda_max, target_pose, target_rate, q, k_begin, k_end, n_samples, dt, log_t,
                  log_omega, log_omega_d, log_phi, log_gamma, log_u, log_u_applied, log_ramp, log_scale, log_at_limit,
                  log_omegadot, log_det, log_residual, log_damped, log_group, log_det_motion, log_task_scale,
                  log_saturated, switch_times, n_switches, law_work, buffers):
-    """The steps of :func:`rollout_steps` in its buffers (law_work: controllers.compiled.law_workspace; buffers:
-    (ks (4, 3 + 2n), q_s, q_next (3 + 2n,), u, u_applied (2n,), at_limit (n,) bool, A (n, 3), B (n, n), cos psi,
-    sin psi, D u (n,), omegadot (3,))), q (3 + 2n,) advanced in place. Counts no references
-    (snake.core.jit.njit_borrowing). Returns (status, rows filled, law state, n_switches, t of a failure)."""
+    """The steps of :func:`rollout_steps` in the buffers of :func:`rollout_buffers` (law_work, buffers), q
+    (3 + 2n,) advanced in place. Counts no references (snake.core.jit.njit_borrowing). Returns (status, rows
+    filled, law state, n_switches, t of a failure). :func:`ideal_rollout` calls it from Python with buffers
+    made once per run (a kernel that calls it compiles, and LLVM optimises, the whole loop once more: ~10 s per
+    law)."""
     size = q.size
     n = (size - 3) // 2
     ks, q_stage, q_next, u, shaped, at_limit, A_own, B_own, c_own, s_own, Du, omegadot = buffers
@@ -164,15 +131,35 @@ def rollout_loop(tag, common, floats, index_a, index_b, state, h, start_ramp, lo
             n_switches += 1
         for s in range(4):
             ts = t + stage_dt[s]
-            finite, ramp, scale, residual, det, head_damped, law_damped, det_motion, task_scale, saturated = (
-                rollout_stage(tag, common, floats, index_a, index_b, state, h, start_ramp, lo, hi, limit, shell, C,
-                              reuse, l, R, sigma_threshold, lambda_max, target_pose, target_rate, row,
-                              stage_column[s], q, ks, s, stage_dt[s], ts, law_work, q_stage, u, shaped, at_limit,
-                              A_own, B_own, c_own, s_own, Du, omegadot))
+            # RK4 stage s of the step from q: the law of ``tag`` (controllers.compiled.law_command_into) at
+            # q_s = q + c ks[s - 1] tracking the target at ts, the pipeline (shape_kernel_into), eq. (7)
+            # (model_derivative_into) into ks[s]
+            qs = q
+            if s > 0:
+                rk4_stage_state_into(q, ks[s - 1], stage_dt[s], q_stage)
+                qs = q_stage
+            phi = qs[3:3 + n]
+            gamma = qs[3 + n:]
+            c = stage_column[s]
+            u_law, law_damped, _, det_motion, A, B, task_scale, saturated = law_command_into(
+                tag, common, floats, index_a, index_b, state, target_pose[row, c], target_rate[row, c], qs[:3], phi,
+                law_work)
+            finite = True
+            for x in range(2 * n):
+                u[x] = u_law[x]
+                finite = finite and math.isfinite(u[x])
             if not finite:
                 if s == 0:
                     return FAILED_OBSERVE, k, state, n_switches, t
                 return FAILED_STEP, k + 1, state, n_switches, ts
+            ramp, scale = shape_kernel_into(ts, phi, gamma, u, h, start_ramp, lo, hi, limit, shell, C, shaped,
+                                            at_limit)
+            if not reuse:  # the law's l is not the backend's: eq. (6) again with the backend's
+                constraint_matrices_into(qs[2], phi, l, c_own, s_own, A_own, B_own)
+                A = A_own
+                B = B_own
+            residual, det, head_damped = model_derivative_into(qs, shaped, A, B, True, l, R, sigma_threshold,
+                                                               lambda_max, Du, omegadot, ks[s])
             if s > 0:
                 continue
             # the observation: log row k (element loops: numba's array-setitem shape checks cost seconds of
@@ -319,14 +306,15 @@ def ideal_rollout(backend: KinematicBackend, controller: ShapedController, n_sam
         model_args = _model_arguments(backend, law)
         switch_times = np.empty(n_samples)
         state, n_switches = law_args[5], 0
+        buffers = rollout_buffers(*law_args[:4], backend.n)
     for k_begin in range(0, n_samples, CHUNK_STEPS):
         k_end = min(k_begin + CHUNK_STEPS, n_samples)
         if law.compiled:
             pose, rate = target_table(law.target, k_begin, k_end, backend.control_dt)
             try:
-                status, filled, q, state, n_switches, t_fail = rollout_steps(
+                status, filled, state, n_switches, t_fail = rollout_loop(
                     *law_args[:5], state, *pipe_args, *model_args, pose, rate, q, k_begin, k_end, n_samples,
-                    backend.control_dt, *log.values(), switch_times, n_switches)
+                    backend.control_dt, *log.values(), switch_times, n_switches, *buffers)
             except Exception as exc:  # noqa: BLE001  (raised in compiled code: numba may wrap it in SystemError)
                 status, filled = FAILED_OBSERVE, k_begin  # rows of this chunk are not known to be complete
                 failure = _compiled_failure(law, k_begin * backend.control_dt, k_end * backend.control_dt, exc)
@@ -369,13 +357,18 @@ def _batch_kernel(tag, members, common, floats, n_floats, index_a, n_a, index_b,
     """Runs members (int64 indices into the first axis of every other array) of the law of ``tag``."""
     for j in prange(members.size):
         b = members[j]
-        st, fi, _, _, ns, _ = rollout_steps(
-            tag, common[b].copy(), floats[b, :n_floats[b]].copy(), index_a[b, :n_a[b]].copy(),
-            index_b[b, :n_b[b]].copy(), states[b], h, start_ramp, lo, hi, limit, shell, C, reuse[b], l, R,
-            sigma_threshold, lambda_max, target_pose[b], target_rate[b], q0[b].copy(), 0, n_samples, n_samples, dt,
+        floats_b = floats[b, :n_floats[b]].copy()
+        index_a_b = index_a[b, :n_a[b]].copy()
+        index_b_b = index_b[b, :n_b[b]].copy()
+        law_work, buffers = rollout_buffers(tag, floats_b, index_a_b, index_b_b, (q0.shape[1] - 3) // 2)
+        st, fi, _, ns, _ = rollout_loop(
+            tag, common[b].copy(), floats_b, index_a_b, index_b_b, states[b], h, start_ramp, lo, hi, limit, shell, C,
+            reuse[b], l, R, sigma_threshold, lambda_max, target_pose[b], target_rate[b], q0[b].copy(), 0, n_samples,
+            n_samples, dt,
             log_t[b], log_omega[b], log_omega_d[b], log_phi[b], log_gamma[b], log_u[b], log_u_applied[b],
             log_ramp[b], log_scale[b], log_at_limit[b], log_omegadot[b], log_det[b], log_residual[b],
-            log_damped[b], log_group[b], log_det_motion[b], log_task_scale[b], log_saturated[b], switch_times[b], 0)
+            log_damped[b], log_group[b], log_det_motion[b], log_task_scale[b], log_saturated[b], switch_times[b], 0,
+            law_work, buffers)
         status[b] = st
         filled[b] = fi
         n_switches[b] = ns
