@@ -39,7 +39,7 @@ import numpy as np
 from controllers.base import ControlInfo, Controller
 from controllers.compiled import law_command
 from controllers.limits import LimitSettings
-from snake.core.jit import njit
+from snake.core.jit import njit, njit_borrowing
 from snake.core.kinematics import joint_angles_kernel
 from snake.core.linalg import all_finite
 from snake.model.bend_range import collision_free_range
@@ -104,20 +104,31 @@ BOUND_MARGIN = 1e-6
 the computed motor rates differ from the exact ones by rounding, (|angle| eps) / h ~ 1e-12 rad/s here, far less."""
 
 
-@njit
+@njit_borrowing
 def motor_rate_bound(phi: np.ndarray, u: np.ndarray, h: float, shell: bool, C: np.ndarray) -> float:
     """An upper bound [rad/s] of max |motor rate| (:func:`motor_rates_kernel`) over the step h s from the planar
     shape phi (n,) rad under u (2n,) rad/s, without eq. (1)-(3)'s transcendental functions; inf where a yaw
     reaches BOUND_MAX_YAW (or phi is not finite).
 
     By the mean value theorem on the segment (phi, rho) -> (phi + h u1, rho + h u2), with c = cos p, t = tan p,
-    p = the largest |phi_i| on it (every bound below grows with |phi| on [0, pi/2)):
+    p = the largest |phi_i| of any joint on it (every bound below grows with |phi| on [0, pi/2), so one p for all
+    joints bounds each joint's terms too: two transcendental calls per call instead of two per joint):
     eq. (1)'s total roll g = atan(cos(phi) tan(rho)) has |dg/drho| <= 1/c, |dg/dphi| <= t/2; the roll joint
     gamma_i = g_i - rho_{i-1}; eq. (2) alpha = atan(-sin(g) tan(phi)) has |dalpha/dg| <= t,
     |dalpha/dphi| <= 1/c^2; eq. (3) beta = asin(sin(phi) cos(g)) has |dbeta/dg| <= 1, |dbeta/dphi| <= 1.
     The shell layout's joint angles are (rho_i, 0, phi_i). Motor k of a unit: sum_j |C_kj| |rate_j|.
     """
     n = phi.size
+    c = 1.0
+    t = 0.0
+    if not shell:
+        p = 0.0
+        for i in range(n):
+            p = max(p, abs(phi[i]), abs(phi[i] + h * u[i]))
+            if not p < BOUND_MAX_YAW:
+                return math.inf
+        c = math.cos(p)
+        t = math.sin(p) / c
     peak = 0.0
     for i in range(n):
         d_phi = abs(u[i])  # rad/s
@@ -125,11 +136,6 @@ def motor_rate_bound(phi: np.ndarray, u: np.ndarray, h: float, shell: bool, C: n
         if shell:
             d_roll, d_pitch, d_yaw = d_rho, 0.0, d_phi
         else:
-            p = max(abs(phi[i]), abs(phi[i] + h * u[i]))
-            if not p < BOUND_MAX_YAW:
-                return math.inf
-            c = math.cos(p)
-            t = math.sin(p) / c
             d_g = d_rho / c + d_phi * t / 2.0
             d_roll = d_g + (abs(u[n + i - 1]) if i > 0 else 0.0)
             d_pitch = t * d_g + d_phi / (c * c)
@@ -167,13 +173,13 @@ def shape_kernel(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h:
     return shaped, ramp, scale, at_limit
 
 
-@njit
+@njit_borrowing
 def shape_kernel_into(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarray, h: float, start_ramp: float,
                       lo: float, hi: float, limit: float, shell: bool, C: np.ndarray, shaped: np.ndarray,
                       at_limit: np.ndarray) -> tuple[float, float]:
     """:func:`shape_kernel` into given arrays (a compiled loop's buffers): shaped (2n,) rad/s <- u_applied,
-    at_limit (n,) bool <- the joints cut at the range; returns (ramp, scale). Allocates only where the motor
-    limit's fixed point runs."""
+    at_limit (n,) bool <- the joints cut at the range; returns (ramp, scale). Counts no references
+    (snake.core.jit.njit_borrowing); only the motor limit's fixed point allocates (:func:`_motor_limit_scale_into`)."""
     n = phi.size
     ramp = start_ramp_factor(t, start_ramp)
     for i in range(u.size):
@@ -194,18 +200,29 @@ def shape_kernel_into(t: float, phi: np.ndarray, gamma: np.ndarray, u: np.ndarra
     # the fixed point only where the bound cannot rule the limit out (then its first step would keep scale 1)
     if math.isfinite(limit) and moving and not motor_rate_bound(phi, shaped, h, shell, C) <= limit * (
             1.0 - BOUND_MARGIN):
-        now = joint_angles_kernel(phi, gamma, shell)
-        trial = np.empty(u.size)
-        for _ in range(SCALE_ITERATIONS):
-            for i in range(u.size):
-                trial[i] = scale * shaped[i]
-            peak = _abs_max(motor_rates_from(now, phi, gamma, trial, h, shell, C))
-            if peak <= limit:
-                break
-            scale *= limit / peak
-        for i in range(u.size):
-            shaped[i] = scale * shaped[i]
+        scale = _motor_limit_scale_into(phi, gamma, shaped, h, limit, shell, C)
     return ramp, scale
+
+
+@njit
+def _motor_limit_scale_into(phi: np.ndarray, gamma: np.ndarray, shaped: np.ndarray, h: float, limit: float,
+                            shell: bool, C: np.ndarray) -> float:
+    """The motor limit's fixed point (step 3 of :func:`shape_kernel`): shaped (2n,) rad/s <- scale shaped with
+    the largest motor rate over the step h s at most ``limit`` rad/s; returns the scale. Allocates (the joint
+    angles, the trial rates), so it counts references, unlike its caller :func:`shape_kernel_into`."""
+    scale = 1.0
+    now = joint_angles_kernel(phi, gamma, shell)
+    trial = np.empty(shaped.size)
+    for _ in range(SCALE_ITERATIONS):
+        for i in range(shaped.size):
+            trial[i] = scale * shaped[i]
+        peak = _abs_max(motor_rates_from(now, phi, gamma, trial, h, shell, C))
+        if peak <= limit:
+            break
+        scale *= limit / peak
+    for i in range(shaped.size):
+        shaped[i] = scale * shaped[i]
+    return scale
 
 
 @dataclass(frozen=True)
