@@ -21,9 +21,10 @@ from snake.run.simulate import simulate
 from snake.scenarios import get_scenario
 
 # laws that reach the borrowing loop through each of its branches: fig9's composite law has the buffered kernel
-# (command_into), fig12's grouped law has neither it nor a closed form but a discrete state (advance), fig8's
-# roll-only law has neither
-SCENARIOS = ("fig9", "fig12", "fig8")
+# (command_into) and takes its closed form of three motion rows; on 12 units (fig9@12, nine motion rows) it goes
+# on to the counting composite_u_into; fig12's grouped law has no buffered kernel but a discrete state
+# (advance); fig8's roll-only law has neither
+SCENARIOS = ("fig9", "fig9@12", "fig12", "fig8")
 
 
 def _borrowing_dispatchers() -> dict[str, numba.core.registry.CPUDispatcher]:
@@ -86,9 +87,11 @@ from numba.core.runtime import rtsys
 from snake.run.runner import make_backend
 from snake.run.simulate import simulate
 from snake.scenarios import get_scenario
+from snake.tools.bench.cases import scenario_for_units
 out = {}
 for name in sys.argv[1:]:
-    sc = get_scenario(name).replace(duration=1.0)
+    base, _, units = name.partition("@")
+    sc = scenario_for_units(base, int(units), 1.0) if units else get_scenario(name).replace(duration=1.0)
     simulate(sc, make_backend("kinematic", sc), progress=False)  # compile or load, first allocations
     gc.collect()
     before = rtsys.get_allocation_stats()
@@ -105,7 +108,9 @@ print(json.dumps(out))
 def test_ideal_loops_free_every_array_they_allocate():
     """numba's allocation counters (NUMBA_NRT_STATS) over a whole 1 s ideal run of each branch: as many frees as
     allocations once the log is dropped. A borrowing kernel that received a new array from a counting one
-    (instead of passing it a buffer) would never free it: hundreds of allocations more than frees per run."""
+    (instead of passing it a buffer) would never free it: hundreds of allocations more than frees per run. The
+    process must also end cleanly: the loop called from Python directly (arrays without numba's memory records
+    reaching counting kernels) freed a Python object twice on 12 units and crashed the interpreter at exit."""
     env = dict(os.environ, NUMBA_NRT_STATS="1")
     proc = subprocess.run([sys.executable, "-c", _LEAK_SCRIPT, *SCENARIOS], capture_output=True, text=True,
                           env=env, timeout=600, check=False)

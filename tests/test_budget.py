@@ -93,10 +93,10 @@ def test_an_error_inside_the_compiled_loop_is_one_line_with_the_partial_log(tmp_
         try:
             raise ValueError("array is not broadcastable\nto the shape")
         except ValueError as exc:
-            raise SystemError("CPUDispatcher(<function rollout_loop>) returned a result with an exception "
+            raise SystemError("CPUDispatcher(<function rollout_steps>) returned a result with an exception "
                               "set") from exc
 
-    monkeypatch.setattr(ideal_rollout_module, "rollout_loop", failing)
+    monkeypatch.setattr(ideal_rollout_module, "rollout_steps", failing)
     with pytest.raises(RunAborted) as info:
         run_scenario(get_scenario("fig9").replace(duration=0.1), ["kinematic"], tmp_path, progress=False)
     message = str(info.value)

@@ -113,9 +113,9 @@ def rollout_loop(tag, common, floats, index_a, index_b, state, h, start_ramp, lo
                  log_saturated, switch_times, n_switches, law_work, buffers):
     """The steps of :func:`rollout_steps` in the buffers of :func:`rollout_buffers` (law_work, buffers), q
     (3 + 2n,) advanced in place. Counts no references (snake.core.jit.njit_borrowing). Returns (status, rows
-    filled, law state, n_switches, t of a failure). :func:`ideal_rollout` calls it from Python with buffers
-    made once per run (a kernel that calls it compiles, and LLVM optimises, the whole loop once more: ~10 s per
-    law)."""
+    filled, law state, n_switches, t of a failure). Called from :func:`rollout_steps` and the batch kernel only:
+    called from Python, its arrays would reach the counting kernels it calls without numba's memory records
+    (a run of fig9's law on 9 units then crashed the interpreter at exit)."""
     size = q.size
     n = (size - 3) // 2
     ks, q_stage, q_next, u, shaped, at_limit, A_own, B_own, c_own, s_own, Du, omegadot = buffers
@@ -306,15 +306,14 @@ def ideal_rollout(backend: KinematicBackend, controller: ShapedController, n_sam
         model_args = _model_arguments(backend, law)
         switch_times = np.empty(n_samples)
         state, n_switches = law_args[5], 0
-        buffers = rollout_buffers(*law_args[:4], backend.n)
     for k_begin in range(0, n_samples, CHUNK_STEPS):
         k_end = min(k_begin + CHUNK_STEPS, n_samples)
         if law.compiled:
             pose, rate = target_table(law.target, k_begin, k_end, backend.control_dt)
             try:
-                status, filled, state, n_switches, t_fail = rollout_loop(
+                status, filled, q, state, n_switches, t_fail = rollout_steps(
                     *law_args[:5], state, *pipe_args, *model_args, pose, rate, q, k_begin, k_end, n_samples,
-                    backend.control_dt, *log.values(), switch_times, n_switches, *buffers)
+                    backend.control_dt, *log.values(), switch_times, n_switches)
             except Exception as exc:  # noqa: BLE001  (raised in compiled code: numba may wrap it in SystemError)
                 status, filled = FAILED_OBSERVE, k_begin  # rows of this chunk are not known to be complete
                 failure = _compiled_failure(law, k_begin * backend.control_dt, k_end * backend.control_dt, exc)
