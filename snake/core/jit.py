@@ -82,7 +82,9 @@ were about half of the compiled time (docs/compiled.md, "Reference counting"). A
 emits none. The rule that keeps that safe: it allocates nothing (numba refuses to compile np.empty and the like
 without NRT), **returns no array** and stores none anywhere (a caller with NRT would count a reference that was
 never taken), and passes arrays on only to kernels of the same kind or to kernels that return no array
-(``tests/test_borrowing_kernels.py`` checks every such kernel's compiled signatures). Its callers keep the arrays
-alive for the duration of the call, as they do anyway.
+(``tests/test_borrowing_kernels.py`` checks the return statements and counts allocations against frees over
+whole runs). Its callers keep the arrays alive for the duration of the call, as they do anyway. It is called from
+compiled code only, never from Python: arrays unboxed for it carry no memory record of numba's, and a counting
+kernel it hands them to can then free a Python object twice (measured: a crash at interpreter exit).
 """
 vectorize = functools.partial(numba.vectorize, cache=True)
