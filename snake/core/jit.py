@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["njit", "njit_borrowing", "vectorize", "kernel_modules", "KERNEL_MODULES", "CACHE_DIR"]
+__all__ = ["njit", "njit_borrowing", "vectorize", "ERROR_MODEL", "kernel_modules", "KERNEL_MODULES", "CACHE_DIR"]
 
 _ROOT = Path(__file__).resolve().parents[2]
 _MARKERS = ("from snake.core.jit import", "import snake.core.jit", "from numba", "import numba")
@@ -67,12 +67,18 @@ CACHE_DIR = _cache_dir()
 os.environ["NUMBA_CACHE_DIR"] = str(CACHE_DIR)  # survives numba re-reading its environment
 numba.config.CACHE_DIR = str(CACHE_DIR)
 
+#: numba's numpy error model: a division by zero gives inf or nan as in NumPy instead of raising
+#: ZeroDivisionError, so a float division compiles without its test and branch (the ideal loop 5-9 % faster,
+#: the same bits: docs/compiled.md, "The error model"). Every loop checks its output for non-finite values, which
+#: is where such a value shows.
+ERROR_MODEL = "numpy"
+
 # _nrt=True is numba's default, given explicitly: a kernel without it inherits the setting of the kernel that
 # first calls it, so one called from a borrowing kernel (below) would lose its reference counting and could not
 # allocate
-njit = functools.partial(numba.njit, cache=True, _nrt=True)
+njit = functools.partial(numba.njit, cache=True, _nrt=True, error_model=ERROR_MODEL)
 
-njit_borrowing = functools.partial(numba.njit, cache=True, _nrt=False)
+njit_borrowing = functools.partial(numba.njit, cache=True, _nrt=False, error_model=ERROR_MODEL)
 """A kernel of the hot loops that only borrows arrays: compiled without numba's reference counting (NRT).
 
 numba counts references to every array a compiled function receives: each array argument (a tuple of buffers

@@ -22,8 +22,11 @@ class Budget:
     controller_calls: int
     render_s: float  # seconds of video per repeat (30 fps)
     # simulated s of the fig9 run whose two videos render at once (30 fps); 0 skips the section (smoke: its run, plots
-    # and two new interpreters cost ~70 s on a loaded machine; render_run_videos itself runs in test_scenario_video)
-    render_parallel_s: float = 4.0
+    # and two new interpreters cost ~70 s on a loaded machine; render_run_videos itself runs in test_scenario_video).
+    # quick: 15 s, one whole SEGMENT_FRAMES segment (450 frames) per video, as each segment of the main job renders;
+    # 4 s (120 frames) read ~40 frames/s in total where the main job's 1800-frame videos ran at ~83 (2026-12-21):
+    # a process's first frames (llvmpipe compiling its shaders, the textures' upload) weigh too much in 120
+    render_parallel_s: float = 15.0
     rollout_tasks: int  # closed-loop runs in the process-pool batch
     rollout_task_s: float
     bare_rollout_batch: int

@@ -158,7 +158,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``python -m snake bench``."""
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--quick", action="store_const", dest="mode", const="quick",
-                       help="short runs (< 60 s on 2 cores; CI); the default")
+                       help="short runs (~3 min on 2 cores); the default")
     group.add_argument("--full", action="store_const", dest="mode", const="full",
                        help="the full run (~10 min)")
     group.add_argument("--smoke", action="store_const", dest="mode", const="smoke",
