@@ -41,8 +41,11 @@ class Budget:
     # or "copy" (smoke: a copy of this clone's cache, so the section's two processes and its rows run without the
     # compile; its jit_cold_start_s is then no cold start)
     jit_cold_cache: str = "empty"
-    cli_s: tuple[float, float]  # simulated s of the short and long `run fig9` timed end to end through the CLI
-    cli_repeats: int  # 0: the section is skipped (smoke); quick: 2 pairs of new processes, ~60 s
+    # simulated s of the short and long `run fig9` timed end to end through the CLI. The difference must be long: each
+    # run's fixed part (a new interpreter, the JIT cache's load, the ~0.7 s figure) varies by +-0.2-0.3 s between
+    # runs, as much as 20 s of extra physics cost (~0.7 s); 25 s - 5 s read 1.17x and 2.17x in two runs of one hour
+    cli_s: tuple[float, float]
+    cli_repeats: int  # 0: the section is skipped (smoke); quick: 3 pairs of new processes and 3 replays, ~50 s
 
 
 BUDGETS = {
@@ -50,7 +53,7 @@ BUDGETS = {
                     controller_calls=100, render_s=0.5, rollout_tasks=4, rollout_task_s=0.5,
                     bare_rollout_batch=4,
                     bare_rollout_steps=200, memory_s=2.0, memory_video_s=0.5, batch_runs=8, batch_s=5.0,
-                    jit_s=1.0, cli_s=(2.0, 12.0), cli_repeats=2),
+                    jit_s=1.0, cli_s=(2.0, 32.0), cli_repeats=3),
     # every section once at the smallest sizes that still exercise it: what the test suite runs (tests/test_bench.py)
     "smoke": Budget(repeats=1, bare_units=(6, 9), bare_rollers=(8,), bare_steps=20, closed_loop_s=0.3,
                     ideal_units=(6, 20, 50), ideal_s=0.2, controller_units=(6, 50), controller_calls=10,
@@ -60,5 +63,5 @@ BUDGETS = {
     "full": Budget(repeats=5, bare_steps=2000, closed_loop_s=10.0, ideal_s=10.0, controller_calls=1000,
                    render_s=4.0, render_parallel_s=20.0, rollout_tasks=8, rollout_task_s=4.0, bare_rollout_batch=16,
                    bare_rollout_steps=1000, memory_s=60.0, memory_video_s=60.0, batch_runs=8, batch_s=20.0,
-                   jit_s=60.0, jit_after_compile=True, cli_s=(5.0, 25.0), cli_repeats=3),
+                   jit_s=60.0, jit_after_compile=True, cli_s=(5.0, 65.0), cli_repeats=5),
 }
