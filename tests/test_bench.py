@@ -83,3 +83,26 @@ def test_the_main_job_section_times_the_readmes_own_line():
     assert "requirements/run.lock" in line and "snake run fig9 --backend both" in line
     bad = subprocess.run([sys.executable, "-m", "snake", "bench", "--fresh-clone"], capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.strip() == "error: --fresh-clone goes with --main-job"
+
+
+def test_the_cli_sections_replay_follows_the_clis_own_run_to_the_bit(tmp_path):
+    """The `cli` section's ratio divides by a bare replay of the steps between the short and the long run; that
+    is only the same physics if the replay visits the CLI's states. `python -m snake run fig9 --backend mujoco
+    --no-video --duration 0.5` in a new process, and the replay of its steps after 0.2 s in this one: the same
+    final qpos bit for bit, twice (each replay starts again from the state after the short run)."""
+    import numpy as np
+
+    from snake.tools.bench.end_to_end import ReplaySegment
+
+    subprocess.run([sys.executable, "-m", "snake", "run", "fig9", "--backend", "mujoco", "--no-video", "--duration",
+                    "0.5", "--out", str(tmp_path), "--quiet", "--force"], capture_output=True, check=True, timeout=300)
+    with np.load(tmp_path / "mujoco.npz") as log:
+        cli_final = log["qpos"][-1].copy()
+    replay = ReplaySegment(0.2, 0.5)
+    assert replay.steps == 30  # 0.3 s at fig9's 0.01 s control step
+    for _ in range(2):
+        wall, cpu, qpos = replay.time_once()
+        assert wall > 0 and cpu > 0
+        assert np.array_equal(qpos, cli_final)
+    # a replay of other steps ends elsewhere: the check above can fail
+    assert not np.array_equal(ReplaySegment(0.2, 0.4).time_once()[2], cli_final)
