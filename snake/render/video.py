@@ -34,7 +34,6 @@ import io
 import math
 import os
 import re
-import resource
 import subprocess
 import sys
 import time
@@ -50,6 +49,7 @@ from PIL import Image, ImageDraw, ImageFont
 import snake
 from snake.io import interrupt
 from snake.io.atomic import atomic_path
+from snake.io.cpu import children_cpu_s
 from snake.io.progress import Progress
 from snake.render.floor_window import FOOTPRINT_MARGIN, FloorWindow, flat_ground_geom, ground_footprint
 from snake.render.polyline import simplify_polyline
@@ -777,11 +777,6 @@ def concat_videos(parts: Sequence[str | os.PathLike], out_path: str | os.PathLik
     return out_path.stat().st_size
 
 
-def _children_cpu_s() -> float:
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
-
-
 def render_trajectory(
     model: mujoco.MjModel,
     times: np.ndarray,
@@ -829,7 +824,7 @@ def render_trajectory(
         window = _check_frames(frames, len(frame_times(*_window(np.asarray(times, dtype=float), options),
                                                        options.fps)))
         n_frames = len(window)
-        cpu0 = _children_cpu_s()
+        cpu0 = children_cpu_s()
         writer = imageio_ffmpeg.write_frames(
             str(tmp),
             (options.width, options.height),
@@ -866,7 +861,7 @@ def render_trajectory(
                 with contextlib.suppress(BaseException):
                     writer.throw(KeyboardInterrupt)  # kills ffmpeg at once instead of letting it finish
             encode_s += time.perf_counter() - t
-        encoder_cpu_s = _children_cpu_s() - cpu0
+        encoder_cpu_s = children_cpu_s() - cpu0
     return RenderStats(
         path=out_path,
         frames=n_frames,

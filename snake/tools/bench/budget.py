@@ -41,9 +41,10 @@ class Budget:
     # or "copy" (smoke: a copy of this clone's cache, so the section's two processes and its rows run without the
     # compile; its jit_cold_start_s is then no cold start)
     jit_cold_cache: str = "empty"
-    # simulated s of the short and long `run fig9` timed end to end through the CLI. The difference must be long: each
-    # run's fixed part (a new interpreter, the JIT cache's load, the ~0.7 s figure) varies by +-0.2-0.3 s between
-    # runs, as much as 20 s of extra physics cost (~0.7 s); 25 s - 5 s read 1.17x and 2.17x in two runs of one hour
+    # simulated s of the short and long `run fig9` timed end to end through the CLI. The difference must be long:
+    # each run's fixed part (a new interpreter, the JIT cache's load, the ~0.7 s figure) varies by +-0.2-0.3 s
+    # between runs, as much as 20 s of extra physics cost (~0.7 s); 12 s - 2 s and 25 s - 5 s read 1.17x and 2.17x
+    # within an hour
     cli_s: tuple[float, float]
     cli_repeats: int  # 0: the section is skipped (smoke); quick: 3 pairs of new processes and 3 replays, ~50 s
 

@@ -3,7 +3,6 @@ replay of the very physics steps (states and ctrl) the timed runs took."""
 
 from __future__ import annotations
 
-import resource
 import statistics
 import subprocess
 import sys
@@ -14,6 +13,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from snake.io.cpu import children_cpu_s
 from snake.run.pipeline import CommandPipeline, PipelineSettings
 from snake.run.runner import make_backend, model_params_for
 from snake.run.simulate import simulate
@@ -27,20 +27,15 @@ __all__ = ["CLI_SCENARIO", "ReplaySegment", "bench_cli_end_to_end"]
 CLI_SCENARIO = "fig9"
 
 
-def _children_cpu_s() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
 def _cli_run(duration: float) -> tuple[float, float, np.ndarray]:
     """(wall s, CPU s (user + sys), the log's last qpos) of `python -m snake run fig9 --backend mujoco --no-video
     --duration DURATION` in a new process."""
     with tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, "-m", "snake", "run", CLI_SCENARIO, "--backend", "mujoco", "--no-video",
                "--duration", f"{duration:g}", "--out", out, "--quiet", "--force"]
-        cpu0, t0 = _children_cpu_s(), time.perf_counter()
+        cpu0, t0 = children_cpu_s(), time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True, timeout=900)
-        wall, cpu = time.perf_counter() - t0, _children_cpu_s() - cpu0
+        wall, cpu = time.perf_counter() - t0, children_cpu_s() - cpu0
         with np.load(Path(out) / "mujoco.npz") as log:
             return wall, cpu, log["qpos"][-1].copy()
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import os
 import re
-import resource
 import statistics
 import subprocess
 import sys
@@ -24,6 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from snake.io.cpu import children_cpu_s
 from snake.tools.bench.rows import make_row, say
 
 __all__ = ["bench_main_job", "readme_main_job_line", "MAIN_JOB_TARGETS"]
@@ -44,11 +44,6 @@ def readme_main_job_line(readme: Path = ROOT / "README.md") -> str:
     raise ValueError(f"{readme}: no bash line that installs and runs `snake run`")
 
 
-def _children_cpu_s() -> float:
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
-
-
 def _frames(path: Path) -> int:
     import imageio.v3 as iio
 
@@ -57,9 +52,9 @@ def _frames(path: Path) -> int:
 
 def _installed_once(out: Path) -> dict:
     cmd = [sys.executable, "-m", "snake", "run", "fig9", "--backend", "both", "--out", str(out), "--force"]
-    cpu0, t0 = _children_cpu_s(), time.perf_counter()
+    cpu0, t0 = children_cpu_s(), time.perf_counter()
     done = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "MUJOCO_GL": "egl"})
-    wall, cpu = time.perf_counter() - t0, _children_cpu_s() - cpu0
+    wall, cpu = time.perf_counter() - t0, children_cpu_s() - cpu0
     if done.returncode != 0:
         raise RuntimeError(f"main job failed ({done.returncode}): {done.stderr.strip().splitlines()[-1:]}")
     m = _VIDEOS_LINE.search(done.stdout)
