@@ -147,13 +147,16 @@ def test_real_viewer_under_xvfb_runs_one_simulated_second():
     assert "fig8 view: 100 control steps, 1.00 s simulated" in result.stdout
 
 
-# Real key presses sent to the viewer window by xdotool: space, 1 s, space, backspace. The run is 3 s of
-# simulated time at real-time speed, so the keys (sent within ~1.5 s of the window appearing) arrive while it runs.
+# Real key presses sent to the viewer window by xdotool: 1.5 s after the window appears, space, 1 s, space,
+# backspace. The window appears before the loop's first step, which loads the law's compiled kernels from the JIT
+# cache (CI once saw all three keys land before it: 0 paused frames, 300 frames in all); the run is 3 s of simulated
+# time at real-time speed, so keys sent ~1.5-2.5 s after the window arrive while it runs.
 KEY_SCRIPT = """
 {python} -m snake view fig8 --seconds 3 &
 pid=$!
 w=$(xdotool search --sync --name MuJoCo | head -1)
 xdotool windowfocus --sync "$w"
+sleep 1.5
 xdotool key --window "$w" space; sleep 1; xdotool key --window "$w" space; xdotool key --window "$w" BackSpace
 wait $pid
 """
